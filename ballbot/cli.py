@@ -1,0 +1,247 @@
+"""The ``ballbot`` command: the composition root that picks backends and wires the parts.
+
+    ballbot sim run FILE [--seed N] [--report PATH]   run a scenario headless, write a report
+    ballbot sim suite FILE_OR_DIR... [--report-dir D]  run several, print a table
+    ballbot sim snapshot FILE --out DIR               the stereo pair at t = 0, as PNG
+
+Exit status: 0 success, 1 a criterion failed, 2 bad input (a bad scenario file, a missing
+extra). The twin (``sim``) is imported only inside the sim subcommands, so the rest of the
+stack runs on the robot without MuJoCo.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from ballbot.config import ConfigError
+from ballbot.mission.script import ScriptedDriver
+from ballbot.scenario import Scenario, load_scenario
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+# name -> constructor of the stack's driver for a scenario (more arrive with the autonomy).
+DRIVERS: dict[str, Callable[[Scenario, Any], Any]] = {
+    "script": lambda scenario, rng: ScriptedDriver(scenario.script),
+}
+
+
+class CliError(Exception):
+    """Bad input the user can fix; printed as one line, exit status 2."""
+
+
+def _import_sim() -> Any:
+    try:
+        import sim.runner  # noqa: PLC0415 - the twin is optional: import it only here
+    except ModuleNotFoundError as error:
+        if error.name in ("mujoco", "dm_control"):
+            raise CliError(
+                f"the sim commands need the 'sim' extra ({error.name} is missing): "
+                "pip install -e '.[sim]'"
+            ) from None
+        raise
+    return sim.runner
+
+
+def _load(path: str) -> Scenario:
+    try:
+        return load_scenario(path)
+    except ConfigError as error:
+        raise CliError(str(error)) from None
+
+
+class _ProgressLine:
+    """Prints sim time and real-time factor to stderr while a run goes on."""
+
+    def __init__(self, stream: Any = sys.stderr) -> None:
+        self._stream = stream
+        self._tty = hasattr(stream, "isatty") and stream.isatty()
+        self._shown = False
+
+    def __call__(self, progress: Any) -> None:
+        line = (
+            f"  sim {progress.sim_time_s:6.1f} / {progress.duration_s:.1f} s   "
+            f"{progress.real_time_factor:5.1f}x real time"
+        )
+        self._stream.write(("\r" + line) if self._tty else (line + "\n"))
+        self._stream.flush()
+        self._shown = True
+
+    def done(self) -> None:
+        if self._shown and self._tty:
+            self._stream.write("\n")
+
+
+def _summary(report: dict[str, Any]) -> str:
+    rtf = report["real_time_factor"]
+    lines = [
+        f"scenario  {report['scenario']}  (seed {report['seed']}, {report['source']})",
+        f"result    {'PASS' if report['success'] else 'FAIL'}   sim {report['sim_time_s']:.1f} s"
+        f"   wall {report['wall_time_s']:.1f} s   {rtf if rtf is not None else '-'}x real time",
+    ]
+    if report["metrics"]:
+        width = max(len(name) for name in report["metrics"])
+        lines.append("metrics")
+        lines += [f"  {name:<{width}}  {_fmt(value)}" for name, value in report["metrics"].items()]
+    if report["criteria"]:
+        lines.append("criteria")
+        lines += [
+            f"  [{'pass' if c['passed'] else 'FAIL'}] {c['name']}  (got {_fmt(c['value'])})"
+            for c in report["criteria"]
+        ]
+    pose = report["truth"]["final_pose"]
+    lines.append(
+        f"final     x {pose[0]:.3f} m  y {pose[1]:.3f} m  heading {math.degrees(pose[2]):.1f} deg"
+    )
+    return "\n".join(lines)
+
+
+def _fmt(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.4g}"
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    except OSError as error:
+        raise CliError(f"cannot write report {path}: {error.strerror}") from None
+
+
+def _run_one(path: str, seed: int | None, report_path: Path | None, quiet: bool) -> dict:
+    runner = _import_sim()
+    scenario = _load(path)
+    progress = None if quiet else _ProgressLine()
+    result = runner.run_scenario(scenario, DRIVERS["script"], seed=seed, progress=progress)
+    if progress is not None:
+        progress.done()
+    report = result.report()
+    if report_path is not None:
+        _write_json(report_path, report)
+    return report
+
+
+def cmd_sim_run(args: argparse.Namespace) -> int:
+    """Run one scenario; print its summary; write the report."""
+    report = _run_one(args.file, args.seed, Path(args.report) if args.report else None, args.quiet)
+    print(_summary(report))
+    if args.report:
+        print(f"report    {args.report}")
+    return EXIT_OK if report["success"] else EXIT_FAILED
+
+
+def _scenario_files(paths: Sequence[str]) -> list[Path]:
+    files: list[Path] = []
+    for name in paths:
+        path = Path(name)
+        if path.is_dir():
+            files += sorted(path.glob("*.toml"))
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise CliError(f"{name}: no such scenario file or directory")
+    if not files:
+        raise CliError(f"no scenario files (*.toml) in {', '.join(paths)}")
+    return files
+
+
+def cmd_sim_suite(args: argparse.Namespace) -> int:
+    """Run several scenarios and print one table row each."""
+    files = _scenario_files(args.paths)
+    for path in files:  # fail fast on a bad file, before minutes of simulation
+        _load(str(path))
+    rows = []
+    for path in files:
+        report_path = Path(args.report_dir) / f"{path.stem}.json" if args.report_dir else None
+        report = _run_one(str(path), args.seed, report_path, quiet=True)
+        failed = [c["name"] for c in report["criteria"] if not c["passed"]]
+        rows.append(
+            (
+                report["scenario"],
+                "PASS" if report["success"] else "FAIL",
+                f"{report['sim_time_s']:.1f}",
+                f"{report['real_time_factor']}",
+                "; ".join(failed),
+            )
+        )
+        print(f"{rows[-1][0]:<22} {rows[-1][1]}", file=sys.stderr)
+    header = ("scenario", "result", "sim_s", "rtf", "failed criteria")
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    for row in [header, *rows]:
+        print("  ".join(str(cell).ljust(width) for cell, width in zip(row, widths, strict=True)))
+    return EXIT_OK if all(r[1] == "PASS" for r in rows) else EXIT_FAILED
+
+
+def cmd_sim_snapshot(args: argparse.Namespace) -> int:
+    """Write the left and right camera images at t = 0."""
+    _import_sim()
+    from sim.snapshot import write_snapshot  # noqa: PLC0415 - part of the optional twin
+
+    scenario = _load(args.file)
+    try:
+        paths = write_snapshot(scenario, Path(args.out))
+    except OSError as error:
+        raise CliError(f"cannot write snapshot to {args.out}: {error.strerror}") from None
+    for path in paths:
+        print(path)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface."""
+    parser = argparse.ArgumentParser(prog="ballbot", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    sim = commands.add_parser("sim", help="run the digital twin").add_subparsers(
+        dest="sim_command", required=True
+    )
+
+    run = sim.add_parser("run", help="run a scenario headless and judge it")
+    run.add_argument("file", help="scenario file (TOML)")
+    run.add_argument("--seed", type=_seed, help="override the scenario's seed")
+    run.add_argument("--report", help="write the JSON report here")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.set_defaults(func=cmd_sim_run)
+
+    suite = sim.add_parser("suite", help="run several scenarios and print a table")
+    suite.add_argument("paths", nargs="+", help="scenario files or directories")
+    suite.add_argument("--seed", type=_seed, help="override every scenario's seed")
+    suite.add_argument("--report-dir", help="write one JSON report per scenario here")
+    suite.set_defaults(func=cmd_sim_suite)
+
+    snapshot = sim.add_parser("snapshot", help="write the stereo pair at t = 0 as PNG")
+    snapshot.add_argument("file", help="scenario file (TOML)")
+    snapshot.add_argument("--out", required=True, help="directory for left.png and right.png")
+    snapshot.set_defaults(func=cmd_sim_snapshot)
+    return parser
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"seed must be in [0, 2^32), got {value}")
+    return value
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except CliError as error:
+        print(f"ballbot: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("ballbot: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,232 @@
+"""Reading TOML tables strictly: unknown keys, wrong types and out-of-range values are errors.
+
+A typo never falls back to a default. Every error names the file, the dotted key and what was
+expected, and suggests the nearest allowed key.
+"""
+
+from __future__ import annotations
+
+import difflib
+import enum
+import math
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any, TypeVar
+
+E = TypeVar("E", bound=enum.Enum)
+T = TypeVar("T")
+
+_MISSING = object()
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, unreadable or invalid; the message says where and why."""
+
+
+class Table:
+    """A TOML table being read: each value is taken once, by name, with its type and range.
+
+    Call ``finish()`` after reading to reject the keys nobody asked for.
+    """
+
+    def __init__(self, source: Path | str, data: dict[str, Any], prefix: str = "") -> None:
+        self._source = str(source)
+        self._data = data
+        self._prefix = prefix
+        self._read: set[str] = set()
+
+    def key(self, name: str) -> str:
+        """Return the dotted key of ``name`` in this table, for messages."""
+        return f"{self._prefix}{name}"
+
+    def error(self, name: str, message: str) -> ConfigError:
+        """Build a ConfigError for key ``name`` that names the file and the key."""
+        return ConfigError(f"{self._source}: key '{self.key(name)}': {message}")
+
+    def _take(self, name: str, default: Any) -> Any:
+        self._read.add(name)
+        value = self._data.get(name, _MISSING)
+        if value is _MISSING:
+            if default is _MISSING:
+                raise ConfigError(f"{self._source}: missing required key '{self.key(name)}'")
+            return default
+        return value
+
+    def number(
+        self,
+        name: str,
+        default: Any = _MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        exclusive_minimum: bool = False,
+    ) -> float:
+        """Read a finite number (int or float) within [minimum, maximum]."""
+        value = self._take(name, default)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(name, f"expected a number, got {_describe(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(name, f"expected a finite number, got {value}")
+        _check_range(self, name, value, minimum, maximum, exclusive_minimum)
+        return value
+
+    def integer(
+        self,
+        name: str,
+        default: Any = _MISSING,
+        *,
+        minimum: int | None = None,
+        maximum: int | None = None,
+    ) -> int:
+        """Read an integer within [minimum, maximum]."""
+        value = self._take(name, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"expected an integer, got {_describe(value)}")
+        _check_range(self, name, value, minimum, maximum, False)
+        return value
+
+    def boolean(self, name: str, default: Any = _MISSING) -> bool:
+        """Read true or false."""
+        value = self._take(name, default)
+        if not isinstance(value, bool):
+            raise self.error(name, f"expected true or false, got {_describe(value)}")
+        return value
+
+    def string(self, name: str, default: Any = _MISSING) -> str:
+        """Read a string."""
+        value = self._take(name, default)
+        if not isinstance(value, str):
+            raise self.error(name, f"expected a string, got {_describe(value)}")
+        return value
+
+    def choice(
+        self, name: str, enum_type: type[E], default: Any = _MISSING, what: str = "value"
+    ) -> E:
+        """Read a string that must be the value of one of ``enum_type``'s members."""
+        value = self._take(name, default)
+        if isinstance(value, enum_type):
+            return value
+        allowed = [str(member.value) for member in enum_type]
+        if not isinstance(value, str) or value not in allowed:
+            hint = _suggest(value, allowed) if isinstance(value, str) else ""
+            raise self.error(
+                name,
+                f"unknown {what} {_describe(value)}; expected one of {', '.join(allowed)}{hint}",
+            )
+        return enum_type(value)
+
+    def numbers(self, name: str, length: int, default: Any = _MISSING) -> tuple[float, ...]:
+        """Read an array of exactly ``length`` finite numbers."""
+        value = self._take(name, default)
+        if (
+            not isinstance(value, list | tuple)
+            or len(value) != length
+            or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                for v in value
+            )
+        ):
+            raise self.error(name, f"expected an array of {length} numbers, got {_describe(value)}")
+        return tuple(float(v) for v in value)
+
+    def points(self, name: str, *, min_count: int) -> tuple[tuple[float, float], ...]:
+        """Read an array of at least ``min_count`` [x, y] pairs of finite numbers."""
+        value = self._take(name, _MISSING)
+        if (
+            not isinstance(value, list)
+            or len(value) < min_count
+            or not all(
+                isinstance(p, list)
+                and len(p) == 2
+                and all(
+                    isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                    for v in p
+                )
+                for p in value
+            )
+        ):
+            raise self.error(
+                name,
+                f"expected an array of at least {min_count} [x, y] number "
+                f"pairs, got {_describe(value)}",
+            )
+        return tuple((float(p[0]), float(p[1])) for p in value)
+
+    def has(self, name: str) -> bool:
+        """Return whether the table sets ``name`` (without reading it)."""
+        return name in self._data
+
+    def strings(self, name: str, default: Any = _MISSING) -> tuple[str, ...]:
+        """Read an array of strings."""
+        value = self._take(name, default)
+        if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+            raise self.error(name, f"expected an array of strings, got {_describe(value)}")
+        return tuple(value)
+
+    def table(self, name: str, default: Any = _MISSING) -> Table:
+        """Read a sub-table."""
+        value = self._take(name, {} if default is not _MISSING else _MISSING)
+        if not isinstance(value, dict):
+            raise self.error(name, f"expected a table, got {_describe(value)}")
+        return Table(self._source, value, prefix=f"{self.key(name)}.")
+
+    def tables(self, name: str, read: Callable[[Table], T]) -> tuple[T, ...]:
+        """Read an array of tables (``[[name]]``), each with ``read``; missing means none."""
+        value = self._take(name, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(
+                name, f"expected an array of tables ([[{self.key(name)}]]), got {_describe(value)}"
+            )
+        items = []
+        for index, item in enumerate(value):
+            sub = Table(self._source, item, prefix=f"{self.key(name)}[{index}].")
+            items.append(read(sub))
+            sub.finish()
+        return tuple(items)
+
+    def finish(self) -> None:
+        """Raise ConfigError for the first key that was never read (a typo or an unknown key)."""
+        for name in self._data:
+            if name not in self._read:
+                allowed = sorted(self._read)
+                raise self.error(
+                    name, f"unknown key; allowed: {', '.join(allowed)}{_suggest(name, allowed)}"
+                )
+
+
+def _check_range(
+    table: Table,
+    name: str,
+    value: float,
+    minimum: float | None,
+    maximum: float | None,
+    exclusive_minimum: bool,
+) -> None:
+    low_bad = minimum is not None and (value <= minimum if exclusive_minimum else value < minimum)
+    high_bad = maximum is not None and value > maximum
+    if low_bad or high_bad:
+        low = "-inf" if minimum is None else f"{minimum:g}"
+        high = "inf" if maximum is None else f"{maximum:g}"
+        bracket = "(" if exclusive_minimum else "["
+        raise table.error(name, f"must be in {bracket}{low}, {high}], got {value:g}")
+
+
+def _suggest(value: str, allowed: Iterable[str]) -> str:
+    close = difflib.get_close_matches(value, list(allowed), n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def _describe(value: Any) -> str:
+    if value is _MISSING:
+        return "nothing"
+    kind = {
+        bool: "boolean",
+        int: "integer",
+        float: "number",
+        str: "string",
+        list: "array",
+        dict: "table",
+    }.get(type(value), type(value).__name__)
+    text = repr(value)
+    return f"{kind} {text if len(text) <= 40 else text[:37] + '...'}"

@@ -1,0 +1,134 @@
+"""Calibration of the pan/tilt stereo rig, as the HAL reports it.
+
+The real robot reads it from a stereo calibration (OpenCV's camera matrix, distortion, image
+size and stereo R, T) plus the mount's geometry; the sim derives it from the MJCF cameras. The
+camera model in ``ballbot.perception.camera`` turns it into projections.
+
+Frames: ``robot`` (rear-axle centre on the ground, x forward, z up), ``pan`` (rotates about
+the robot's z at the pan joint), ``tilt`` (rotates about the pan frame's y at the tilt joint),
+and each camera's optical frame in OpenCV's convention (x right, y down, z forward).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _frozen_array(value: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    array = np.array(value, dtype=float)
+    if array.shape != shape or not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be a finite array of shape {shape}, got {array!r}")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics with OpenCV's distortion model.
+
+    Attributes:
+        camera_matrix: (3, 3) [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] in pixels, with pixel
+            centres at integer coordinates (OpenCV's convention).
+        distortion: (5,) k1, k2, p1, p2, k3.
+        width_px: image width.
+        height_px: image height.
+    """
+
+    camera_matrix: np.ndarray
+    distortion: np.ndarray
+    width_px: int
+    height_px: int
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "camera_matrix", _frozen_array(self.camera_matrix, (3, 3), "camera_matrix")
+        )
+        object.__setattr__(self, "distortion", _frozen_array(self.distortion, (5,), "distortion"))
+        k = self.camera_matrix
+        if not (k[0, 0] > 0 and k[1, 1] > 0 and k[2, 2] == 1.0):
+            raise ValueError(f"camera_matrix needs positive focal lengths and K[2,2] = 1, got {k}")
+        if self.width_px <= 0 or self.height_px <= 0:
+            raise ValueError(f"image size must be positive, got {self.width_px}x{self.height_px}")
+
+    @property
+    def fx_px(self) -> float:
+        """Horizontal focal length."""
+        return float(self.camera_matrix[0, 0])
+
+    @property
+    def fy_px(self) -> float:
+        """Vertical focal length."""
+        return float(self.camera_matrix[1, 1])
+
+    @property
+    def cx_px(self) -> float:
+        """Principal point, column."""
+        return float(self.camera_matrix[0, 2])
+
+    @property
+    def cy_px(self) -> float:
+        """Principal point, row."""
+        return float(self.camera_matrix[1, 2])
+
+
+def pinhole_intrinsics(focal_px: float, width_px: int, height_px: int) -> CameraIntrinsics:
+    """Distortion-free intrinsics with the principal point at the image centre."""
+    k = np.array(
+        [
+            [focal_px, 0.0, (width_px - 1) / 2.0],
+            [0.0, focal_px, (height_px - 1) / 2.0],
+            [0.0, 0.0, 1.0],
+        ]
+    )
+    return CameraIntrinsics(
+        camera_matrix=k, distortion=np.zeros(5), width_px=width_px, height_px=height_px
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RigCalibration:
+    """Intrinsics of both cameras and the geometry of the mount that carries them.
+
+    Attributes:
+        left: intrinsics of the left camera.
+        right: intrinsics of the right camera.
+        pan_joint_in_robot_m: (3,) pan joint origin in the robot frame.
+        tilt_joint_in_pan_m: (3,) tilt joint origin in the pan frame.
+        T_tilt_from_left: (4, 4) left optical frame in the tilt frame.
+        stereo_R: (3, 3) OpenCV's stereo rotation, x_right = R x_left + T.
+        stereo_T_m: (3,) OpenCV's stereo translation.
+    """
+
+    left: CameraIntrinsics
+    right: CameraIntrinsics
+    pan_joint_in_robot_m: np.ndarray
+    tilt_joint_in_pan_m: np.ndarray
+    T_tilt_from_left: np.ndarray
+    stereo_R: np.ndarray
+    stereo_T_m: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name, shape in (
+            ("pan_joint_in_robot_m", (3,)),
+            ("tilt_joint_in_pan_m", (3,)),
+            ("T_tilt_from_left", (4, 4)),
+            ("stereo_R", (3, 3)),
+            ("stereo_T_m", (3,)),
+        ):
+            object.__setattr__(self, name, _frozen_array(getattr(self, name), shape, name))
+        if not np.allclose(self.stereo_R @ self.stereo_R.T, np.eye(3), atol=1e-6):
+            raise ValueError(f"stereo_R must be a rotation matrix, got {self.stereo_R}")
+
+    @property
+    def baseline_m(self) -> float:
+        """Distance between the two optical centres."""
+        return float(np.linalg.norm(self.stereo_T_m))
+
+    def T_tilt_from_right(self) -> np.ndarray:
+        """Right optical frame in the tilt frame, (4, 4), from the left one and stereo R, T."""
+        T_right_from_left = np.eye(4)
+        T_right_from_left[:3, :3] = self.stereo_R
+        T_right_from_left[:3, 3] = self.stereo_T_m
+        return self.T_tilt_from_left @ np.linalg.inv(T_right_from_left)

@@ -1,0 +1,68 @@
+"""The scripted driver: an open-loop sequence of held commands (until autonomy arrives)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry
+from ballbot.hal.robot import Robot
+from ballbot.scenario import ScriptStep
+
+STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
+
+
+class ScriptedDriver:
+    """Plays script steps in order, sending each step's drive command on every odometry event.
+
+    Odometry arrives at the firmware's rate (50 Hz), so the drive command is refreshed well
+    inside the 250 ms watchdog. A step's mount setpoint is sent once, when the step begins.
+    After the last step the driver keeps commanding a stop.
+    """
+
+    def __init__(self, steps: Sequence[ScriptStep], *, start_s: float = 0.0) -> None:
+        self._steps = tuple(steps)
+        self._start_s = start_s
+        ends, total = [], 0.0
+        for step in self._steps:
+            total += step.duration_s
+            ends.append(total)
+        self._ends_s = tuple(ends)
+        self._current = -1
+        self.last_command = STOP
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the whole script."""
+        return self._ends_s[-1] if self._ends_s else 0.0
+
+    def step_index(self, now_s: float) -> int | None:
+        """Index of the step in force at ``now_s``, or None before the start and after the end."""
+        elapsed = now_s - self._start_s
+        if elapsed < 0.0:
+            return None
+        for index, end in enumerate(self._ends_s):
+            if elapsed < end - 1e-9:
+                return index
+        return None
+
+    def command_at(self, now_s: float) -> DriveCommand:
+        """The drive command the script holds at ``now_s``."""
+        index = self.step_index(now_s)
+        if index is None:
+            return STOP
+        step = self._steps[index]
+        return DriveCommand(
+            speed_mps=step.speed_mps, steering_rad=step.steering_rad, pickup=step.pickup
+        )
+
+    def on_event(self, event: Event, robot: Robot) -> None:
+        """Refresh the drive command on odometry; send a new step's mount setpoint."""
+        if not isinstance(event, Odometry):
+            return
+        index = self.step_index(event.t_s)
+        if index is not None and index != self._current:
+            self._current = index
+            mount = self._steps[index].mount_rad
+            if mount is not None:
+                robot.send_mount(MountCommand(pan_rad=mount[0], tilt_rad=mount[1]))
+        self.last_command = robot.send_drive(self.command_at(event.t_s))

@@ -1,0 +1,93 @@
+"""Rasterize the court's lines into the ground texture, from ``ballbot.geometry``.
+
+The texture covers the whole ground plane once: texel (row i, column j) is the square
+x in [-X + j s, -X + (j + 1) s], y in [Y - (i + 1) s, Y - i s] of the court frame, with
+(X, Y) the plane's half extent and s the texel size (MuJoCo maps row 0 to +y and column 0
+to -x on a plane with texrepeat 1 1; tests/sim/test_court_texture.py checks it by rendering).
+Each texel's colour is mixed by the exact area of it each line covers, so an edge that falls
+inside a texel is placed to a fraction of it: with 1 cm texels the lines are accurate to well
+under 1 cm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballbot.geometry import Court, CourtLine
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SurfaceColours:
+    """Colours of the court, its run-off and its lines, RGB in [0, 1]."""
+
+    court_rgb: tuple[float, float, float]
+    runoff_rgb: tuple[float, float, float]
+    line_rgb: tuple[float, float, float]
+
+
+def _coverage_1d(edges_lo: np.ndarray, texel_m: float, lo: float, hi: float) -> np.ndarray:
+    """Fraction of each texel [e, e + s] that the interval [lo, hi] covers."""
+    overlap = np.minimum(edges_lo + texel_m, hi) - np.maximum(edges_lo, lo)
+    return np.clip(overlap / texel_m, 0.0, 1.0)
+
+
+def _axis_aligned_box(line: CourtLine) -> tuple[float, float, float, float]:
+    corners = line.corners_m()
+    x0, y0 = corners.min(axis=0)
+    x1, y1 = corners.max(axis=0)
+    span = corners.max(axis=0) - corners.min(axis=0)
+    if not np.isclose(min(span), line.width_m):
+        raise ValueError(f"court line {line.name!r} is not axis-aligned; only ITF lines are")
+    return float(x0), float(x1), float(y0), float(y1)
+
+
+def court_texture(
+    court: Court,
+    colours: SurfaceColours,
+    *,
+    half_extent_m: tuple[float, float],
+    texel_m: float = 0.01,
+) -> np.ndarray:
+    """Rasterize the ground texture.
+
+    Args:
+        court: the court whose lines to draw.
+        colours: surface, run-off and line colours.
+        half_extent_m: (X, Y) half size of the ground plane the texture covers.
+        texel_m: texel edge length.
+
+    Returns:
+        (H, W, 3) uint8 RGB texture, H = 2Y / s, W = 2X / s (rounded).
+    """
+    half_x, half_y = half_extent_m
+    width = round(2.0 * half_x / texel_m)
+    height = round(2.0 * half_y / texel_m)
+    x_lo = -half_x + texel_m * np.arange(width)  # left edge of each column
+    y_lo = half_y - texel_m * (np.arange(height) + 1)  # bottom edge of each row
+
+    rgb = np.empty((height, width, 3), dtype=np.float32)
+    rgb[:] = np.asarray(colours.runoff_rgb, dtype=np.float32)
+
+    def paint(x0: float, x1: float, y0: float, y1: float, colour: tuple) -> None:
+        """Blend ``colour`` over the rectangle by its coverage, touching only its texels."""
+        cols = np.nonzero(_coverage_1d(x_lo, texel_m, x0, x1))[0]
+        rows = np.nonzero(_coverage_1d(y_lo, texel_m, y0, y1))[0]
+        if cols.size == 0 or rows.size == 0:
+            return
+        r, c = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+        alpha = np.outer(
+            _coverage_1d(y_lo[r], texel_m, y0, y1), _coverage_1d(x_lo[c], texel_m, x0, x1)
+        ).astype(np.float32)
+        patch = rgb[r, c]
+        patch += alpha[..., None] * (np.asarray(colour, dtype=np.float32) - patch)
+
+    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    paint(-hx, hx, -hy, hy, colours.court_rgb)
+    for line in court.lines:
+        paint(*_axis_aligned_box(line), colours.line_rgb)
+    np.clip(rgb, 0.0, 1.0, out=rgb)
+    rgb *= 255.0
+    rgb += 0.5
+    return rgb.astype(np.uint8)

@@ -1,0 +1,34 @@
+"""Offscreen stereo rendering of the rig's cameras, with one mujoco.Renderer for both."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from sim import names
+
+
+class StereoRenderer:
+    """Renders the left and right cameras of the car into BGR images (OpenCV's order).
+
+    One GL context serves both cameras; MUJOCO_GL (egl by default, set in sim/__init__.py)
+    picks the platform. Render only at the camera rate: each frame costs ~10 ms here.
+    """
+
+    def __init__(self, model: mujoco.MjModel, *, width_px: int = 320, height_px: int = 240):
+        self._renderer = mujoco.Renderer(model, height=height_px, width=width_px)
+        self._cameras = (model.camera(names.CAMERA_LEFT).id, model.camera(names.CAMERA_RIGHT).id)
+
+    def render_pair(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Return (left, right) BGR uint8 images of the current state."""
+        left, right = (self._render(data, camera) for camera in self._cameras)
+        return left, right
+
+    def _render(self, data: mujoco.MjData, camera: int) -> np.ndarray:
+        self._renderer.update_scene(data, camera=camera)
+        # render() reuses its buffer: the reversed-channel view is copied by ascontiguousarray.
+        return np.ascontiguousarray(self._renderer.render()[:, :, ::-1])
+
+    def close(self) -> None:
+        """Free the GL context."""
+        self._renderer.close()

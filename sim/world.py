@@ -1,0 +1,248 @@
+"""The World: MuJoCo model and data behind named accessors, in the court frame.
+
+Nothing outside this module indexes qpos or ctrl: names are resolved once (sim/names.py) and
+read through methods that say what they return and in which frame. Ground truth read here goes
+to the referee and to telemetry, never into the stack.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ballbot.geometry import ballbot_robot, regulation_ball
+from ballbot.scenario import Scenario
+from sim import names
+from sim.players import player_pose
+from sim.scene import CompiledScene
+
+# Where a ball counts as held by the pickup, in the robot frame: inside the tube or the roller
+# pinch (between the tube's end wall and the top roller's axis), off the ground.
+PICKUP_HOLD_X_M = (0.16, 0.39)
+PICKUP_HOLD_HALF_Y_M = 0.05
+PICKUP_HOLD_MIN_Z_M = 0.045
+
+# Roller joint sign that pulls a ball in (models/car/car.xml): the top roller's underside and
+# the bottom roller's top both move rearwards.
+TOP_ROLLER_INTAKE_SIGN = 1.0
+BOTTOM_ROLLER_INTAKE_SIGN = -1.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Truth:
+    """Ground truth at one instant (court frame), for the referee and telemetry only.
+
+    Attributes:
+        t_s: sim time.
+        pose: (3,) x_m, y_m, theta_rad of the rear-axle centre.
+        speed_mps: signed forward speed of the rear-axle centre.
+        yaw_rate_radps: body yaw rate.
+        ball_positions_m: (N, 3) ball centres.
+        balls_held: (N,) bool, ball inside the pickup.
+        ball_in_front: (N,) bool, ball ahead of the car's front axle (robot frame x > 0.3 m).
+    """
+
+    t_s: float
+    pose: np.ndarray
+    speed_mps: float
+    yaw_rate_radps: float
+    ball_positions_m: np.ndarray
+    balls_held: np.ndarray
+    ball_in_front: np.ndarray
+
+
+class World:
+    """One scenario's MuJoCo world, with named accessors and the truth."""
+
+    def __init__(self, scene: CompiledScene, scenario: Scenario) -> None:
+        self.model = scene.model
+        self.data = mujoco.MjData(self.model)
+        self.scenario = scenario
+        self.distractor_positions_m = scene.distractor_positions_m
+        self._robot = ballbot_robot()
+        m = self.model
+        self._chassis = m.body(names.CHASSIS_BODY).id
+        self._ball_bodies = [m.body(names.ball_body(i)).id for i in range(len(scenario.balls))]
+        self._ball_qvel = [m.jnt_dofadr[m.body_jntadr[b]] for b in self._ball_bodies]
+        self._player_mocap = [
+            m.body_mocapid[m.body(names.player_body(i)).id] for i in range(len(scenario.players))
+        ]
+        self._act = {
+            name: m.actuator(name).id
+            for name in (
+                names.DRIVE_ACTUATOR,
+                names.STEERING_ACTUATOR,
+                names.TOP_ROLLER_ACTUATOR,
+                names.BOTTOM_ROLLER_ACTUATOR,
+                names.PAN_ACTUATOR,
+                names.TILT_ACTUATOR,
+            )
+        }
+        self._qpos = {
+            name: m.jnt_qposadr[m.joint(name).id]
+            for name in (
+                names.PAN_JOINT,
+                names.TILT_JOINT,
+                names.STEERING_JOINT,
+                names.FRONT_LEFT_STEER_JOINT,
+                names.FRONT_RIGHT_STEER_JOINT,
+            )
+        }
+        gyro = m.sensor(names.GYRO_SENSOR).id
+        diff = m.sensor(names.DIFFERENTIAL_SENSOR).id
+        self._gyro_adr = m.sensor_adr[gyro]
+        self._diff_adr = m.sensor_adr[diff]
+        self._start_mount(scenario)
+        for index, ball in enumerate(scenario.balls):
+            adr = self._ball_qvel[index]
+            self.data.qvel[adr : adr + 2] = ball.velocity_mps
+        self.update_players()
+        mujoco.mj_forward(self.model, self.data)
+
+    def _start_mount(self, scenario: Scenario) -> None:
+        pan, tilt = scenario.robot.pan_rad, scenario.robot.tilt_rad
+        self.data.qpos[self._qpos[names.PAN_JOINT]] = pan
+        self.data.qpos[self._qpos[names.TILT_JOINT]] = tilt
+        self.set_mount(pan, tilt)
+
+    # --- time -------------------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        """Sim time."""
+        return float(self.data.time)
+
+    @property
+    def timestep_s(self) -> float:
+        """Physics step."""
+        return float(self.model.opt.timestep)
+
+    def step(self, n: int = 1) -> None:
+        """Advance physics by ``n`` steps."""
+        mujoco.mj_step(self.model, self.data, nstep=n)
+
+    # --- actuators --------------------------------------------------------------------------
+
+    def set_drive_duty(self, duty: float) -> None:
+        """Drive motor duty in [-1, 1], forward positive (the speed controller's input)."""
+        self.data.ctrl[self._act[names.DRIVE_ACTUATOR]] = duty
+
+    def set_steering(self, steering_rad: float) -> None:
+        """Steering servo setpoint (bicycle-model angle, positive left)."""
+        self.data.ctrl[self._act[names.STEERING_ACTUATOR]] = steering_rad
+
+    def set_rollers(self, top: int, bottom: int) -> None:
+        """Roller relays: +1 intake direction, 0 off, -1 reversed.
+
+        An idle relay shorts its motor through its normally-closed contacts, so an idle roller
+        is braked by its own back-EMF (models/car/car.xml): the eject pulse rolls the ball over
+        the braked bottom roller.
+        """
+        self.data.ctrl[self._act[names.TOP_ROLLER_ACTUATOR]] = TOP_ROLLER_INTAKE_SIGN * top
+        self.data.ctrl[self._act[names.BOTTOM_ROLLER_ACTUATOR]] = BOTTOM_ROLLER_INTAKE_SIGN * bottom
+
+    def set_mount(self, pan_rad: float, tilt_rad: float) -> None:
+        """Pan/tilt servo setpoints."""
+        self.data.ctrl[self._act[names.PAN_ACTUATOR]] = pan_rad
+        self.data.ctrl[self._act[names.TILT_ACTUATOR]] = tilt_rad
+
+    # --- sensors (raw, before the sensor models) --------------------------------------------
+
+    def rolled_distance_m(self) -> float:
+        """Mean rear-wheel angle times the wheel radius: what the encoder measures."""
+        return float(self.data.sensordata[self._diff_adr]) * self._robot.wheel_radius_m
+
+    def gyro_yaw_rate_radps(self) -> float:
+        """The IMU's true rate about its z axis (the body's yaw rate when level)."""
+        return float(self.data.sensordata[self._gyro_adr + 2])
+
+    def mount_angles_rad(self) -> tuple[float, float]:
+        """Measured pan and tilt joint angles."""
+        q = self.data.qpos
+        return float(q[self._qpos[names.PAN_JOINT]]), float(q[self._qpos[names.TILT_JOINT]])
+
+    def front_wheel_angles_rad(self) -> tuple[float, float]:
+        """Left and right knuckle angles, and (implicitly) the virtual steering joint's."""
+        q = self.data.qpos
+        return (
+            float(q[self._qpos[names.FRONT_LEFT_STEER_JOINT]]),
+            float(q[self._qpos[names.FRONT_RIGHT_STEER_JOINT]]),
+        )
+
+    def steering_angle_rad(self) -> float:
+        """The virtual steering joint's angle."""
+        return float(self.data.qpos[self._qpos[names.STEERING_JOINT]])
+
+    # --- truth ------------------------------------------------------------------------------
+
+    def car_pose(self) -> np.ndarray:
+        """(3,) x_m, y_m, theta_rad of the rear-axle centre in the court frame."""
+        xpos = self.data.xpos[self._chassis]
+        xmat = self.data.xmat[self._chassis].reshape(3, 3)
+        return np.array([xpos[0], xpos[1], np.arctan2(xmat[1, 0], xmat[0, 0])])
+
+    def car_speed_mps(self) -> float:
+        """Signed forward speed of the rear-axle centre."""
+        velocity = np.zeros(6)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._chassis, velocity, 1
+        )
+        return float(velocity[3])
+
+    def car_yaw_rate_radps(self) -> float:
+        """Body yaw rate in the court frame."""
+        velocity = np.zeros(6)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._chassis, velocity, 0
+        )
+        return float(velocity[2])
+
+    def ball_positions_m(self) -> np.ndarray:
+        """(N, 3) ball centres in the court frame."""
+        return self.data.xpos[self._ball_bodies].copy()
+
+    def balls_in_robot_frame_m(self) -> np.ndarray:
+        """(N, 3) ball centres in the robot frame."""
+        xpos = self.data.xpos[self._chassis]
+        xmat = self.data.xmat[self._chassis].reshape(3, 3)
+        return (self.ball_positions_m() - xpos) @ xmat
+
+    def balls_held(self) -> np.ndarray:
+        """(N,) bool: which balls are inside the pickup (tube or roller pinch)."""
+        local = self.balls_in_robot_frame_m()
+        return (
+            (local[:, 0] > PICKUP_HOLD_X_M[0])
+            & (local[:, 0] < PICKUP_HOLD_X_M[1])
+            & (np.abs(local[:, 1]) < PICKUP_HOLD_HALF_Y_M)
+            & (local[:, 2] > PICKUP_HOLD_MIN_Z_M)
+        )
+
+    def truth(self) -> Truth:
+        """Ground truth now."""
+        local = self.balls_in_robot_frame_m()
+        return Truth(
+            t_s=self.time_s,
+            pose=self.car_pose(),
+            speed_mps=self.car_speed_mps(),
+            yaw_rate_radps=self.car_yaw_rate_radps(),
+            ball_positions_m=self.ball_positions_m(),
+            balls_held=self.balls_held(),
+            ball_in_front=local[:, 0] > 0.3,
+        )
+
+    # --- players ----------------------------------------------------------------------------
+
+    def update_players(self) -> None:
+        """Move every scripted player to where its path puts it now."""
+        for index, player in enumerate(self.scenario.players):
+            x_m, y_m, yaw_rad = player_pose(player, self.time_s)
+            mocap = self._player_mocap[index]
+            self.data.mocap_pos[mocap] = (x_m, y_m, 0.0)
+            self.data.mocap_quat[mocap] = (np.cos(yaw_rad / 2), 0.0, 0.0, np.sin(yaw_rad / 2))
+
+    @property
+    def ball_radius_m(self) -> float:
+        """Radius of every ball."""
+        return regulation_ball().radius_m
