@@ -48,6 +48,13 @@ class Table:
         value = self._data.get(name, _MISSING)
         if value is _MISSING:
             if default is _MISSING:
+                unread = [k for k in self._data if k not in self._read]
+                typo = difflib.get_close_matches(name, unread, n=1)
+                if typo:
+                    raise self.error(
+                        typo[0],
+                        f"unknown key (did you mean '{name}'?); '{self.key(name)}' is required",
+                    )
                 raise ConfigError(f"{self._source}: missing required key '{self.key(name)}'")
             return default
         return value
@@ -110,9 +117,9 @@ class Table:
         allowed = [str(member.value) for member in enum_type]
         if not isinstance(value, str) or value not in allowed:
             hint = _suggest(value, allowed) if isinstance(value, str) else ""
+            shown = repr(value) if isinstance(value, str) else _describe(value)
             raise self.error(
-                name,
-                f"unknown {what} {_describe(value)}; expected one of {', '.join(allowed)}{hint}",
+                name, f"unknown {what} {shown}; expected one of {', '.join(allowed)}{hint}"
             )
         return enum_type(value)
 

@@ -18,10 +18,10 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from ballbot.court_raster import SurfaceColours, court_texture
 from ballbot.geometry import Court, itf_doubles_court, regulation_ball
 from ballbot.scenario import CourtConfig, Distractor, Scenario
 from sim import names
-from sim.court_texture import SurfaceColours, court_texture
 from sim.lighting import LightingPreset, lighting_preset
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"

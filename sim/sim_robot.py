@@ -127,7 +127,10 @@ class SimRobot:
     def next_event(self, timeout_s: float) -> Event | None:
         """Advance physics until the next event, or by ``timeout_s`` (rounded up to a step)."""
         dt = self.world.timestep_s
-        deadline_step = self._step + max(0, math.ceil(timeout_s / dt - 1e-9))
+        steps = math.ceil(timeout_s / dt - 1e-9)
+        # Any positive timeout advances at least one step, so a caller waiting for a time
+        # a rounding error away always gets there; zero only polls.
+        deadline_step = self._step + (max(1, steps) if timeout_s > 0 else 0)
         while True:
             self._run_due()
             if self._queue:

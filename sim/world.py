@@ -65,7 +65,6 @@ class World:
         m = self.model
         self._chassis = m.body(names.CHASSIS_BODY).id
         self._ball_bodies = [m.body(names.ball_body(i)).id for i in range(len(scenario.balls))]
-        self._ball_qvel = [m.jnt_dofadr[m.body_jntadr[b]] for b in self._ball_bodies]
         self._player_mocap = [
             m.body_mocapid[m.body(names.player_body(i)).id] for i in range(len(scenario.players))
         ]
@@ -96,8 +95,9 @@ class World:
         self._diff_adr = m.sensor_adr[diff]
         self._start_mount(scenario)
         for index, ball in enumerate(scenario.balls):
-            adr = self._ball_qvel[index]
-            self.data.qvel[adr : adr + 2] = ball.velocity_mps
+            self.place_ball(
+                index, (*ball.position_m, self.ball_radius_m), (*ball.velocity_mps, 0.0)
+            )
         self.update_players()
         mujoco.mj_forward(self.model, self.data)
 
@@ -202,6 +202,21 @@ class World:
     def ball_positions_m(self) -> np.ndarray:
         """(N, 3) ball centres in the court frame."""
         return self.data.xpos[self._ball_bodies].copy()
+
+    def place_ball(
+        self,
+        index: int,
+        position_m: tuple[float, float, float],
+        velocity_mps: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        """Put ball ``index`` at a court-frame position with a velocity (a referee's hand)."""
+        m = self.model
+        joint = m.body_jntadr[self._ball_bodies[index]]
+        qpos, dof = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
+        self.data.qpos[qpos : qpos + 3] = position_m
+        self.data.qpos[qpos + 3 : qpos + 7] = (1.0, 0.0, 0.0, 0.0)
+        self.data.qvel[dof : dof + 6] = (*velocity_mps, 0.0, 0.0, 0.0)
+        mujoco.mj_forward(m, self.data)
 
     def balls_in_robot_frame_m(self) -> np.ndarray:
         """(N, 3) ball centres in the robot frame."""

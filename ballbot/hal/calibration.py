@@ -15,6 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ballbot.geometry import Robot as RobotGeometry
+
+# Optical frame (x right, y down, z forward) of a camera looking along its parent's +x
+# (x forward, y left, z up): the columns are the optical axes in the parent frame.
+R_TILT_FROM_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
 
 def _frozen_array(value: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
     array = np.array(value, dtype=float)
@@ -132,3 +138,26 @@ class RigCalibration:
         T_right_from_left[:3, :3] = self.stereo_R
         T_right_from_left[:3, 3] = self.stereo_T_m
         return self.T_tilt_from_left @ np.linalg.inv(T_right_from_left)
+
+
+def ideal_rig_calibration(robot: RobotGeometry) -> RigCalibration:
+    """The rig as designed (ballbot.geometry): distortion-free PS Eyes on the tilt axis.
+
+    Both camera centres sit on the tilt axis, which crosses the pan axis at
+    ``robot.mount_position_m``; the cameras look along the tilt frame's +x, half the stereo
+    baseline to either side. The real robot replaces this with its stereo calibration.
+    """
+    focal = robot.focal_length_px
+    intrinsics = pinhole_intrinsics(focal, robot.image_width_px, robot.image_height_px)
+    t_tilt_from_left = np.eye(4)
+    t_tilt_from_left[:3, :3] = R_TILT_FROM_OPTICAL
+    t_tilt_from_left[:3, 3] = (0.0, robot.stereo_baseline_m / 2.0, 0.0)
+    return RigCalibration(
+        left=intrinsics,
+        right=intrinsics,
+        pan_joint_in_robot_m=np.array(robot.mount_position_m),
+        tilt_joint_in_pan_m=np.zeros(3),
+        T_tilt_from_left=t_tilt_from_left,
+        stereo_R=np.eye(3),
+        stereo_T_m=np.array([-robot.stereo_baseline_m, 0.0, 0.0]),
+    )

@@ -105,7 +105,8 @@ class Robot(Protocol):
         """Return the next event, waiting at most ``timeout_s`` of HAL-clock time.
 
         Events come in non-decreasing ``t_s`` order. Returns None when nothing arrived within
-        the timeout (the sim then has advanced its clock by ``timeout_s``).
+        the timeout. A virtual clock advances by ``timeout_s`` rounded up to its step, and by
+        at least one step for any positive timeout; a zero timeout only polls.
         """
         ...
 

@@ -14,9 +14,6 @@ import numpy as np
 
 from ballbot.hal.calibration import CameraIntrinsics, RigCalibration
 
-# Optical frame (x right, y down, z forward) of a camera looking along the tilt frame's +x.
-R_TILT_FROM_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-
 
 class Side(enum.Enum):
     """Which camera of the stereo pair."""

@@ -50,8 +50,8 @@
 
   <worldbody>
     <body name="chassis" childclass="car">
-      <!-- 3.315 kg of the robot's 4.0 kg: base, battery, motor, plates, pickup structure. -->
-      <inertial pos="0.12 0 0.05" mass="3.315" diaginertia="0.0117 0.0460 0.0542"/>
+      <!-- 3.365 kg of the robot's 4.0 kg: base, battery, motor, plates, pickup structure. -->
+      <inertial pos="0.12 0 0.05" mass="3.365" diaginertia="0.0119 0.0467 0.0550"/>
       <site name="imu" pos="0.13 0 0.06" size="0.008" rgba="1 0 0 1" group="4"/>
 
       <!-- Collision: the lower deck. The rest of the chassis sits above it. -->

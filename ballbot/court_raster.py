@@ -1,12 +1,13 @@
-"""Rasterize the court's lines into the ground texture, from ``ballbot.geometry``.
+"""Rasterize the court's lines top-down, from ``ballbot.geometry``.
 
-The texture covers the whole ground plane once: texel (row i, column j) is the square
-x in [-X + j s, -X + (j + 1) s], y in [Y - (i + 1) s, Y - i s] of the court frame, with
-(X, Y) the plane's half extent and s the texel size (MuJoCo maps row 0 to +y and column 0
-to -x on a plane with texrepeat 1 1; tests/sim/test_court_texture.py checks it by rendering).
-Each texel's colour is mixed by the exact area of it each line covers, so an edge that falls
-inside a texel is placed to a fraction of it: with 1 cm texels the lines are accurate to well
-under 1 cm.
+Two users: the twin's ground texture (1 cm texels, sim/scene.py) and the kinematic robot's
+flat camera (ballbot/hal/flat_court_camera.py). The raster covers the ground plane once: texel
+(row i, column j) is the square x in [-X + j s, -X + (j + 1) s], y in [Y - (i + 1) s, Y - i s]
+of the court frame, with (X, Y) the plane's half extent and s the texel size. That is how
+MuJoCo maps a texture onto a plane with texrepeat 1 1 (row 0 at +y, column 0 at -x);
+tests/sim/test_court_texture.py checks it by rendering. Each texel's colour is mixed by the
+exact area of it each line covers, so an edge inside a texel is placed to a fraction of it:
+with 1 cm texels the lines are accurate to well under 1 cm.
 """
 
 from __future__ import annotations

@@ -1,0 +1,77 @@
+"""Shared fixtures: scenario builders and the twin, skipped where the sim extra is missing."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+import sim  # noqa: F401 - sets MUJOCO_GL=egl (unless set) before anything imports mujoco
+from ballbot.hal.messages import DriveCommand, Odometry
+from ballbot.scenario import Scenario, parse_scenario
+
+BASE_SCENARIO: dict[str, Any] = {
+    "name": "test",
+    "duration_s": 10.0,
+    "robot": {"start": [-8.0, -2.0, 0.0]},
+    "sim": {"cameras": False},
+}
+
+
+def scenario_from(overrides: dict[str, Any] | None = None) -> Scenario:
+    """A valid scenario: BASE_SCENARIO with top-level keys replaced by ``overrides``."""
+    data = copy.deepcopy(BASE_SCENARIO)
+    data.update(copy.deepcopy(overrides or {}))
+    return parse_scenario(data, source="<test>")
+
+
+@pytest.fixture
+def make_sim() -> Callable[..., Any]:
+    """Build (world, sim_robot) for a scenario; closes the robots at teardown."""
+    pytest.importorskip("mujoco")
+    from sim.runner import seed_streams, sim_robot_config
+    from sim.scene import compile_scene
+    from sim.sim_robot import SimRobot
+    from sim.world import World
+
+    robots = []
+
+    def build(overrides: dict[str, Any] | None = None, *, seed: int = 0):
+        scenario = scenario_from(overrides)
+        scene_rng, sensor_rng, _ = seed_streams(seed)
+        world = World(compile_scene(scenario, scene_rng), scenario)
+        robot = SimRobot(world, sim_robot_config(scenario), sensor_rng)
+        robots.append(robot)
+        return world, robot
+
+    yield build
+    for robot in robots:
+        robot.close()
+
+
+def drive_for(
+    robot: Any,
+    duration_s: float,
+    command: DriveCommand,
+    on_odometry: Callable[[Odometry], None] | None = None,
+) -> list[Odometry]:
+    """Send ``command`` on every odometry event for ``duration_s``; return the odometry seen."""
+    end = robot.now_s() + duration_s
+    seen = []
+    while robot.now_s() < end - 1e-9:
+        event = robot.next_event(end - robot.now_s())
+        if isinstance(event, Odometry):
+            robot.send_drive(command)
+            seen.append(event)
+            if on_odometry is not None:
+                on_odometry(event)
+    return seen
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator."""
+    return np.random.default_rng(1234)

@@ -1,0 +1,102 @@
+"""Scenarios end to end, headless: the shipped ones pass; same seed, same report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ballbot.hal.messages import Odometry
+from ballbot.mission.script import ScriptedDriver
+from ballbot.scenario import load_scenario
+from sim.runner import run_scenario
+from tests.conftest import scenario_from
+
+pytestmark = pytest.mark.sim
+SCENARIOS = Path(__file__).parent.parent.parent / "scenarios"
+
+
+def script(scenario, rng):
+    return ScriptedDriver(scenario.script)
+
+
+def stable(report: dict) -> dict:
+    """The report without what depends on the machine (wall time)."""
+    return {k: v for k, v in report.items() if k not in ("wall_time_s", "real_time_factor")}
+
+
+@pytest.mark.parametrize(
+    "name", ["drive_circle", "drive_square", "pickup_straight", "pickup_three", "default"]
+)
+def test_shipped_scenario_passes(name):
+    result = run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), script)
+    failed = [v.criterion.name for v in result.verdicts if not v.passed]
+    assert result.success, f"{name}: failed {failed} with {result.metrics}"
+
+
+def test_report_has_the_documented_keys():
+    report = run_scenario(load_scenario(SCENARIOS / "pickup_straight.toml"), script).report()
+    for key in (
+        "scenario",
+        "seed",
+        "success",
+        "sim_time_s",
+        "wall_time_s",
+        "real_time_factor",
+        "metrics",
+        "criteria",
+        "truth",
+    ):
+        assert key in report
+    assert len(report["truth"]["final_pose"]) == 3
+    criterion = report["criteria"][0]
+    assert set(criterion) >= {"name", "value", "threshold", "passed"}
+    assert report["sim_time_s"] == pytest.approx(6.0)
+
+
+def test_same_seed_gives_the_same_report():
+    scenario = load_scenario(SCENARIOS / "pickup_three.toml")
+    first = run_scenario(scenario, script, seed=5).report()
+    second = run_scenario(scenario, script, seed=5).report()
+    assert stable(first) == stable(second)
+
+
+def test_different_seeds_give_different_sensor_noise_and_layouts():
+    scenario = scenario_from({"court": {"distractors": ["stones"]}, "duration_s": 1.0})
+    yaw = {}
+    for seed in (1, 2):
+        seen = []
+        result = run_scenario(scenario, lambda s, rng, seen=seen: Recorder(seen), seed=seed)
+        yaw[seed] = [o.yaw_rate_radps for o in seen]
+        assert result.seed == seed
+    assert yaw[1] != yaw[2]
+
+
+class Recorder:
+    """A driver that keeps still and remembers the odometry."""
+
+    def __init__(self, seen):
+        self.seen = seen
+        self.last_command = ScriptedDriver([]).last_command
+
+    def on_event(self, event, robot):
+        """Keep the odometry; hold still."""
+        if isinstance(event, Odometry):
+            self.seen.append(event)
+            robot.send_drive(self.last_command)
+
+
+def test_a_failed_criterion_makes_the_run_fail():
+    scenario = scenario_from(
+        {
+            "duration_s": 2.0,
+            "metrics": [{"name": "d", "kind": "distance"}],
+            "criteria": [{"metric": "d", "op": ">", "value": 1.0}],  # the script never moves
+        }
+    )
+    result = run_scenario(scenario, script)
+    assert not result.success
+    assert result.report()["criteria"][0]["passed"] is False
+    assert result.metrics["d"] == pytest.approx(0.0, abs=1e-3)
+    assert np.isfinite(result.final_pose).all()

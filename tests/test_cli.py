@@ -1,0 +1,88 @@
+"""The ballbot command: exit codes, one-line errors, reports and snapshots."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import pytest
+
+from ballbot.cli import main
+
+SCENARIOS = Path(__file__).parent.parent / "scenarios"
+
+
+@pytest.mark.sim
+def test_sim_run_writes_the_report_and_exits_0_on_success(tmp_path, capsys):
+    report = tmp_path / "out" / "report.json"
+    code = main(
+        [
+            "sim",
+            "run",
+            str(SCENARIOS / "pickup_straight.toml"),
+            "--report",
+            str(report),
+            "--seed",
+            "3",
+        ]
+    )
+    assert code == 0
+    data = json.loads(report.read_text())
+    assert data["success"] is True and data["seed"] == 3
+    assert "PASS" in capsys.readouterr().out
+
+
+@pytest.mark.sim
+def test_sim_run_exits_1_when_a_criterion_fails(tmp_path):
+    failing = (
+        (SCENARIOS / "pickup_straight.toml")
+        .read_text()
+        .replace('op = ">="\nvalue = 1', 'op = ">="\nvalue = 2')
+    )
+    path = tmp_path / "failing.toml"
+    path.write_text(failing)
+    assert main(["sim", "run", str(path), "--quiet"]) == 1
+
+
+def test_a_bad_scenario_file_exits_2_with_one_line_naming_file_and_key(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        (SCENARIOS / "pickup_straight.toml")
+        .read_text()
+        .replace('lighting = "midday"', 'lighting = "noon"')
+    )
+    assert main(["sim", "run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert str(path) in err and "court.lighting" in err and "midday" in err
+
+
+def test_a_missing_scenario_file_exits_2(capsys):
+    assert main(["sim", "run", "no/such/file.toml"]) == 2
+    assert "no such scenario file" in capsys.readouterr().err
+
+
+def test_a_bad_seed_is_an_argument_error():
+    with pytest.raises(SystemExit) as caught:
+        main(["sim", "run", "x.toml", "--seed", "-4"])
+    assert caught.value.code == 2
+
+
+@pytest.mark.sim
+@pytest.mark.render
+def test_snapshot_writes_the_stereo_pair(tmp_path):
+    assert main(["sim", "snapshot", str(SCENARIOS / "default.toml"), "--out", str(tmp_path)]) == 0
+    left, right = (cv2.imread(str(tmp_path / f"{side}.png")) for side in ("left", "right"))
+    assert left.shape == (240, 320, 3) and right.shape == (240, 320, 3)
+    assert (left != right).any()
+
+
+@pytest.mark.sim
+def test_suite_runs_a_directory_and_prints_a_table(tmp_path, capsys):
+    for name in ("pickup_straight", "drive_square"):
+        (tmp_path / f"{name}.toml").write_text((SCENARIOS / f"{name}.toml").read_text())
+    assert main(["sim", "suite", str(tmp_path), "--report-dir", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "pickup_straight" in out and "drive_square" in out and "PASS" in out
+    assert (tmp_path / "r" / "drive_square.json").is_file()
