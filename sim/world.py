@@ -257,6 +257,11 @@ class World:
             self.data.mocap_pos[mocap] = (x_m, y_m, 0.0)
             self.data.mocap_quat[mocap] = (np.cos(yaw_rad / 2), 0.0, 0.0, np.sin(yaw_rad / 2))
 
+    @staticmethod
+    def mujoco_version() -> str:
+        """Version of the MuJoCo this world runs on."""
+        return mujoco.__version__
+
     @property
     def ball_radius_m(self) -> float:
         """Radius of every ball."""

@@ -13,6 +13,12 @@ import sim  # noqa: F401 - sets MUJOCO_GL=egl (unless set) before anything impor
 from ballbot.hal.messages import DriveCommand, Odometry
 from ballbot.scenario import Scenario, parse_scenario
 
+try:  # the twin is an extra: without it, run the robot-side tests only
+    import dm_control  # noqa: F401
+    import mujoco  # noqa: F401
+except ModuleNotFoundError:
+    collect_ignore_glob = ["sim/*", "models/*"]
+
 BASE_SCENARIO: dict[str, Any] = {
     "name": "test",
     "duration_s": 10.0,

@@ -1,0 +1,32 @@
+# make demo: set up .venv and run the default scenario headless (report in out/demo/).
+# make test: ruff (lint and format) and the test suite.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test setup lint bench clean
+
+demo: setup
+	$(BIN)/ballbot sim run scenarios/default.toml --report out/demo/report.json
+
+test: setup lint
+	$(BIN)/python -m pytest
+
+lint: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+bench: setup
+	$(BIN)/python benchmarks/sim_speed.py --json out/bench/sim_speed.json
+
+setup: $(STAMP)
+	@scripts/ensure_egl.sh
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[sim,viz,dev]'
+	@touch $@
+
+clean:
+	rm -rf out .pytest_cache .ruff_cache .hypothesis

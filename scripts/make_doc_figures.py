@@ -1,0 +1,97 @@
+"""Render the figures of docs/models.md: the car, and the left camera in each lighting preset.
+
+.venv/bin/python scripts/make_doc_figures.py [--out docs/img]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ballbot.hal.messages import DriveCommand, Odometry, Pickup
+from ballbot.scenario import parse_scenario
+from sim.rendering import StereoRenderer
+from sim.runner import seed_streams, sim_robot_config
+from sim.scene import compile_scene
+from sim.sim_robot import SimRobot
+from sim.world import World  # importing sim sets MUJOCO_GL=egl before mujoco loads
+
+VIEW = {  # parked beside the court, looking across it at a ball 2.9 m away
+    "name": "figure",
+    "duration_s": 10.0,
+    "court": {"distractors": ["trees", "bench", "stones"]},
+    "robot": {"start": [-6.0, -6.4, 75.0], "tilt_deg": 12.0},
+    "balls": [{"position": [-5.6, -3.5]}],
+    "players": [{"path": [[-1.5, -2.0], [-1.0, -2.0]]}],
+}
+
+
+def world_for(overrides: dict) -> World:
+    """The figure's world with some scenario keys replaced."""
+    scenario = parse_scenario({**VIEW, **overrides}, source="scripts/make_doc_figures.py")
+    return World(compile_scene(scenario, seed_streams(1)[0]), scenario)
+
+
+def free_view(
+    world: World, lookat, distance: float, azimuth: float, elevation: float, size=(480, 640)
+) -> np.ndarray:
+    """A BGR render from a free camera orbiting ``lookat``."""
+    import mujoco  # noqa: PLC0415 - after sim has chosen the GL backend
+
+    renderer = mujoco.Renderer(world.model, height=size[0], width=size[1])
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+    camera.lookat[:] = lookat
+    camera.distance, camera.azimuth, camera.elevation = distance, azimuth, elevation
+    renderer.update_scene(world.data, camera=camera)
+    image = renderer.render()[:, :, ::-1].copy()
+    renderer.close()
+    return image
+
+
+def car_with_balls() -> World:
+    """The car after driving into two balls: both in the pickup."""
+    overrides = {
+        "robot": {"start": [-10.0, -3.0, 0.0]},
+        "balls": [{"position": [-9.0, -3.0]}, {"position": [-8.4, -3.0]}],
+        "players": [],
+        "court": {},
+    }
+    scenario = parse_scenario({**VIEW, **overrides}, source="figure")
+    scene_rng, sensor_rng, _ = seed_streams(0)
+    world = World(compile_scene(scenario, scene_rng), scenario)
+    robot = SimRobot(world, sim_robot_config(scenario), sensor_rng)
+    command = DriveCommand(speed_mps=0.5, steering_rad=0.0, pickup=Pickup.INTAKE)
+    while robot.now_s() < 5.5:
+        event = robot.next_event(1.0)
+        if isinstance(event, Odometry):
+            robot.send_drive(
+                command if event.t_s < 4.5 else DriveCommand(speed_mps=0.0, steering_rad=0.0)
+            )
+    return world
+
+
+def main() -> None:
+    """Write every figure."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("docs/img"))
+    out = parser.parse_args().out
+    out.mkdir(parents=True, exist_ok=True)
+    world = car_with_balls()
+    x, y, _ = world.car_pose()
+    cv2.imwrite(str(out / "car.png"), free_view(world, (x + 0.2, y, 0.12), 0.9, 215.0, -25.0))
+    cv2.imwrite(str(out / "car_side.png"), free_view(world, (x + 0.22, y, 0.08), 0.55, 270.0, -5.0))
+    for lighting in ("midday", "sunset", "overcast"):
+        world = world_for({"court": {**VIEW["court"], "lighting": lighting}})
+        renderer = StereoRenderer(world.model)
+        left, _ = renderer.render_pair(world.data)
+        renderer.close()
+        cv2.imwrite(str(out / f"left_{lighting}.png"), left)
+    print(f"wrote figures to {out}")
+
+
+if __name__ == "__main__":
+    main()
