@@ -115,7 +115,6 @@ class BaseController:
         self._outputs = ActuatorOutputs(0.0, 0.0, 0, 0, 0.0, 0.0)
         self._watchdog_trips = 0
         self._tripped = False
-        self._boot_s = now_s
 
     @property
     def speed_mps(self) -> float:

@@ -33,6 +33,15 @@ BOTTOM_ROLLER_ACTUATOR = "car/bottom_roller"
 PAN_ACTUATOR = "car/pan"
 TILT_ACTUATOR = "car/tilt"
 
+ACTUATORS = (
+    DRIVE_ACTUATOR,
+    STEERING_ACTUATOR,
+    TOP_ROLLER_ACTUATOR,
+    BOTTOM_ROLLER_ACTUATOR,
+    PAN_ACTUATOR,
+    TILT_ACTUATOR,
+)
+
 GYRO_SENSOR = "car/imu_gyro"
 DIFFERENTIAL_SENSOR = "car/rear_differential_angle"
 

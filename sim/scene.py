@@ -175,29 +175,30 @@ def _attach_free(root: mjcf.RootElement, model: mjcf.RootElement, pose: tuple) -
 def _add_distractors(
     root: mjcf.RootElement, scenario: Scenario, court: Court, rng: np.random.Generator
 ) -> dict[str, np.ndarray]:
-    layout: dict[str, np.ndarray] = {}
     half_x, half_y = court.area_half_extent_m
+    layouts = {
+        Distractor.TREES: lambda: _tree_positions(half_x, half_y, rng),
+        Distractor.STONES: lambda: _stone_positions(scenario, half_x, half_y, rng),
+        # Beside the net post, facing the court (the usual place for players' benches).
+        Distractor.BENCH: lambda: np.array([[2.5, -(court.post_y_m + 1.2)]]),
+    }
+    layout: dict[str, np.ndarray] = {}
     for kind in scenario.court.distractors:
-        if kind is Distractor.TREES:
-            layout["trees"] = _tree_positions(half_x, half_y, rng)
-        elif kind is Distractor.STONES:
-            layout["stones"] = _stone_positions(scenario, half_x, half_y, rng)
-        elif kind is Distractor.BENCH:
-            # Beside the net post, facing the court (the usual place for players' benches).
-            layout["bench"] = np.array([[2.5, -(court.post_y_m + 1.2)]])
-        else:  # pragma: no cover - every Distractor member is handled above
-            raise ValueError(f"no layout for distractor {kind}")
-    for kind, positions in layout.items():
+        positions = layout[kind.value] = layouts[kind]()
         for index, (x_m, y_m) in enumerate(positions):
             model = mjcf.from_path(model_path(_DISTRACTOR_MODELS[kind]))
-            model.model = f"{kind}_{index}"
+            model.model = f"{kind.value}_{index}"
             frame = root.worldbody.attach(model)
             frame.pos = (x_m, y_m, 0.0)
             frame.euler = (0.0, 0.0, float(rng.uniform(-math.pi, math.pi)))
     return layout
 
 
-_DISTRACTOR_MODELS = {"trees": "tree", "stones": "stone", "bench": "bench"}
+_DISTRACTOR_MODELS = {
+    Distractor.TREES: "tree",
+    Distractor.STONES: "stone",
+    Distractor.BENCH: "bench",
+}
 
 
 def _tree_positions(half_x: float, half_y: float, rng: np.random.Generator) -> np.ndarray:

@@ -84,7 +84,6 @@ class SimRobot:
         self._step = 0
         self._ticks = 0
         self._next_tick_step = 0
-        self._frames = 0
         self._next_frame_step = 0 if config.cameras else math.inf
         self.frames_rendered = 0
         self.odometry_sent = 0
@@ -187,7 +186,6 @@ class SimRobot:
             StereoFrame(t_s=self.world.time_s, left=left, right=right, pan_rad=pan, tilt_rad=tilt)
         )
         self.frames_rendered += 1
-        self._frames += 1
         self._next_frame_step = math.ceil(
-            self._frames / self.config.camera_rate_hz / self.world.timestep_s - 1e-9
+            self.frames_rendered / self.config.camera_rate_hz / self.world.timestep_s - 1e-9
         )

@@ -23,6 +23,8 @@ from sim.scene import CompiledScene
 PICKUP_HOLD_X_M = (0.16, 0.39)
 PICKUP_HOLD_HALF_Y_M = 0.05
 PICKUP_HOLD_MIN_Z_M = 0.045
+# Ahead of the front axle (robot frame x), where an ejected ball lands.
+BALL_IN_FRONT_X_M = 0.3
 
 # Roller joint sign that pulls a ball in (models/car/car.xml): the top roller's underside and
 # the bottom roller's top both move rearwards.
@@ -68,17 +70,7 @@ class World:
         self._player_mocap = [
             m.body_mocapid[m.body(names.player_body(i)).id] for i in range(len(scenario.players))
         ]
-        self._act = {
-            name: m.actuator(name).id
-            for name in (
-                names.DRIVE_ACTUATOR,
-                names.STEERING_ACTUATOR,
-                names.TOP_ROLLER_ACTUATOR,
-                names.BOTTOM_ROLLER_ACTUATOR,
-                names.PAN_ACTUATOR,
-                names.TILT_ACTUATOR,
-            )
-        }
+        self._act = {name: m.actuator(name).id for name in names.ACTUATORS}
         self._qpos = {
             name: m.jnt_qposadr[m.joint(name).id]
             for name in (
@@ -164,7 +156,7 @@ class World:
         return float(q[self._qpos[names.PAN_JOINT]]), float(q[self._qpos[names.TILT_JOINT]])
 
     def front_wheel_angles_rad(self) -> tuple[float, float]:
-        """Left and right knuckle angles, and (implicitly) the virtual steering joint's."""
+        """Left and right front knuckle angles (positive turns left)."""
         q = self.data.qpos
         return (
             float(q[self._qpos[names.FRONT_LEFT_STEER_JOINT]]),
@@ -226,13 +218,7 @@ class World:
 
     def balls_held(self) -> np.ndarray:
         """(N,) bool: which balls are inside the pickup (tube or roller pinch)."""
-        local = self.balls_in_robot_frame_m()
-        return (
-            (local[:, 0] > PICKUP_HOLD_X_M[0])
-            & (local[:, 0] < PICKUP_HOLD_X_M[1])
-            & (np.abs(local[:, 1]) < PICKUP_HOLD_HALF_Y_M)
-            & (local[:, 2] > PICKUP_HOLD_MIN_Z_M)
-        )
+        return _held_by_pickup(self.balls_in_robot_frame_m())
 
     def truth(self) -> Truth:
         """Ground truth now."""
@@ -243,8 +229,8 @@ class World:
             speed_mps=self.car_speed_mps(),
             yaw_rate_radps=self.car_yaw_rate_radps(),
             ball_positions_m=self.ball_positions_m(),
-            balls_held=self.balls_held(),
-            ball_in_front=local[:, 0] > 0.3,
+            balls_held=_held_by_pickup(local),
+            ball_in_front=local[:, 0] > BALL_IN_FRONT_X_M,
         )
 
     # --- players ----------------------------------------------------------------------------
@@ -266,3 +252,14 @@ class World:
     def ball_radius_m(self) -> float:
         """Radius of every ball."""
         return regulation_ball().radius_m
+
+
+def _held_by_pickup(balls_in_robot_frame_m: np.ndarray) -> np.ndarray:
+    """(N,) bool: ball centres (N, 3, robot frame) inside the pickup's hold volume."""
+    local = balls_in_robot_frame_m
+    return (
+        (local[:, 0] > PICKUP_HOLD_X_M[0])
+        & (local[:, 0] < PICKUP_HOLD_X_M[1])
+        & (np.abs(local[:, 1]) < PICKUP_HOLD_HALF_Y_M)
+        & (local[:, 2] > PICKUP_HOLD_MIN_Z_M)
+    )
