@@ -48,6 +48,14 @@ def _import_sim() -> Any:
     return sim.runner
 
 
+def _twin_setup_errors() -> tuple[type[Exception], ...]:
+    """What the twin raises when it cannot start: missing models, no offscreen GL."""
+    from sim.rendering import RenderingUnavailable  # noqa: PLC0415 - the twin is optional
+    from sim.scene import ModelsNotFound  # noqa: PLC0415
+
+    return (ModelsNotFound, RenderingUnavailable)
+
+
 def _load(path: str) -> Scenario:
     try:
         return load_scenario(path)
@@ -117,9 +125,13 @@ def _run_one(path: str, seed: int | None, report_path: Path | None, quiet: bool)
     runner = _import_sim()
     scenario = _load(path)
     progress = None if quiet else _ProgressLine()
-    result = runner.run_scenario(scenario, DRIVERS["script"], seed=seed, progress=progress)
-    if progress is not None:
-        progress.done()
+    try:
+        result = runner.run_scenario(scenario, DRIVERS["script"], seed=seed, progress=progress)
+    except _twin_setup_errors() as error:
+        raise CliError(str(error)) from None
+    finally:
+        if progress is not None:
+            progress.done()
     report = result.report()
     if report_path is not None:
         _write_json(report_path, report)
@@ -185,6 +197,8 @@ def cmd_sim_snapshot(args: argparse.Namespace) -> int:
     scenario = _load(args.file)
     try:
         paths = write_snapshot(scenario, Path(args.out))
+    except _twin_setup_errors() as error:
+        raise CliError(str(error)) from None
     except OSError as error:
         raise CliError(f"cannot write snapshot to {args.out}: {error.strerror}") from None
     for path in paths:

@@ -41,7 +41,8 @@ class BaseControllerConfig:
         integral_limit_duty: anti-windup bound on the integral term.
         stopped_speed_mps: below this, with a zero setpoint, the motor is left braked (no
             PID), so quantized speed readings do not make it hunt around zero.
-        max_steering_rad: steering servo limit.
+        max_steering_rad: steering servo limit (full lock: atan(wheelbase / 0.70 m); the
+            firmware's own constant, checked against ballbot.geometry by the tests).
         steering_rate_radps: steering servo slew (a standard servo: 0.16 s per 60 degrees).
         mount_rate_radps: pan/tilt servo slew.
         max_mount_rad: pan/tilt servo limit.
@@ -100,7 +101,7 @@ def _slew(current: float, target: float, max_step: float) -> float:
 class BaseController:
     """The base controller's state machine. Call ``tick`` at ``control_rate_hz``."""
 
-    def __init__(self, config: BaseControllerConfig, now_s: float = 0.0) -> None:
+    def __init__(self, config: BaseControllerConfig) -> None:
         self.config = config
         self._last_drive_s: float | None = None
         self._target_speed_mps = 0.0

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import os
+
 import mujoco
 import numpy as np
 
 from sim import names
+
+
+class RenderingUnavailable(RuntimeError):
+    """Offscreen rendering could not start (no EGL/Mesa, or another GL backend failed)."""
 
 
 class StereoRenderer:
@@ -16,7 +22,15 @@ class StereoRenderer:
     """
 
     def __init__(self, model: mujoco.MjModel, *, width_px: int = 320, height_px: int = 240):
-        self._renderer = mujoco.Renderer(model, height=height_px, width=width_px)
+        try:
+            self._renderer = mujoco.Renderer(model, height=height_px, width=width_px)
+        except Exception as error:  # MuJoCo raises FatalError or a GL error class per backend
+            backend = os.environ.get("MUJOCO_GL", "default")
+            raise RenderingUnavailable(
+                f"offscreen rendering failed with MUJOCO_GL={backend} ({error}); install "
+                "Debian's libegl1 libegl-mesa0 libgl1-mesa-dri (scripts/ensure_egl.sh), or set "
+                "cameras = false in the scenario's [sim] table"
+            ) from error
         self._cameras = (model.camera(names.CAMERA_LEFT).id, model.camera(names.CAMERA_RIGHT).id)
 
     def render_pair(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:

@@ -29,12 +29,16 @@ TEXEL_M = 0.01
 SHADOW_MAP_PX = 4096
 
 
+class ModelsNotFound(FileNotFoundError):
+    """The MJCF models are not where the twin looks for them."""
+
+
 def model_path(thing: str) -> Path:
     """Path of ``models/<thing>/<thing>.xml`` (or ``models/distractors/<thing>.xml``)."""
     for path in (MODELS_DIR / thing / f"{thing}.xml", MODELS_DIR / "distractors" / f"{thing}.xml"):
         if path.is_file():
             return path
-    raise FileNotFoundError(
+    raise ModelsNotFound(
         f"no model {thing!r} under {MODELS_DIR}: run from a checkout of "
         f"the repository (models/ sits next to the sim package)"
     )

@@ -64,7 +64,7 @@ class SimRobot:
         self.world = world
         self.config = config
         self._limits = command_limits(ballbot_robot())
-        self._firmware = BaseController(config.firmware, now_s=world.time_s)
+        self._firmware = BaseController(config.firmware)
         self._firmware.set_mount_position(*world.mount_angles_rad())
         self._gyro = Gyro(config.gyro, rng)
         self._counts_per_m = config.firmware.counts_per_m

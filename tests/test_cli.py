@@ -86,3 +86,16 @@ def test_suite_runs_a_directory_and_prints_a_table(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "pickup_straight" in out and "drive_square" in out and "PASS" in out
     assert (tmp_path / "r" / "drive_square.json").is_file()
+
+
+@pytest.mark.sim
+def test_no_offscreen_gl_is_a_clear_error_not_a_traceback(tmp_path, capsys, monkeypatch):
+    import sim.rendering
+
+    def broken_renderer(*args, **kwargs):
+        raise RuntimeError("gladLoadGL error")
+
+    monkeypatch.setattr(sim.rendering.mujoco, "Renderer", broken_renderer)
+    assert main(["sim", "snapshot", str(SCENARIOS / "default.toml"), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "offscreen rendering failed" in err and "libegl1" in err and "cameras = false" in err

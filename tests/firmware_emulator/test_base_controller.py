@@ -104,3 +104,13 @@ def test_zero_command_when_stopped_leaves_the_motor_braked():
     controller.on_drive(0.0, 0.0, 0.0, Rollers.OFF)
     out, _ = run(controller, 0.0, 0.2)
     assert out.duty == 0.0
+
+
+def test_firmware_constants_match_the_robot_geometry():
+    """The firmware is flashed with its own constants; they must be the robot's."""
+    from ballbot.geometry import ballbot_robot
+
+    robot = ballbot_robot()
+    assert CFG.max_steering_rad == pytest.approx(robot.max_steering_rad, abs=1e-4)
+    assert CFG.counts_per_m == robot.encoder_counts_per_m
+    assert CFG.max_mount_rad == pytest.approx(robot.pan_range_rad)

@@ -1,0 +1,45 @@
+"""The World's named accessors, scripted players and setup errors."""
+
+from __future__ import annotations
+
+import pytest
+
+from ballbot.hal.messages import DriveCommand
+from tests.conftest import drive_for
+
+pytestmark = pytest.mark.sim
+
+
+def test_a_scripted_player_walks_its_path(make_sim):
+    world, robot = make_sim({"players": [{"path": [[-3.0, 2.0], [0.0, 2.0]], "speed_mps": 1.0}]})
+    drive_for(robot, 2.0, DriveCommand(speed_mps=0.0, steering_rad=0.0))
+    body = world.model.body("player_0/").id
+    assert world.data.xpos[body][:2] == pytest.approx((-1.0, 2.0), abs=0.02)
+
+
+def test_a_player_standing_in_the_way_stops_the_car(make_sim):
+    world, robot = make_sim(
+        {
+            "robot": {"start": [-8.0, -2.0, 0.0]},
+            "players": [{"path": [[-6.5, -2.0], [-6.5, -1.9]], "speed_mps": 0.01}],
+        }
+    )
+    drive_for(robot, 6.0, DriveCommand(speed_mps=0.5, steering_rad=0.0))
+    # The funnel's mouth is 0.47 m ahead of the rear axle; the shoes reach 0.18 m behind x=-6.5.
+    assert world.car_pose()[0] < -6.5 - 0.18 - 0.45
+
+
+def test_a_ball_can_be_placed_and_given_a_velocity(make_sim):
+    world, _ = make_sim({"balls": [{"position": [3.0, 3.0]}]})
+    world.place_ball(0, (4.0, -1.0, 0.5), (1.0, 0.0, 0.0))
+    assert world.ball_positions_m()[0] == pytest.approx((4.0, -1.0, 0.5))
+    world.step(50)
+    assert world.ball_positions_m()[0, 0] == pytest.approx(4.1, abs=0.01)
+
+
+def test_missing_models_name_the_directory(monkeypatch, tmp_path):
+    from sim import scene
+
+    monkeypatch.setattr(scene, "MODELS_DIR", tmp_path)
+    with pytest.raises(scene.ModelsNotFound, match=str(tmp_path)):
+        scene.model_path("car")
