@@ -94,6 +94,9 @@ def _set_options(root: mjcf.RootElement, scenario: Scenario) -> None:
     # cones let it slip and the pickup stalls).
     root.option.cone = "elliptic"
     root.option.impratio = 10
+    # Speculative contacts: a struck ball (up to ~40 m/s) moves 8 cm a step, more than the
+    # net's 2 cm; without them it tunnels through.
+    root.option.flag.speculative = "enable"
     root.visual.quality.shadowsize = SHADOW_MAP_PX if scenario.court.shadows else 0
     root.visual.quality.offsamples = 0
     getattr(root.visual, "global").offwidth = 640
