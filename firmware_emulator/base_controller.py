@@ -10,17 +10,10 @@ no I/O, so it is tested without sleeping.
 from __future__ import annotations
 
 import collections
-import enum
 import math
 from dataclasses import dataclass
 
-
-class Rollers(enum.IntEnum):
-    """Roller relay state as the firmware knows it (also its wire code)."""
-
-    OFF = 0
-    INTAKE = 1
-    EJECT = 2
+from ballbot.hal.protocol import PickupCode
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -108,13 +101,15 @@ class BaseController:
         self._setpoint_mps = 0.0
         self._target_steering_rad = 0.0
         self._target_mount = (0.0, 0.0)
-        self._rollers = Rollers.OFF
+        self._rollers = PickupCode.OFF
         self._eject_until_s = -math.inf
         self._integral_duty = 0.0
         self._counts: collections.deque[tuple[float, int]] = collections.deque()
         self._speed_mps = 0.0
         self._outputs = ActuatorOutputs(0.0, 0.0, 0, 0, 0.0, 0.0)
         self._watchdog_trips = 0
+        # (time of the last DRIVE, time the motors were stopped) for every watchdog trip.
+        self.trips: list[tuple[float, float]] = []
         self._tripped = False
 
     @property
@@ -146,14 +141,14 @@ class BaseController:
         )
 
     def on_drive(
-        self, now_s: float, speed_mps: float, steering_rad: float, rollers: Rollers
+        self, now_s: float, speed_mps: float, steering_rad: float, rollers: PickupCode
     ) -> None:
         """Take a drive command (already within limits) and feed the watchdog."""
         self._last_drive_s = now_s
         self._target_speed_mps = speed_mps
         limit = self.config.max_steering_rad
         self._target_steering_rad = max(-limit, min(limit, steering_rad))
-        if rollers is Rollers.EJECT and self._rollers is not Rollers.EJECT:
+        if rollers is PickupCode.EJECT and self._rollers is not PickupCode.EJECT:
             self._eject_until_s = now_s + self.config.eject_pulse_s
         self._rollers = rollers
 
@@ -171,6 +166,7 @@ class BaseController:
         )
         if not alive and self._last_drive_s is not None and not self._tripped:
             self._watchdog_trips += 1
+            self.trips.append((self._last_drive_s, now_s))
         self._tripped = not alive and self._last_drive_s is not None
         duty = self._pid(alive)
         step = cfg.steering_rate_radps * cfg.control_period_s
@@ -219,8 +215,8 @@ class BaseController:
         return max(-1.0, min(1.0, duty + self._integral_duty))
 
     def _relays(self, now_s: float) -> tuple[int, int]:
-        if self._rollers is Rollers.INTAKE:
+        if self._rollers is PickupCode.INTAKE:
             return 1, 1
-        if self._rollers is Rollers.EJECT and now_s < self._eject_until_s:
+        if self._rollers is PickupCode.EJECT and now_s < self._eject_until_s:
             return -1, 0
         return 0, 0

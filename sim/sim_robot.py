@@ -1,9 +1,10 @@
 """SimRobot: the HAL backend that is the MuJoCo car, its firmware and its sensors.
 
-It runs the same base-controller firmware as the real Arduino (firmware_emulator/
-base_controller.py) at its control rate, reads the encoder and gyro through their sensor
-models, renders the stereo pair at the camera rate, and delivers odometry and frames as
-time-ordered events. The clock is the physics time: ``next_event`` advances it.
+It runs the firmware's base controller (firmware_emulator/base_controller.py) directly at its
+control rate on the MuJoCo board (sim/mujoco_board.py), reads odometry from it at the firmware's
+rate, and takes frames from the twin's camera rig. The clock is the physics time: ``next_event``
+advances it a control period at a time. Firmware in the loop, with the same board behind a pty
+and the serial driver, is sim/serial_sim.py.
 """
 
 from __future__ import annotations
@@ -16,18 +17,20 @@ import numpy as np
 
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import RigCalibration
-from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, Pickup, StereoFrame
+from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, Pickup
+from ballbot.hal.protocol import PickupCode
 from ballbot.hal.robot import CommandLimits, command_limits
-from firmware_emulator.base_controller import BaseController, BaseControllerConfig, Rollers
+from firmware_emulator.base_controller import BaseController, BaseControllerConfig
 from sim.calibration import rig_calibration
-from sim.rendering import StereoRenderer
-from sim.sensors import Gyro, GyroModel, encoder_count
+from sim.camera_rig import SimCameraRig
+from sim.mujoco_board import MujocoBoard
+from sim.sensors import Gyro, GyroModel
 from sim.world import World
 
-ROLLERS_FOR_PICKUP = {
-    Pickup.OFF: Rollers.OFF,
-    Pickup.INTAKE: Rollers.INTAKE,
-    Pickup.EJECT: Rollers.EJECT,
+PICKUP_CODES = {
+    Pickup.OFF: PickupCode.OFF,
+    Pickup.INTAKE: PickupCode.INTAKE,
+    Pickup.EJECT: PickupCode.EJECT,
 }
 
 
@@ -41,6 +44,8 @@ class SimRobotConfig:
         cameras: render frames at all (scripted drives need none).
         firmware: the base controller's parameters.
         gyro: the gyro's noise model.
+        link_cut_at_s: from this time on, drive and mount commands never reach the firmware
+            (a cut cable; the watchdog must stop the car).
     """
 
     odometry_rate_hz: float = 50.0
@@ -48,9 +53,11 @@ class SimRobotConfig:
     cameras: bool = True
     firmware: BaseControllerConfig = field(default_factory=BaseControllerConfig)
     gyro: GyroModel = field(default_factory=GyroModel)
+    link_cut_at_s: float | None = None
 
 
-def _whole_ratio(numerator: float, denominator: float, what: str) -> int:
+def whole_ratio(numerator: float, denominator: float, what: str) -> int:
+    """``numerator / denominator`` when it is a whole number; ValueError naming ``what``."""
     ratio = numerator / denominator
     if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
         raise ValueError(f"{what} must be a whole multiple, got {numerator:g} / {denominator:g}")
@@ -66,26 +73,26 @@ class SimRobot:
         self._limits = command_limits(ballbot_robot())
         self._firmware = BaseController(config.firmware)
         self._firmware.set_mount_position(*world.mount_angles_rad())
-        self._gyro = Gyro(config.gyro, rng)
-        self._counts_per_m = config.firmware.counts_per_m
-        self._steps_per_tick = _whole_ratio(
-            config.firmware.control_period_s,
-            world.timestep_s,
-            "the control period over the physics step",
+        self.cameras = SimCameraRig(world, config.camera_rate_hz) if config.cameras else None
+        self.board = MujocoBoard(
+            world,
+            Gyro(config.gyro, rng),
+            counts_per_m=config.firmware.counts_per_m,
+            cameras=self.cameras,
         )
-        self._ticks_per_odometry = _whole_ratio(
+        self._calibration = (
+            self.cameras.calibration() if self.cameras else rig_calibration(world.model)
+        )
+        self._period_s = config.firmware.control_period_s
+        whole_ratio(self._period_s, world.timestep_s, "the control period over the physics step")
+        self._ticks_per_odometry = whole_ratio(
             config.firmware.control_rate_hz,
             config.odometry_rate_hz,
             "the control rate over the odometry rate",
         )
-        self._calibration = rig_calibration(world.model)
-        self._renderer = StereoRenderer(world.model) if config.cameras else None
+        self._tick = 0
+        self._ticked = -1
         self._queue: collections.deque[Event] = collections.deque()
-        self._step = 0
-        self._ticks = 0
-        self._next_tick_step = 0
-        self._next_frame_step = 0 if config.cameras else math.inf
-        self.frames_rendered = 0
         self.odometry_sent = 0
 
     @property
@@ -95,8 +102,13 @@ class SimRobot:
 
     @property
     def firmware(self) -> BaseController:
-        """The base controller (for telemetry and tests: watchdog state, speed estimate)."""
+        """The base controller (for the referee and tests: watchdog trips, speed estimate)."""
         return self._firmware
+
+    @property
+    def frames_rendered(self) -> int:
+        """Stereo pairs rendered so far."""
+        return self.cameras.captured if self.cameras else 0
 
     def now_s(self) -> float:
         """Sim time."""
@@ -106,86 +118,72 @@ class SimRobot:
         """The rig's calibration, read off the MJCF cameras."""
         return self._calibration
 
+    def _link_up(self) -> bool:
+        cut = self.config.link_cut_at_s
+        return cut is None or self.now_s() < cut
+
     def send_drive(self, cmd: DriveCommand) -> DriveCommand:
         """Hand a drive command to the firmware; it acts on it at its next tick."""
         applied = self._limits.clamp_drive(cmd)
-        self._firmware.on_drive(
-            self.now_s(),
-            applied.speed_mps,
-            applied.steering_rad,
-            ROLLERS_FOR_PICKUP[applied.pickup],
-        )
+        if self._link_up():
+            self._firmware.on_drive(
+                self.now_s(), applied.speed_mps, applied.steering_rad, PICKUP_CODES[applied.pickup]
+            )
         return applied
 
     def send_mount(self, cmd: MountCommand) -> MountCommand:
         """Hand a mount setpoint to the firmware's servos."""
         applied = self._limits.clamp_mount(cmd)
-        self._firmware.on_mount(applied.pan_rad, applied.tilt_rad)
+        if self._link_up():
+            self._firmware.on_mount(applied.pan_rad, applied.tilt_rad)
         return applied
 
     def next_event(self, timeout_s: float) -> Event | None:
-        """Advance physics until the next event, or by ``timeout_s`` (rounded up to a step)."""
-        dt = self.world.timestep_s
-        steps = math.ceil(timeout_s / dt - 1e-9)
-        # Any positive timeout advances at least one step, so a caller waiting for a time
-        # a rounding error away always gets there; zero only polls.
-        deadline_step = self._step + (max(1, steps) if timeout_s > 0 else 0)
+        """Advance until the next event, or by ``timeout_s`` rounded up to a control period.
+
+        Any positive timeout advances at least one period, so a caller waiting for a time a
+        rounding error away always gets there; zero only polls.
+        """
+        ticks = math.ceil(timeout_s / self._period_s - 1e-9)
+        deadline = self._tick + (max(1, ticks) if timeout_s > 0 else 0)
         while True:
-            self._run_due()
+            if not self._queue:
+                self._run_tick()
             if self._queue:
                 return self._queue.popleft()
-            target = min(self._next_tick_step, self._next_frame_step, deadline_step)
-            if target <= self._step:
+            if self._tick >= deadline:
                 return None
-            self.world.step(int(target - self._step))
-            self._step = int(target)
+            self.board.advance(self._period_s)
+            self._tick += 1
+            if self.cameras is not None:
+                self._queue.extend(self.cameras.poll())
 
     def close(self) -> None:
         """Stop the motors and free the renderer."""
         self.world.set_drive_duty(0.0)
         self.world.set_rollers(0, 0)
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        if self.cameras is not None:
+            self.cameras.close()
+            self.cameras = self.board.cameras = None
 
-    def _run_due(self) -> None:
-        if self._step >= self._next_tick_step:
-            self._tick()
-        if self._step >= self._next_frame_step:
-            self._render()
-
-    def _tick(self) -> None:
-        world = self.world
-        world.update_players()
-        count = encoder_count(world.rolled_distance_m(), self._counts_per_m)
-        out = self._firmware.tick(world.time_s, count)
-        world.set_drive_duty(out.duty)
-        world.set_steering(out.steering_rad)
-        world.set_rollers(out.top_roller, out.bottom_roller)
-        world.set_mount(out.pan_rad, out.tilt_rad)
-        if self._ticks % self._ticks_per_odometry == 0:
-            period_s = 1.0 / self.config.odometry_rate_hz
+    def _run_tick(self) -> None:
+        """The firmware's work at the current tick, once: control, then odometry."""
+        if self._ticked == self._tick:
+            return
+        self._ticked = self._tick
+        self.board.capture_due_frame()
+        if self.cameras is not None:
+            self._queue.extend(self.cameras.poll())
+        count = self.board.encoder_count()
+        self.board.apply(self._firmware.tick(self.now_s(), count))
+        if self._tick % self._ticks_per_odometry == 0:
             self._queue.append(
                 Odometry(
-                    t_s=world.time_s,
+                    t_s=self.now_s(),
                     encoder_count=count,
-                    distance_m=count / self._counts_per_m,
+                    distance_m=count / self.config.firmware.counts_per_m,
                     speed_mps=self._firmware.speed_mps,
-                    yaw_rate_radps=self._gyro.read(world.gyro_yaw_rate_radps(), period_s),
+                    yaw_rate_radps=self.board.yaw_rate_radps(),
                 )
             )
             self.odometry_sent += 1
-        self._ticks += 1
-        self._next_tick_step += self._steps_per_tick
-
-    def _render(self) -> None:
-        assert self._renderer is not None
-        left, right = self._renderer.render_pair(self.world.data)
-        pan, tilt = self.world.mount_angles_rad()
-        self._queue.append(
-            StereoFrame(t_s=self.world.time_s, left=left, right=right, pan_rad=pan, tilt_rad=tilt)
-        )
-        self.frames_rendered += 1
-        self._next_frame_step = math.ceil(
-            self.frames_rendered / self.config.camera_rate_hz / self.world.timestep_s - 1e-9
-        )

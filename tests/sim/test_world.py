@@ -46,8 +46,9 @@ def test_missing_models_name_the_directory(monkeypatch, tmp_path):
 
 
 def test_the_net_stops_a_fast_ball_and_the_car(make_sim):
-    world, robot = make_sim({"robot": {"start": [-1.2, 1.0, 0.0]},
-                             "balls": [{"position": [-2.0, -2.0]}]})
+    world, robot = make_sim(
+        {"robot": {"start": [-1.2, 1.0, 0.0]}, "balls": [{"position": [-2.0, -2.0]}]}
+    )
     world.place_ball(0, (-2.0, -2.0, 0.5), (15.0, 0.0, 0.0))  # a hard shot into the net
     drive_for(robot, 4.0, DriveCommand(speed_mps=0.5, steering_rad=0.0))
     assert world.ball_positions_m()[0, 0] < 0.0

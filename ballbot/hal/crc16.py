@@ -1,0 +1,27 @@
+"""CRC-16/CCITT-FALSE: polynomial 0x1021, initial value 0xFFFF, no reflection, no final XOR.
+
+The check value of b"123456789" is 0x29B1 (Greg Cook's CRC catalogue). Table-driven, as the
+Arduino side would be (a 512-byte table in flash, or the bitwise loop).
+"""
+
+from __future__ import annotations
+
+
+def _table() -> tuple[int, ...]:
+    table = []
+    for byte in range(256):
+        crc = byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) if crc & 0x8000 else (crc << 1)
+        table.append(crc & 0xFFFF)
+    return tuple(table)
+
+
+_TABLE = _table()
+
+
+def crc16_ccitt_false(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC of ``data`` (continue a running CRC by passing it as ``crc``)."""
+    for byte in data:
+        crc = ((crc << 8) & 0xFFFF) ^ _TABLE[(crc >> 8) ^ byte]
+    return crc
