@@ -1,6 +1,7 @@
 """The ``ballbot`` command: the composition root that picks backends and wires the parts.
 
-    ballbot sim run FILE [--seed N] [--report PATH]   run a scenario headless, write a report
+    ballbot sim run FILE [--seed N] [--report PATH] [--hal direct|serial]
+                       [--link-corruption P]         run a scenario headless, write a report
     ballbot sim suite FILE_OR_DIR... [--report-dir D]  run several, print a table
     ballbot sim snapshot FILE --out DIR               the stereo pair at t = 0, as PNG
 
@@ -121,12 +122,23 @@ def _write_json(path: Path, data: dict[str, Any]) -> None:
         raise CliError(f"cannot write report {path}: {error.strerror}") from None
 
 
-def _run_one(path: str, seed: int | None, report_path: Path | None, quiet: bool) -> dict:
+def _run_one(path: str, args: argparse.Namespace, report_path: Path | None, quiet: bool) -> dict:
     runner = _import_sim()
     scenario = _load(path)
+    hal = getattr(args, "hal", "direct")
+    corruption = getattr(args, "link_corruption", None)
+    if hal != "serial" and (corruption or scenario.link.corruption):
+        raise CliError(f"{path}: link corruption needs the serial link: add --hal serial")
     progress = None if quiet else _ProgressLine()
     try:
-        result = runner.run_scenario(scenario, DRIVERS["script"], seed=seed, progress=progress)
+        result = runner.run_scenario(
+            scenario,
+            DRIVERS["script"],
+            seed=args.seed,
+            hal=hal,
+            link_corruption=corruption,
+            progress=progress,
+        )
     except _twin_setup_errors() as error:
         raise CliError(str(error)) from None
     finally:
@@ -140,7 +152,7 @@ def _run_one(path: str, seed: int | None, report_path: Path | None, quiet: bool)
 
 def cmd_sim_run(args: argparse.Namespace) -> int:
     """Run one scenario; print its summary; write the report."""
-    report = _run_one(args.file, args.seed, Path(args.report) if args.report else None, args.quiet)
+    report = _run_one(args.file, args, Path(args.report) if args.report else None, args.quiet)
     print(_summary(report))
     if args.report:
         print(f"report    {args.report}")
@@ -170,7 +182,7 @@ def cmd_sim_suite(args: argparse.Namespace) -> int:
     rows = []
     for path in files:
         report_path = Path(args.report_dir) / f"{path.stem}.json" if args.report_dir else None
-        report = _run_one(str(path), args.seed, report_path, quiet=True)
+        report = _run_one(str(path), args, report_path, quiet=True)
         failed = [c["name"] for c in report["criteria"] if not c["passed"]]
         rows.append(
             (
@@ -219,6 +231,19 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=_seed, help="override the scenario's seed")
     run.add_argument("--report", help="write the JSON report here")
     run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument(
+        "--hal",
+        choices=("direct", "serial"),
+        default="direct",
+        help="direct: SimRobot; serial: SerialRobot over a pty to the firmware emulator on "
+        "the car (firmware in the loop)",
+    )
+    run.add_argument(
+        "--link-corruption",
+        type=_probability,
+        metavar="P",
+        help="flip a random bit in a fraction P of the bytes, both directions (--hal serial)",
+    )
     run.set_defaults(func=cmd_sim_run)
 
     suite = sim.add_parser("suite", help="run several scenarios and print a table")
@@ -232,6 +257,16 @@ def build_parser() -> argparse.ArgumentParser:
     snapshot.add_argument("--out", required=True, help="directory for left.png and right.png")
     snapshot.set_defaults(func=cmd_sim_snapshot)
     return parser
+
+
+def _probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {value:g}")
+    return value
 
 
 def _seed(text: str) -> int:

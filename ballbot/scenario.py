@@ -53,6 +53,8 @@ class MetricKind(enum.Enum):
     ENCODER_ERROR = "encoder_error"
     BALLS_COLLECTED = "balls_collected"
     BALLS_EJECTED = "balls_ejected"
+    WATCHDOG_TRIP_AFTER = "watchdog_trip_after"
+    STOPPED_AFTER = "stopped_after"
     HEADING_CHANGE = "heading_change"
     DISPLACEMENT = "displacement"
 
@@ -145,6 +147,14 @@ class SimConfig:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class LinkConfig:
+    """The serial line between the PandaBoard and the Arduino (and faults on it)."""
+
+    cut_at_s: float | None  # the cable is cut at this time (None: never)
+    corruption: float  # fraction of bytes with a flipped bit, each direction (--hal serial)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class MetricConfig:
     """A named number the referee computes from ground truth over a time window."""
 
@@ -183,6 +193,7 @@ class Scenario:
     players: tuple[PlayerConfig, ...]
     script: tuple[ScriptStep, ...]
     sim: SimConfig
+    link: LinkConfig
     metrics: tuple[MetricConfig, ...]
     criteria: tuple[Criterion, ...]
 
@@ -222,6 +233,7 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         players=top.tables("players", _player),
         script=_script(top.table("driver", {})),
         sim=_sim(top.table("sim", {})),
+        link=_link(top.table("link", {}), duration_s),
         metrics=top.tables("metrics", lambda t: _metric(t, duration_s)),
         criteria=top.tables("criteria", _criterion),
     )
@@ -341,6 +353,19 @@ def _sim(table: Table) -> SimConfig:
             "camera_rate_hz", 15.0, minimum=0.0, maximum=100.0, exclusive_minimum=True
         ),
         cameras=table.boolean("cameras", True),
+    )
+    table.finish()
+    return config
+
+
+def _link(table: Table, duration_s: float) -> LinkConfig:
+    config = LinkConfig(
+        cut_at_s=(
+            table.number("cut_at_s", minimum=0.0, maximum=duration_s)
+            if table.has("cut_at_s")
+            else None
+        ),
+        corruption=table.number("corruption", 0.0, minimum=0.0, maximum=1.0),
     )
     table.finish()
     return config

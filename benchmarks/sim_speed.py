@@ -48,7 +48,7 @@ def scenario(cameras: bool):
 def run_robot(cameras: bool, sim_s: float) -> tuple[float, float]:
     """Real-time factor of SimRobot circling for ``sim_s``; median ms per rendered pair."""
     config = scenario(cameras)
-    scene_rng, sensor_rng, _ = seed_streams(0)
+    scene_rng, sensor_rng = seed_streams(0)[:2]
     world = World(compile_scene(config, scene_rng), config)
     robot = SimRobot(world, sim_robot_config(config), sensor_rng)
     command = DriveCommand(speed_mps=0.5, steering_rad=0.3519)

@@ -34,6 +34,7 @@ class BaseControllerConfig:
         integral_limit_duty: anti-windup bound on the integral term.
         stopped_speed_mps: below this, with a zero setpoint, the motor is left braked (no
             PID), so quantized speed readings do not make it hunt around zero.
+        max_speed_mps: the firmware's own speed limit, whatever a DRIVE asks for.
         max_steering_rad: steering servo limit (full lock: atan(wheelbase / 0.70 m); the
             firmware's own constant, checked against ballbot.geometry by the tests).
         steering_rate_radps: steering servo slew (a standard servo: 0.16 s per 60 degrees).
@@ -53,6 +54,7 @@ class BaseControllerConfig:
     ki_duty_per_m: float = 0.5
     integral_limit_duty: float = 0.3
     stopped_speed_mps: float = 0.05
+    max_speed_mps: float = 2.0
     max_steering_rad: float = 0.3519
     steering_rate_radps: float = 6.5
     mount_rate_radps: float = 5.0
@@ -145,7 +147,9 @@ class BaseController:
     ) -> None:
         """Take a drive command (already within limits) and feed the watchdog."""
         self._last_drive_s = now_s
-        self._target_speed_mps = speed_mps
+        self._target_speed_mps = max(
+            -self.config.max_speed_mps, min(self.config.max_speed_mps, speed_mps)
+        )
         limit = self.config.max_steering_rad
         self._target_steering_rad = max(-limit, min(limit, steering_rad))
         if rollers is PickupCode.EJECT and self._rollers is not PickupCode.EJECT:

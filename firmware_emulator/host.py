@@ -38,13 +38,16 @@ class VirtualHost:
         return self.board.now_s()
 
     def wait(self, timeout_s: float, fileno: int | None = None) -> None:
-        """Run one firmware tick and one control period of the board, whatever the timeout.
+        """Let one control period pass on the board, then run the firmware's loop once.
 
-        A waiter with time left calls again; a control period is the quantum of the world.
+        Whatever the timeout: a waiter with time left calls again; a control period is the
+        quantum of the world. The loop runs at the end of the period, so what it sends is
+        read by the waiter at the time it was measured (no transport delay on a pty), and a
+        command written before the wait is acted on at the next loop, as on the Arduino.
         """
         del timeout_s, fileno  # virtual time: waiting is simply running the world
-        self.firmware.step()
         self.board.advance(self._period_s)
+        self.firmware.step()
         self.ticks += 1
         if self._after_tick is not None:
             self._after_tick(self.board.now_s())

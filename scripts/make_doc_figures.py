@@ -61,7 +61,7 @@ def car_with_balls() -> World:
         "court": {},
     }
     scenario = parse_scenario({**VIEW, **overrides}, source="figure")
-    scene_rng, sensor_rng, _ = seed_streams(0)
+    scene_rng, sensor_rng = seed_streams(0)[:2]
     world = World(compile_scene(scenario, scene_rng), scenario)
     robot = SimRobot(world, sim_robot_config(scenario), sensor_rng)
     command = DriveCommand(speed_mps=0.5, steering_rad=0.0, pickup=Pickup.INTAKE)

@@ -29,6 +29,8 @@ class TruthLog:
         balls_m: (N, B, 3) ball centres.
         balls_held: (N, B) ball inside the pickup.
         ball_in_front: (N, B) ball ahead of the car.
+        watchdog_trips: (last DRIVE received, motors stopped) firmware times of every trip.
+        link_cut_s: when the serial line was cut, if it was.
     """
 
     t_s: np.ndarray
@@ -39,6 +41,8 @@ class TruthLog:
     balls_m: np.ndarray
     balls_held: np.ndarray
     ball_in_front: np.ndarray
+    watchdog_trips: tuple[tuple[float, float], ...] = ()
+    link_cut_s: float | None = None
 
 
 class TruthRecorder:
@@ -54,8 +58,13 @@ class TruthRecorder:
         """Add one sample."""
         self._rows.append((truth, commanded_speed_mps, encoder_distance_m))
 
-    def log(self) -> TruthLog:
-        """The samples so far as arrays."""
+    def log(
+        self,
+        *,
+        watchdog_trips: tuple[tuple[float, float], ...] = (),
+        link_cut_s: float | None = None,
+    ) -> TruthLog:
+        """The samples so far as arrays, with the run's firmware events."""
         truths = [row[0] for row in self._rows]
         n, b = len(truths), self._n_balls
         return TruthLog(
@@ -67,6 +76,8 @@ class TruthRecorder:
             balls_m=np.array([t.ball_positions_m for t in truths]).reshape(n, b, 3),
             balls_held=np.array([t.balls_held for t in truths], dtype=bool).reshape(n, b),
             ball_in_front=np.array([t.ball_in_front for t in truths], dtype=bool).reshape(n, b),
+            watchdog_trips=tuple(watchdog_trips),
+            link_cut_s=link_cut_s,
         )
 
 
@@ -147,6 +158,28 @@ def _balls_ejected(log: TruthLog, w: np.ndarray) -> float:
     return float(np.sum(was_held & ~log.balls_held[end] & log.ball_in_front[end]))
 
 
+def _watchdog_trip_after(log: TruthLog, w: np.ndarray) -> float:
+    """Firmware time from the last DRIVE received to motors off, at the first trip.
+
+    The first trip in the window, and after the cut if the line was cut.
+    """
+    start = log.t_s[w][0] if w.any() else math.inf
+    if log.link_cut_s is not None:
+        start = max(start, log.link_cut_s)
+    for last_drive_s, stopped_s in log.watchdog_trips:
+        if stopped_s >= start:
+            return stopped_s - last_drive_s
+    return math.nan
+
+
+def _stopped_after(log: TruthLog, w: np.ndarray) -> float:
+    """From the line being cut to the true speed falling below 0.05 m/s."""
+    if log.link_cut_s is None:
+        return math.nan
+    after = w & (log.t_s >= log.link_cut_s) & (np.abs(log.speed_mps) < 0.05)
+    return float(log.t_s[after][0] - log.link_cut_s) if after.any() else math.nan
+
+
 METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
     MetricKind.TURNING_RADIUS: _turning_radius,
     MetricKind.MEAN_SPEED: _mean_speed,
@@ -157,6 +190,8 @@ METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
     MetricKind.DISPLACEMENT: _displacement,
     MetricKind.BALLS_COLLECTED: _balls_collected,
     MetricKind.BALLS_EJECTED: _balls_ejected,
+    MetricKind.WATCHDOG_TRIP_AFTER: _watchdog_trip_after,
+    MetricKind.STOPPED_AFTER: _stopped_after,
 }
 
 

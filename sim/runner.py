@@ -21,6 +21,7 @@ from ballbot.hal.robot import Robot
 from ballbot.scenario import Scenario
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
 from sim.scene import compile_scene
+from sim.serial_sim import FirmwareInTheLoop, LinkFaults
 from sim.sim_robot import SimRobot, SimRobotConfig
 from sim.world import World
 
@@ -60,6 +61,7 @@ class RunResult:
 
     scenario: Scenario
     seed: int
+    hal: str
     sim_time_s: float
     wall_time_s: float
     metrics: dict[str, float]
@@ -68,6 +70,7 @@ class RunResult:
     final_pose: np.ndarray
     odometry_events: int
     frames: int
+    link: dict[str, Any] | None
 
     @property
     def success(self) -> bool:
@@ -82,7 +85,7 @@ class RunResult:
             "scenario": self.scenario.name,
             "source": self.scenario.source,
             "seed": self.seed,
-            "hal": "direct",
+            "hal": self.hal,
             "success": self.success,
             "sim_time_s": round(self.sim_time_s, 6),
             "wall_time_s": round(self.wall_time_s, 3),
@@ -107,6 +110,7 @@ class RunResult:
                 ],
             },
             "events": {"odometry": self.odometry_events, "frames": self.frames},
+            "link": self.link,
         }
 
 
@@ -114,21 +118,87 @@ def _json_number(value: float) -> float | None:
     return round(value, 6) if math.isfinite(value) else None
 
 
-def seed_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
-    """Independent generators for the scene layout, the sensors and the stack."""
-    scene, sensors, stack = (
-        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3)
-    )
-    return scene, sensors, stack
+def seed_streams(seed: int) -> tuple[np.random.Generator, ...]:
+    """Independent generators: scene layout, sensors, the stack, link faults."""
+    return tuple(np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
 
 
 def sim_robot_config(scenario: Scenario) -> SimRobotConfig:
-    """The SimRobot a scenario asks for."""
+    """The simulated robot a scenario asks for."""
     return SimRobotConfig(
         odometry_rate_hz=scenario.sim.odometry_rate_hz,
         camera_rate_hz=scenario.sim.camera_rate_hz,
         cameras=scenario.sim.cameras,
+        link_cut_at_s=scenario.link.cut_at_s,
     )
+
+
+class Backend(Protocol):
+    """How the stack's Robot is made of the world: directly, or through the serial link."""
+
+    @property
+    def robot(self) -> Robot:
+        """The Robot the driver talks to."""
+        ...
+
+    def watchdog_trips(self) -> list[tuple[float, float]]:
+        """(last DRIVE received, motors stopped) for every watchdog trip."""
+        ...
+
+    def link_report(self) -> dict[str, Any] | None:
+        """The serial link's counters, or None without one."""
+        ...
+
+    def close(self) -> None:
+        """Release everything."""
+        ...
+
+
+class DirectBackend:
+    """SimRobot: the firmware's base controller called directly."""
+
+    def __init__(self, world: World, scenario: Scenario, rngs: tuple) -> None:
+        self.robot = SimRobot(world, sim_robot_config(scenario), rngs[1])
+
+    def watchdog_trips(self) -> list[tuple[float, float]]:
+        """From the base controller."""
+        return list(self.robot.firmware.trips)
+
+    def link_report(self) -> None:
+        """No serial link."""
+        return None
+
+    def close(self) -> None:
+        """Close the robot."""
+        self.robot.close()
+
+
+class SerialBackend:
+    """Firmware in the loop: SerialRobot over a pty to the firmware emulator on the car."""
+
+    def __init__(self, world: World, scenario: Scenario, rngs: tuple) -> None:
+        config = replace(sim_robot_config(scenario), link_cut_at_s=None)
+        faults = LinkFaults(corruption=scenario.link.corruption, cut_at_s=scenario.link.cut_at_s)
+        self._loop = FirmwareInTheLoop(world, config, rngs[1], faults, link_rng=rngs[3])
+        self.robot = self._loop.robot
+
+    def watchdog_trips(self) -> list[tuple[float, float]]:
+        """From the emulated firmware."""
+        return self._loop.watchdog_trips()
+
+    def link_report(self) -> dict[str, Any]:
+        """Both ends' counters."""
+        return self._loop.link_report()
+
+    def close(self) -> None:
+        """Close the driver and the pty."""
+        self._loop.close()
+
+
+HALS: dict[str, Callable[[World, Scenario, tuple], Backend]] = {
+    "direct": DirectBackend,
+    "serial": SerialBackend,
+}
 
 
 def run_scenario(
@@ -136,6 +206,8 @@ def run_scenario(
     make_driver: Callable[[Scenario, np.random.Generator], Driver],
     *,
     seed: int | None = None,
+    hal: str = "direct",
+    link_corruption: float | None = None,
     progress: Callable[[Progress], None] | None = None,
     progress_interval_s: float = 2.0,
     on_frame: Callable[[StereoFrame, World], None] | None = None,
@@ -146,33 +218,53 @@ def run_scenario(
         scenario: what to run.
         make_driver: builds the stack's driver from the scenario and its generator.
         seed: overrides the scenario's seed.
+        hal: the backend, a key of HALS: "direct" (SimRobot) or "serial" (firmware in the
+            loop).
+        link_corruption: overrides the scenario's link corruption (serial only).
         progress: called about every ``progress_interval_s`` of wall time.
         progress_interval_s: wall time between progress calls.
         on_frame: called with each stereo frame and the world (for telemetry).
     """
+    if hal not in HALS:
+        raise ValueError(f"unknown HAL {hal!r}; expected one of {', '.join(HALS)}")
     seed = scenario.seed if seed is None else seed
     scenario = replace(scenario, seed=seed)
-    scene_rng, sensor_rng, stack_rng = seed_streams(seed)
+    if link_corruption is not None:
+        scenario = replace(scenario, link=replace(scenario.link, corruption=link_corruption))
+    if scenario.link.corruption > 0.0 and hal != "serial":
+        raise ValueError("link corruption needs the serial link (hal 'serial')")
+    rngs = seed_streams(seed)
     wall_start = time.perf_counter()
-    world = World(compile_scene(scenario, scene_rng), scenario)
-    robot = SimRobot(world, sim_robot_config(scenario), sensor_rng)
-    driver = make_driver(scenario, stack_rng)
+    world = World(compile_scene(scenario, rngs[0]), scenario)
+    backend = HALS[hal](world, scenario, rngs)
+    robot = backend.robot
+    driver = make_driver(scenario, rngs[2])
     recorder = TruthRecorder(len(scenario.balls))
+    counts = {"odometry": 0, "frames": 0}
+    # Truth is sampled on its own clock, so the referee keeps watching when no odometry comes
+    # (a cut link); the encoder's reading is held from the last odometry.
+    truth_period_s = 1.0 / scenario.sim.odometry_rate_hz
+    next_truth_s, encoder_m = 0.0, 0.0
     next_progress = wall_start + progress_interval_s
     try:
         while robot.now_s() < scenario.duration_s - 1e-9:
-            event = robot.next_event(scenario.duration_s - robot.now_s())
-            if event is None:
-                continue
-            driver.on_event(event, robot)
+            event = robot.next_event(min(truth_period_s, scenario.duration_s - robot.now_s()))
             if isinstance(event, Odometry):
+                counts["odometry"] += 1
+                encoder_m = event.distance_m
+            elif event is not None:
+                counts["frames"] += 1
+                if on_frame is not None:
+                    on_frame(event, world)
+            if event is not None:
+                driver.on_event(event, robot)
+            while world.time_s >= next_truth_s - 1e-9:
                 recorder.record(
                     world.truth(),
-                    encoder_distance_m=event.distance_m,
+                    encoder_distance_m=encoder_m,
                     commanded_speed_mps=driver.last_command.speed_mps,
                 )
-            elif on_frame is not None:
-                on_frame(event, world)
+                next_truth_s += truth_period_s
             if progress is not None and time.perf_counter() >= next_progress:
                 next_progress += progress_interval_s
                 progress(
@@ -182,19 +274,23 @@ def run_scenario(
                         wall_time_s=time.perf_counter() - wall_start,
                     )
                 )
+        link = backend.link_report()
+        trips = backend.watchdog_trips()
     finally:
-        robot.close()
-    log = recorder.log()
+        backend.close()
+    log = recorder.log(watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s)
     metrics = compute_metrics(scenario.metrics, log)
     return RunResult(
         scenario=scenario,
         seed=seed,
-        sim_time_s=robot.now_s(),
+        hal=hal,
+        sim_time_s=world.time_s,
         wall_time_s=time.perf_counter() - wall_start,
         metrics=metrics,
         verdicts=judge(scenario.criteria, metrics),
         log=log,
         final_pose=world.car_pose(),
-        odometry_events=robot.odometry_sent,
-        frames=robot.frames_rendered,
+        odometry_events=counts["odometry"],
+        frames=counts["frames"],
+        link=link,
     )

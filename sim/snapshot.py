@@ -15,7 +15,7 @@ from sim.world import World
 
 def write_snapshot(scenario: Scenario, out_dir: Path) -> list[Path]:
     """Render both cameras at t = 0 and write ``left.png`` and ``right.png`` into ``out_dir``."""
-    scene_rng, _, _ = seed_streams(scenario.seed)
+    scene_rng = seed_streams(scenario.seed)[0]
     world = World(compile_scene(scenario, scene_rng), scenario)
     renderer = StereoRenderer(world.model)
     try:

@@ -47,7 +47,7 @@ def make_sim() -> Callable[..., Any]:
 
     def build(overrides: dict[str, Any] | None = None, *, seed: int = 0):
         scenario = scenario_from(overrides)
-        scene_rng, sensor_rng, _ = seed_streams(seed)
+        scene_rng, sensor_rng = seed_streams(seed)[:2]
         world = World(compile_scene(scenario, scene_rng), scenario)
         robot = SimRobot(world, sim_robot_config(scenario), sensor_rng)
         robots.append(robot)
