@@ -127,18 +127,15 @@ def _run_one(path: str, args: argparse.Namespace, report_path: Path | None, quie
     scenario = _load(path)
     hal = getattr(args, "hal", "direct")
     corruption = getattr(args, "link_corruption", None)
-    if hal != "serial" and (corruption or scenario.link.corruption):
-        raise CliError(f"{path}: link corruption needs the serial link: add --hal serial")
+    try:
+        scenario = runner.prepare_scenario(
+            scenario, seed=args.seed, hal=hal, link_corruption=corruption
+        )
+    except ValueError as error:
+        raise CliError(f"{path}: {error}: add --hal serial") from None
     progress = None if quiet else _ProgressLine()
     try:
-        result = runner.run_scenario(
-            scenario,
-            DRIVERS["script"],
-            seed=args.seed,
-            hal=hal,
-            link_corruption=corruption,
-            progress=progress,
-        )
+        result = runner.run_scenario(scenario, DRIVERS["script"], hal=hal, progress=progress)
     except _twin_setup_errors() as error:
         raise CliError(str(error)) from None
     finally:

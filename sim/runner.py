@@ -201,6 +201,88 @@ HALS: dict[str, Callable[[World, Scenario, tuple], Backend]] = {
 }
 
 
+class _Loop:
+    """One run's event loop: events to the driver, truth to the recorder, progress lines."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        world: World,
+        backend: Backend,
+        driver: Driver,
+        on_frame: Callable[[StereoFrame, World], None] | None,
+    ) -> None:
+        self.scenario, self.world, self.robot, self.driver = (
+            scenario,
+            world,
+            backend.robot,
+            driver,
+        )
+        self.on_frame = on_frame
+        self.recorder = TruthRecorder(len(scenario.balls))
+        self.counts = {"odometry": 0, "frames": 0}
+        # Truth is sampled on its own clock, so the referee keeps watching when no odometry
+        # comes (a cut link); the encoder's reading is held from the last odometry.
+        self._truth_period_s = 1.0 / scenario.sim.odometry_rate_hz
+        self._next_truth_s = 0.0
+        self._encoder_m = 0.0
+
+    def run(
+        self, progress: Callable[[Progress], None] | None, interval_s: float, wall_start: float
+    ) -> None:
+        duration = self.scenario.duration_s
+        next_progress = wall_start + interval_s
+        while self.robot.now_s() < duration - 1e-9:
+            self._handle(
+                self.robot.next_event(min(self._truth_period_s, duration - self.robot.now_s()))
+            )
+            self._sample_truth()
+            if progress is not None and time.perf_counter() >= next_progress:
+                next_progress += interval_s
+                progress(
+                    Progress(
+                        sim_time_s=self.robot.now_s(),
+                        duration_s=duration,
+                        wall_time_s=time.perf_counter() - wall_start,
+                    )
+                )
+
+    def _handle(self, event: Event | None) -> None:
+        if event is None:
+            return
+        if isinstance(event, Odometry):
+            self.counts["odometry"] += 1
+            self._encoder_m = event.distance_m
+        else:
+            self.counts["frames"] += 1
+            if self.on_frame is not None:
+                self.on_frame(event, self.world)
+        self.driver.on_event(event, self.robot)
+
+    def _sample_truth(self) -> None:
+        while self.world.time_s >= self._next_truth_s - 1e-9:
+            self.recorder.record(
+                self.world.truth(),
+                encoder_distance_m=self._encoder_m,
+                commanded_speed_mps=self.driver.last_command.speed_mps,
+            )
+            self._next_truth_s += self._truth_period_s
+
+
+def prepare_scenario(
+    scenario: Scenario, *, seed: int | None, hal: str, link_corruption: float | None
+) -> Scenario:
+    """The scenario as it will run: seed and link corruption overridden, checked."""
+    if hal not in HALS:
+        raise ValueError(f"unknown HAL {hal!r}; expected one of {', '.join(HALS)}")
+    scenario = replace(scenario, seed=scenario.seed if seed is None else seed)
+    if link_corruption is not None:
+        scenario = replace(scenario, link=replace(scenario.link, corruption=link_corruption))
+    if scenario.link.corruption > 0.0 and hal != "serial":
+        raise ValueError("link corruption needs the serial link (hal 'serial')")
+    return scenario
+
+
 def run_scenario(
     scenario: Scenario,
     make_driver: Callable[[Scenario, np.random.Generator], Driver],
@@ -225,64 +307,23 @@ def run_scenario(
         progress_interval_s: wall time between progress calls.
         on_frame: called with each stereo frame and the world (for telemetry).
     """
-    if hal not in HALS:
-        raise ValueError(f"unknown HAL {hal!r}; expected one of {', '.join(HALS)}")
-    seed = scenario.seed if seed is None else seed
-    scenario = replace(scenario, seed=seed)
-    if link_corruption is not None:
-        scenario = replace(scenario, link=replace(scenario.link, corruption=link_corruption))
-    if scenario.link.corruption > 0.0 and hal != "serial":
-        raise ValueError("link corruption needs the serial link (hal 'serial')")
-    rngs = seed_streams(seed)
+    scenario = prepare_scenario(scenario, seed=seed, hal=hal, link_corruption=link_corruption)
+    rngs = seed_streams(scenario.seed)
     wall_start = time.perf_counter()
     world = World(compile_scene(scenario, rngs[0]), scenario)
     backend = HALS[hal](world, scenario, rngs)
-    robot = backend.robot
-    driver = make_driver(scenario, rngs[2])
-    recorder = TruthRecorder(len(scenario.balls))
-    counts = {"odometry": 0, "frames": 0}
-    # Truth is sampled on its own clock, so the referee keeps watching when no odometry comes
-    # (a cut link); the encoder's reading is held from the last odometry.
-    truth_period_s = 1.0 / scenario.sim.odometry_rate_hz
-    next_truth_s, encoder_m = 0.0, 0.0
-    next_progress = wall_start + progress_interval_s
+    loop = _Loop(scenario, world, backend, make_driver(scenario, rngs[2]), on_frame)
     try:
-        while robot.now_s() < scenario.duration_s - 1e-9:
-            event = robot.next_event(min(truth_period_s, scenario.duration_s - robot.now_s()))
-            if isinstance(event, Odometry):
-                counts["odometry"] += 1
-                encoder_m = event.distance_m
-            elif event is not None:
-                counts["frames"] += 1
-                if on_frame is not None:
-                    on_frame(event, world)
-            if event is not None:
-                driver.on_event(event, robot)
-            while world.time_s >= next_truth_s - 1e-9:
-                recorder.record(
-                    world.truth(),
-                    encoder_distance_m=encoder_m,
-                    commanded_speed_mps=driver.last_command.speed_mps,
-                )
-                next_truth_s += truth_period_s
-            if progress is not None and time.perf_counter() >= next_progress:
-                next_progress += progress_interval_s
-                progress(
-                    Progress(
-                        sim_time_s=robot.now_s(),
-                        duration_s=scenario.duration_s,
-                        wall_time_s=time.perf_counter() - wall_start,
-                    )
-                )
+        loop.run(progress, progress_interval_s, wall_start)
         link = backend.link_report()
         trips = backend.watchdog_trips()
     finally:
         backend.close()
-    log = recorder.log(watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s)
+    log = loop.recorder.log(watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s)
     metrics = compute_metrics(scenario.metrics, log)
     return RunResult(
         scenario=scenario,
-        seed=seed,
+        seed=scenario.seed,
         hal=hal,
         sim_time_s=world.time_s,
         wall_time_s=time.perf_counter() - wall_start,
@@ -290,7 +331,7 @@ def run_scenario(
         verdicts=judge(scenario.criteria, metrics),
         log=log,
         final_pose=world.car_pose(),
-        odometry_events=counts["odometry"],
-        frames=counts["frames"],
+        odometry_events=loop.counts["odometry"],
+        frames=loop.counts["frames"],
         link=link,
     )
