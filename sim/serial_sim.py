@@ -82,8 +82,12 @@ class FirmwareInTheLoop:
         )
         self.host = VirtualHost(self.firmware, self.board)
         self.board.capture_due_frame()
+        # A corrupted line loses HELLOs too: keep asking (each attempt is 0.5 s of sim time).
+        attempts = 5 if faults.corruption == 0.0 else 20
         self.robot = SerialRobot(
-            SerialRobotConfig(port=os.ttyname(self._slave)), clock=self.host, camera_rig=cameras
+            SerialRobotConfig(port=os.ttyname(self._slave), handshake_attempts=attempts),
+            clock=self.host,
+            camera_rig=cameras,
         )
 
     @property

@@ -78,6 +78,34 @@ def drive_for(
 
 
 @pytest.fixture
+def make_loop() -> Callable[..., Any]:
+    """Build (world, firmware-in-the-loop) for a scenario; closes them at teardown."""
+    pytest.importorskip("mujoco")
+    from sim.runner import seed_streams, sim_robot_config
+    from sim.scene import compile_scene
+    from sim.serial_sim import FirmwareInTheLoop, LinkFaults
+    from sim.world import World
+
+    loops = []
+
+    def build(
+        overrides: dict[str, Any] | None = None, *, seed: int = 0, faults: LinkFaults | None = None
+    ):
+        scenario = scenario_from(overrides)
+        rngs = seed_streams(seed)
+        world = World(compile_scene(scenario, rngs[0]), scenario)
+        loop = FirmwareInTheLoop(
+            world, sim_robot_config(scenario), rngs[1], faults or LinkFaults(), link_rng=rngs[3]
+        )
+        loops.append(loop)
+        return world, loop
+
+    yield build
+    for loop in loops:
+        loop.close()
+
+
+@pytest.fixture
 def rng() -> np.random.Generator:
     """A seeded generator."""
     return np.random.default_rng(1234)

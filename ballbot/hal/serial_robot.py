@@ -86,7 +86,7 @@ class SerialRobotConfig:
     port: str
     baud: int = 115200
     handshake_timeout_s: float = 0.5
-    handshake_attempts: int = 3
+    handshake_attempts: int = 5
     rehello_interval_s: float = 0.2
     reconnect_interval_s: float = 0.5
 

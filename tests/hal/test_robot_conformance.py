@@ -1,6 +1,7 @@
 """The HAL conformance suite: every Robot backend must pass it, unchanged.
 
-Backends: the kinematic robot and SimRobot (MuJoCo); the serial robot joins in a later issue.
+Backends: the kinematic robot, SimRobot (MuJoCo), and SerialRobot talking over a pty to the
+firmware emulator on the MuJoCo car (firmware in the loop).
 """
 
 from __future__ import annotations
@@ -27,10 +28,17 @@ def _sim(make_sim):
     return robot
 
 
-@pytest.fixture(params=["kinematic", "sim"])
+def _serial(make_loop):
+    _, loop = make_loop({"robot": {"start": [*START[:2], 0.0]}, "sim": {"cameras": True}})
+    return loop.robot
+
+
+@pytest.fixture(params=["kinematic", "sim", "serial"])
 def robot(request):
     if request.param == "sim":
         return _sim(request.getfixturevalue("make_sim"))
+    if request.param == "serial":
+        return _serial(request.getfixturevalue("make_loop"))
     return _kinematic()
 
 

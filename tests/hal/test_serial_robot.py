@@ -1,0 +1,227 @@
+"""SerialRobot against the firmware emulator on a real pty, through pyserial.
+
+Virtual time: the driver's clock is the firmware's loop (VirtualHost), so nothing sleeps; one
+test runs the emulator as a separate process on the wall clock.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+import sys
+import tty
+
+import numpy as np
+import pytest
+import serial
+
+from ballbot.hal import protocol
+from ballbot.hal.messages import DriveCommand, Odometry
+from ballbot.hal.serial_robot import (
+    HandshakeFailed,
+    PortBusy,
+    PortNotFound,
+    ProtocolVersionMismatch,
+    SerialRobot,
+    SerialRobotConfig,
+)
+from firmware_emulator.board import KinematicBoard
+from firmware_emulator.firmware import Firmware
+from firmware_emulator.host import VirtualHost
+from firmware_emulator.link import CorruptingLink, FdLink
+
+DRIVE = DriveCommand(speed_mps=0.8, steering_rad=0.0)
+
+
+class Line:
+    """A pty, the firmware on its master side, the driver on its slave path."""
+
+    def __init__(self, corruption: float = 0.0, seed: int = 0) -> None:
+        self.master, self.slave = os.openpty()
+        for fd in (self.master, self.slave):
+            tty.setraw(fd)
+        self.path = os.ttyname(self.slave)
+        link = FdLink(self.master)
+        if corruption:
+            link = CorruptingLink(link, corruption, np.random.default_rng(seed))
+        self.board = KinematicBoard()
+        self.firmware = Firmware(self.board, link)
+        self.host = VirtualHost(self.firmware, self.board)
+
+    def robot(self, attempts: int = 5) -> SerialRobot:
+        return SerialRobot(
+            SerialRobotConfig(port=self.path, handshake_attempts=attempts), clock=self.host
+        )
+
+    def close(self) -> None:
+        for fd in (self.master, self.slave):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+
+
+@pytest.fixture
+def line():
+    made = Line()
+    yield made
+    made.close()
+
+
+def drive(robot, seconds, command=DRIVE):
+    seen = []
+    end = robot.now_s() + seconds
+    while robot.now_s() < end:
+        event = robot.next_event(end - robot.now_s())
+        if isinstance(event, Odometry):
+            seen.append(event)
+            if command is not None:
+                robot.send_drive(command)
+    return seen
+
+
+def test_handshake_links_and_odometry_comes_at_constant_spacing(line):
+    robot = line.robot()
+    assert robot.linked and line.firmware.linked
+    odometry = drive(robot, 2.0)
+    spacing = np.diff([o.t_s for o in odometry])
+    assert len(odometry) == pytest.approx(100, abs=2)
+    assert spacing.mean() == pytest.approx(0.02, abs=1e-9)
+    assert spacing.std() < 1e-9  # jitter in sim time: none
+    robot.close()
+
+
+def test_drive_moves_the_car_and_the_encoder_tracks_it(line):
+    robot = line.robot()
+    odometry = drive(robot, 3.0)
+    assert line.board.speed_mps == pytest.approx(0.8, rel=0.05)
+    assert odometry[-1].speed_mps == pytest.approx(0.8, rel=0.1)
+    assert odometry[-1].distance_m == pytest.approx(line.board._distance_m, abs=0.03)
+    assert robot.stats.lost == 0 and robot.stats.dropped_crc == 0
+
+
+def test_watchdog_stops_the_car_250_ms_after_the_last_drive(line):
+    robot = line.robot()
+    drive(robot, 2.0)
+    odometry = drive(robot, 3.0, command=None)
+    ((last_drive_s, stopped_s),) = line.firmware.controller.trips
+    assert stopped_s - last_drive_s == pytest.approx(0.25, abs=0.02)
+    assert abs(odometry[-1].speed_mps) < 0.05
+    assert robot.stats.faults == {"DRIVE_WATCHDOG": 1}
+
+
+def test_a_firmware_reset_is_survived_without_a_jump_in_odometry(line):
+    robot = line.robot()
+    before = drive(robot, 2.0)
+    line.firmware.reset(protocol.ResetCause.BROWN_OUT)
+    after = drive(robot, 3.0)
+    assert robot.stats.firmware_resets == 1
+    assert robot.linked and line.firmware.linked and line.firmware.boot_count == 2
+    distances = [o.distance_m for o in before + after]
+    steps = np.diff(distances)
+    assert steps.min() >= -1e-9 and steps.max() < 0.05  # continuous, never backwards
+    times = np.diff([o.t_s for o in before + after])
+    assert times.min() >= 0.0
+    assert line.board.speed_mps > 0.5  # driving again after the re-handshake
+
+
+def test_a_disconnect_is_survived_without_a_jump_in_odometry(line):
+    robot = line.robot()
+    before = drive(robot, 1.5)
+    os.close(robot._port.fd)  # the cable is pulled: the driver's descriptor goes bad
+    after = drive(robot, 3.0)
+    assert robot.stats.reconnects >= 1 and robot.linked
+    steps = np.diff([o.distance_m for o in before + after])
+    assert steps.min() >= -1e-9 and steps.max() < 0.1
+    assert after[-1].distance_m == pytest.approx(line.board._distance_m, abs=0.03)
+
+
+def test_a_missing_port_names_itself(tmp_path):
+    path = str(tmp_path / "ttyNONE")
+    with pytest.raises(PortNotFound, match=path):
+        SerialRobot(SerialRobotConfig(port=path))
+
+
+def test_a_busy_port_is_reported(line):
+    holder = serial.Serial(line.path, exclusive=True)
+    try:
+        with pytest.raises(PortBusy, match=line.path):
+            line.robot()
+    finally:
+        holder.close()
+
+
+class SilentClock:
+    """Virtual time on a line nobody answers: waiting just moves the clock."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def now_s(self) -> float:
+        return self.t
+
+    def wait(self, timeout_s: float, fileno: int | None = None) -> None:
+        self.t += max(timeout_s, 1e-3)
+
+
+def test_a_device_that_never_answers_fails_the_handshake_in_bounded_time(line):
+    clock = SilentClock()
+    with pytest.raises(HandshakeFailed, match=line.path) as caught:
+        SerialRobot(SerialRobotConfig(port=line.path), clock=clock)
+    assert "HELLO_ACK" in str(caught.value) and "protocol v1" in str(caught.value)
+    assert clock.t == pytest.approx(5 * 0.5, abs=0.01)
+
+
+def test_a_firmware_speaking_another_version_is_refused(line, monkeypatch):
+    import firmware_emulator.firmware as firmware_module
+
+    monkeypatch.setattr(firmware_module, "PROTOCOL_VERSION", 2)
+    with pytest.raises(ProtocolVersionMismatch, match="v2") as caught:
+        line.robot()
+    assert "v1" in str(caught.value)
+
+
+def test_corruption_both_ways_costs_frames_not_correctness():
+    corrupted = Line(corruption=0.02, seed=3)
+    try:
+        robot = corrupted.robot(attempts=20)  # a bad line loses HELLOs too
+        odometry = drive(robot, 5.0)
+        assert robot.stats.dropped_crc + robot.stats.dropped_framing > 10
+        assert robot.stats.lost > 0
+        assert corrupted.firmware.decoder.stats.dropped_crc > 0
+        assert len(odometry) > 150  # most of the 250 still arrive
+        assert corrupted.board.speed_mps == pytest.approx(0.8, rel=0.1)
+        assert odometry[-1].distance_m == pytest.approx(corrupted.board._distance_m, abs=0.05)
+    finally:
+        corrupted.close()
+
+
+def test_garbage_and_truncated_frames_from_the_device_are_counted(line):
+    robot = line.robot()
+    frame = protocol.encode_frame(protocol.Pong(nonce=1, firmware_time_us=0), 9)
+    os.write(line.master, b"\x17\x42garbage\x00" + frame[:4] + b"\x00" + b"\xff" * 100 + b"\x00")
+    drive(robot, 0.2)
+    assert robot.stats.dropped_framing >= 3
+    assert robot.linked
+
+
+def test_ping_round_trip_is_one_control_period_in_virtual_time(line):
+    robot = line.robot()
+    assert robot.ping() == pytest.approx(0.01, abs=1e-9)
+
+
+def test_the_emulator_process_serves_a_pty_in_real_time():
+    process = subprocess.Popen(
+        [sys.executable, "-m", "firmware_emulator", "--pty"], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        banner = process.stdout.readline()
+        path = banner.split("serving ")[1].split(" ")[0]
+        robot = SerialRobot(SerialRobotConfig(port=path, handshake_timeout_s=1.0))
+        odometry = drive(robot, 1.0)
+        robot.close()
+        spacing = np.diff([o.t_s for o in odometry])
+        assert len(odometry) > 30  # 50 Hz, minus a start-up
+        assert np.median(spacing) == pytest.approx(0.02, abs=0.002)
+    finally:
+        process.terminate()
+        process.wait(timeout=5)
