@@ -123,8 +123,8 @@ def _write_json(path: Path, data: dict[str, Any]) -> None:
 
 
 def _run_one(path: str, args: argparse.Namespace, report_path: Path | None, quiet: bool) -> dict:
+    scenario = _load(path)  # a bad file is reported even where the twin is not installed
     runner = _import_sim()
-    scenario = _load(path)
     hal = getattr(args, "hal", "direct")
     corruption = getattr(args, "link_corruption", None)
     try:
@@ -200,10 +200,10 @@ def cmd_sim_suite(args: argparse.Namespace) -> int:
 
 def cmd_sim_snapshot(args: argparse.Namespace) -> int:
     """Write the left and right camera images at t = 0."""
+    scenario = _load(args.file)
     _import_sim()
     from sim.snapshot import write_snapshot  # noqa: PLC0415 - part of the optional twin
 
-    scenario = _load(args.file)
     try:
         paths = write_snapshot(scenario, Path(args.out))
     except _twin_setup_errors() as error:

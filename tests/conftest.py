@@ -16,8 +16,22 @@ from ballbot.scenario import Scenario, parse_scenario
 try:  # the twin is an extra: without it, run the robot-side tests only
     import dm_control  # noqa: F401
     import mujoco  # noqa: F401
+
+    HAVE_TWIN = True
 except ModuleNotFoundError:
+    HAVE_TWIN = False
     collect_ignore_glob = ["sim/*", "models/*"]
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip tests marked ``sim`` when the twin's extra is not installed."""
+    if HAVE_TWIN:
+        return
+    skip = pytest.mark.skip(reason="needs the sim extra: pip install -e '.[sim]'")
+    for item in items:
+        if "sim" in item.keywords:
+            item.add_marker(skip)
+
 
 BASE_SCENARIO: dict[str, Any] = {
     "name": "test",

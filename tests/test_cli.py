@@ -99,3 +99,38 @@ def test_no_offscreen_gl_is_a_clear_error_not_a_traceback(tmp_path, capsys, monk
     assert main(["sim", "snapshot", str(SCENARIOS / "default.toml"), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "offscreen rendering failed" in err and "libegl1" in err and "cameras = false" in err
+
+
+@pytest.mark.sim
+def test_sim_run_through_the_serial_link_reports_the_link(tmp_path):
+    report = tmp_path / "r.json"
+    assert (
+        main(
+            [
+                "sim",
+                "run",
+                str(SCENARIOS / "link_loss.toml"),
+                "--hal",
+                "serial",
+                "--report",
+                str(report),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    data = json.loads(report.read_text())
+    assert data["hal"] == "serial" and data["link"]["frames_received"] > 0
+
+
+@pytest.mark.sim
+def test_link_corruption_without_the_serial_link_is_refused(capsys):
+    assert (
+        main(["sim", "run", str(SCENARIOS / "drive_square.toml"), "--link-corruption", "0.01"]) == 2
+    )
+    assert "--hal serial" in capsys.readouterr().err
+
+
+def test_link_corruption_must_be_a_probability():
+    with pytest.raises(SystemExit):
+        main(["sim", "run", "x.toml", "--hal", "serial", "--link-corruption", "1.5"])
