@@ -2,8 +2,9 @@
 
 Backends: ``sim.sim_robot.SimRobot`` (MuJoCo), ``ballbot.hal.kinematic_robot.KinematicRobot``
 (planar kinematics, for fast tests) and ``ballbot.hal.serial_robot.SerialRobot`` (the real base
-controller over its serial protocol; in the twin, the firmware emulator behind a pty). The stack never knows which one it drives; every backend passes the
-conformance suite in ``tests/hal/test_robot_conformance.py``.
+controller over its serial protocol; in the twin, the firmware emulator behind a pty). The
+stack never knows which one it drives; every backend passes the conformance suite in
+``tests/hal/test_robot_conformance.py``.
 """
 
 from __future__ import annotations
