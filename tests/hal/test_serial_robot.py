@@ -225,3 +225,16 @@ def test_the_emulator_process_serves_a_pty_in_real_time():
     finally:
         process.terminate()
         process.wait(timeout=5)
+
+
+def test_the_16_bit_counter_and_32_bit_clock_are_unwrapped(line):
+    # Start the firmware's counter and clock just short of their wraps.
+    line.firmware._encoder_origin = line.board.encoder_count() - (65536 - 60)
+    line.firmware._boot_s = line.board.now_s() - (2**32 - 500_000) / 1e6
+    robot = line.robot()
+    odometry = drive(robot, 3.0)
+    counts = [o.encoder_count for o in odometry]
+    assert counts[0] < 65536 < counts[-1]  # carried on through the wrap
+    assert np.diff(counts).min() >= 0
+    spacing = np.diff([o.t_s for o in odometry])
+    assert spacing == pytest.approx(np.full(len(spacing), 0.02), abs=1e-6)  # through 2^32 us
