@@ -40,6 +40,7 @@ from firmware_emulator.board import Board
 from firmware_emulator.link import ByteLink
 
 FIRMWARE_ID = b"ballbot-fw 1.0.0"
+_PICKUP_CODES = frozenset(PickupCode)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -160,7 +161,7 @@ class Firmware:
                 )
             )
         elif isinstance(message, Drive):
-            if message.pickup not in PickupCode._value2member_map_:
+            if message.pickup not in _PICKUP_CODES:
                 self.decoder.stats.unknown += 1  # a value no host would send: ignore the frame
                 return
             self.controller.on_drive(

@@ -34,6 +34,9 @@ PICKUP_CODES = {
 }
 
 
+_FAULT_CODES = frozenset(protocol.FaultCode)
+
+
 class SerialLinkError(ConnectionError):
     """The serial link to the base controller could not be set up."""
 
@@ -365,11 +368,8 @@ class SerialRobot:
             if self._linked and not message.flags & protocol.Flags.LINKED:
                 self._firmware_rebooted()
         elif isinstance(message, protocol.Fault):
-            name = (
-                protocol.FaultCode(message.code).name
-                if message.code in (protocol.FaultCode._value2member_map_)
-                else f"code_{message.code}"
-            )
+            known = message.code in _FAULT_CODES
+            name = protocol.FaultCode(message.code).name if known else f"code_{message.code}"
             self.stats.faults[name] = self.stats.faults.get(name, 0) + 1
         elif isinstance(message, protocol.Pong):
             self._pong = message.nonce

@@ -27,7 +27,8 @@ def stable(report: dict) -> dict:
 
 
 @pytest.mark.parametrize(
-    "name", ["drive_circle", "drive_square", "pickup_straight", "pickup_three", "default"]
+    "name",
+    ["drive_circle", "drive_square", "pickup_straight", "pickup_three", "link_loss", "default"],
 )
 def test_shipped_scenario_passes(name):
     result = run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), script)
