@@ -4,6 +4,8 @@
                        [--link-corruption P]         run a scenario headless, write a report
     ballbot sim suite FILE_OR_DIR... [--report-dir D]  run several, print a table
     ballbot sim snapshot FILE --out DIR               the stereo pair at t = 0, as PNG
+    ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
+                                                      line and ball detectors on image files
 
 Exit status: 0 success, 1 a criterion failed, 2 bad input (a bad scenario file, a missing
 extra). The twin (``sim``) is imported only inside the sim subcommands, so the rest of the
@@ -215,6 +217,79 @@ def cmd_sim_snapshot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+
+
+def _image_files(paths: Sequence[str]) -> list[Path]:
+    files: list[Path] = []
+    for name in paths:
+        path = Path(name)
+        if path.is_dir():
+            files += sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        else:
+            files.append(path)  # a missing or unreadable file is reported when it is read
+    return files
+
+
+def _detection_json(detections: Any) -> dict[str, Any]:
+    return {
+        "balls": [
+            {
+                "box_xywh": list(b.box_xywh),
+                "score": round(b.score, 4),
+                "centre_px": [round(c, 2) for c in b.centre_px],
+                "radius_px": round(b.radius_px, 2),
+            }
+            for b in detections.balls
+        ],
+        "lines": [[round(float(c), 1) for c in segment] for segment in detections.lines],
+        "horizon_row": (
+            None if detections.horizon_row is None else round(detections.horizon_row, 2)
+        ),
+    }
+
+
+def cmd_detect(args: argparse.Namespace) -> int:
+    """Run the detectors on image files; report each; skip the unreadable ones."""
+    import cv2  # noqa: PLC0415 - only this command reads images
+
+    from ballbot.hal.calibration_file import load_rig_calibration  # noqa: PLC0415
+    from ballbot.perception.draw import draw_detections  # noqa: PLC0415
+    from ballbot.perception.frame_detector import ImageSizeMismatch, detect_image  # noqa: PLC0415
+
+    try:
+        calibration = load_rig_calibration(args.calib) if args.calib else None
+    except ConfigError as error:
+        raise CliError(str(error)) from None
+    results: dict[str, Any] = {}
+    skipped = 0
+    for path in _image_files(args.paths):
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR) if path.is_file() else None
+        if image is None:
+            print(f"ballbot: skipping {path}: not a readable image", file=sys.stderr)
+            skipped += 1
+            continue
+        try:
+            detections = detect_image(image, calibration, tilt_rad=math.radians(args.tilt_deg))
+        except ImageSizeMismatch as error:
+            print(f"ballbot: skipping {path}: {error}", file=sys.stderr)
+            skipped += 1
+            continue
+        results[str(path)] = _detection_json(detections)
+        print(f"{path}: {len(detections.balls)} balls, {len(detections.lines)} lines")
+        if args.draw:
+            out = Path(args.draw) / f"{path.stem}_detections.png"
+            out.parent.mkdir(parents=True, exist_ok=True)
+            cv2.imwrite(str(out), draw_detections(image, detections))
+    if args.json:
+        _write_json(
+            Path(args.json), {"calibration": args.calib, "images": results, "skipped": skipped}
+        )
+    if not results:
+        raise CliError("no readable images among the inputs")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     parser = argparse.ArgumentParser(prog="ballbot", description=__doc__.splitlines()[0])
@@ -253,6 +328,19 @@ def build_parser() -> argparse.ArgumentParser:
     snapshot.add_argument("file", help="scenario file (TOML)")
     snapshot.add_argument("--out", required=True, help="directory for left.png and right.png")
     snapshot.set_defaults(func=cmd_sim_snapshot)
+
+    detect = commands.add_parser("detect", help="run the line and ball detectors on images")
+    detect.add_argument("paths", nargs="+", help="image files (PNG/JPEG) or directories")
+    detect.add_argument("--calib", help="rig calibration (OpenCV YAML, see ballbot sim snapshot)")
+    detect.add_argument(
+        "--tilt-deg",
+        type=float,
+        default=12.0,
+        help="camera tilt for the calibrated path (default 12)",
+    )
+    detect.add_argument("--json", help="write detections here")
+    detect.add_argument("--draw", help="write annotated images into this directory")
+    detect.set_defaults(func=cmd_detect)
     return parser
 
 

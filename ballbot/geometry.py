@@ -226,6 +226,7 @@ class Robot:
     wheel_radius_m: float
     min_turning_radius_m: float
     roller_opening_m: float
+    pickup_boxes_m: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
     tube_capacity: int
     encoder_counts_per_m: float
     mount_position_m: tuple[float, float, float]
@@ -284,6 +285,13 @@ def ballbot_robot() -> Robot:
         wheel_radius_m=0.0325,
         min_turning_radius_m=0.70,
         roller_opening_m=0.24,
+        # Boxes (low and high corners) around the pickup's parts: the funnel, the rollers under
+        # their hood, the tube. What the cameras see of the robot itself (models/car/car.xml).
+        pickup_boxes_m=(
+            ((0.385, -0.125, 0.0), (0.475, 0.125, 0.075)),
+            ((0.285, -0.055, 0.0), (0.42, 0.055, 0.126)),
+            ((0.16, -0.052, 0.0), (0.31, 0.052, 0.132)),
+        ),
         tube_capacity=3,
         encoder_counts_per_m=204.0,
         mount_position_m=(0.10, 0.0, 0.30),

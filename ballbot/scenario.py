@@ -144,6 +144,8 @@ class SimConfig:
     odometry_rate_hz: float
     camera_rate_hz: float
     cameras: bool  # render the stereo cameras at the camera rate
+    image_blur_px: float  # the camera's lens blur (Gaussian sigma)
+    image_noise_dn: float  # its sensor noise (standard deviation, 0-255)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -353,6 +355,8 @@ def _sim(table: Table) -> SimConfig:
             "camera_rate_hz", 15.0, minimum=0.0, maximum=100.0, exclusive_minimum=True
         ),
         cameras=table.boolean("cameras", True),
+        image_blur_px=table.number("image_blur_px", 0.6, minimum=0.0, maximum=5.0),
+        image_noise_dn=table.number("image_noise_dn", 2.0, minimum=0.0, maximum=50.0),
     )
     table.finish()
     return config

@@ -9,6 +9,7 @@ CAR = "car"
 COURT = "court"
 NET = "net"
 
+CAR_FRAME_BODY = "car/"  # the attachment frame, which carries the freejoint
 CHASSIS_BODY = "car/chassis"
 IMU_SITE = "car/imu"
 CAMERA_LEFT = "car/cam_left"
@@ -53,6 +54,11 @@ NET_GEOMS = ("net/net_left", "net/net_right")
 def ball_model(index: int) -> str:
     """Model name (and prefix) of the ball with this index."""
     return f"ball_{index}"
+
+
+def ball_frame(index: int) -> str:
+    """Attachment frame of the ball with this index: it carries the ball's freejoint."""
+    return f"ball_{index}/"
 
 
 def ball_body(index: int) -> str:

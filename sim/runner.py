@@ -21,6 +21,7 @@ from ballbot.hal.robot import Robot
 from ballbot.scenario import Scenario
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
 from sim.scene import compile_scene
+from sim.sensors import ImageModel
 from sim.serial_sim import FirmwareInTheLoop, LinkFaults
 from sim.sim_robot import SimRobot, SimRobotConfig
 from sim.world import World
@@ -130,6 +131,9 @@ def sim_robot_config(scenario: Scenario) -> SimRobotConfig:
         camera_rate_hz=scenario.sim.camera_rate_hz,
         cameras=scenario.sim.cameras,
         link_cut_at_s=scenario.link.cut_at_s,
+        image=ImageModel(
+            blur_sigma_px=scenario.sim.image_blur_px, noise_std=scenario.sim.image_noise_dn
+        ),
     )
 
 

@@ -1,4 +1,4 @@
-"""Sensor models: the wheel encoder and the gyro, as corruptors of the true value.
+"""Sensor models: the wheel encoder, the gyro and the camera, as corruptors of the truth.
 
 Rates and latency are the SimRobot scheduler's business; here each model turns a true value
 into a reading with the sensor's noise, bias drift and quantization. MuJoCo's own sensor noise
@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 
@@ -55,3 +56,30 @@ class Gyro:
         )
         noisy = true_radps + self.bias_radps + float(self._rng.normal(0.0, m.noise_std_radps))
         return round(noisy / m.lsb_radps) * m.lsb_radps
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ImageModel:
+    """What the PS Eye does to the scene the renderer draws: lens blur and sensor noise.
+
+    MuJoCo renders a perfect pinhole with no anti-aliasing: every edge a step, every far ball a
+    few pure-colour pixels. The real camera's optics blur (a Gaussian of about 0.6 px at
+    320x240) and its small sensor adds noise (a few digital numbers, more in the dark).
+
+    Attributes:
+        blur_sigma_px: Gaussian blur standard deviation (0: none).
+        noise_std: additive Gaussian noise, digital numbers (0-255).
+    """
+
+    blur_sigma_px: float = 0.6
+    noise_std: float = 2.0
+
+    def apply(self, image_bgr: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The image as the camera would record it (a new uint8 array)."""
+        out = image_bgr
+        if self.blur_sigma_px > 0:
+            out = cv2.GaussianBlur(out, (0, 0), self.blur_sigma_px)
+        if self.noise_std > 0:
+            noise = rng.standard_normal(out.shape, dtype=np.float32) * self.noise_std
+            out = np.clip(out.astype(np.float32) + noise, 0, 255).astype(np.uint8)
+        return out

@@ -65,10 +65,15 @@ class FirmwareInTheLoop:
         if faults.cut_at_s is not None:
             cut_at = faults.cut_at_s
             link = CuttableLink(link, lambda: world.time_s >= cut_at)
-        cameras = SimCameraRig(world, config.camera_rate_hz) if config.cameras else None
+        gyro_rng, camera_rng = rng.spawn(2)
+        cameras = (
+            SimCameraRig(world, config.camera_rate_hz, config.image, camera_rng)
+            if config.cameras
+            else None
+        )
         self.board = MujocoBoard(
             world,
-            Gyro(config.gyro, rng),
+            Gyro(config.gyro, gyro_rng),
             counts_per_m=config.firmware.counts_per_m,
             cameras=cameras,
         )

@@ -24,7 +24,7 @@ from firmware_emulator.base_controller import BaseController, BaseControllerConf
 from sim.calibration import rig_calibration
 from sim.camera_rig import SimCameraRig
 from sim.mujoco_board import MujocoBoard
-from sim.sensors import Gyro, GyroModel
+from sim.sensors import Gyro, GyroModel, ImageModel
 from sim.world import World
 
 PICKUP_CODES = {
@@ -44,6 +44,7 @@ class SimRobotConfig:
         cameras: render frames at all (scripted drives need none).
         firmware: the base controller's parameters.
         gyro: the gyro's noise model.
+        image: the cameras' blur and noise.
         link_cut_at_s: from this time on, drive and mount commands never reach the firmware
             (a cut cable; the watchdog must stop the car).
     """
@@ -53,6 +54,7 @@ class SimRobotConfig:
     cameras: bool = True
     firmware: BaseControllerConfig = field(default_factory=BaseControllerConfig)
     gyro: GyroModel = field(default_factory=GyroModel)
+    image: ImageModel = field(default_factory=ImageModel)
     link_cut_at_s: float | None = None
 
 
@@ -73,10 +75,15 @@ class SimRobot:
         self._limits = command_limits(ballbot_robot())
         self._firmware = BaseController(config.firmware)
         self._firmware.set_mount_position(*world.mount_angles_rad())
-        self.cameras = SimCameraRig(world, config.camera_rate_hz) if config.cameras else None
+        gyro_rng, camera_rng = rng.spawn(2)
+        self.cameras = (
+            SimCameraRig(world, config.camera_rate_hz, config.image, camera_rng)
+            if config.cameras
+            else None
+        )
         self.board = MujocoBoard(
             world,
-            Gyro(config.gyro, rng),
+            Gyro(config.gyro, gyro_rng),
             counts_per_m=config.firmware.counts_per_m,
             cameras=self.cameras,
         )

@@ -67,6 +67,10 @@ class World:
         m = self.model
         self._chassis = m.body(names.CHASSIS_BODY).id
         self._ball_bodies = [m.body(names.ball_body(i)).id for i in range(len(scenario.balls))]
+        self._ball_joints = [
+            _free_joint(m, names.ball_frame(i)) for i in range(len(scenario.balls))
+        ]
+        self._car_joint = _free_joint(m, names.CAR_FRAME_BODY)
         self._player_mocap = [
             m.body_mocapid[m.body(names.player_body(i)).id] for i in range(len(scenario.players))
         ]
@@ -94,10 +98,7 @@ class World:
         mujoco.mj_forward(self.model, self.data)
 
     def _start_mount(self, scenario: Scenario) -> None:
-        pan, tilt = scenario.robot.pan_rad, scenario.robot.tilt_rad
-        self.data.qpos[self._qpos[names.PAN_JOINT]] = pan
-        self.data.qpos[self._qpos[names.TILT_JOINT]] = tilt
-        self.set_mount(pan, tilt)
+        self.place_mount(scenario.robot.pan_rad, scenario.robot.tilt_rad)
 
     # --- time -------------------------------------------------------------------------------
 
@@ -203,12 +204,44 @@ class World:
     ) -> None:
         """Put ball ``index`` at a court-frame position with a velocity (a referee's hand)."""
         m = self.model
-        joint = m.body_jntadr[self._ball_bodies[index]]
+        joint = self._ball_joints[index]
         qpos, dof = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
         self.data.qpos[qpos : qpos + 3] = position_m
         self.data.qpos[qpos + 3 : qpos + 7] = (1.0, 0.0, 0.0, 0.0)
         self.data.qvel[dof : dof + 6] = (*velocity_mps, 0.0, 0.0, 0.0)
         mujoco.mj_forward(m, self.data)
+
+    def place_car(self, pose: tuple[float, float, float]) -> None:
+        """Put the car at rest at (x_m, y_m, theta_rad), wheels on the court (a referee's hand)."""
+        m = self.model
+        joint = self._car_joint
+        qpos, dof = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
+        x_m, y_m, theta_rad = pose
+        self.data.qpos[qpos : qpos + 7] = (
+            x_m,
+            y_m,
+            0.0,
+            np.cos(theta_rad / 2),
+            0.0,
+            0.0,
+            np.sin(theta_rad / 2),
+        )
+        self.data.qvel[dof : dof + 6] = 0.0
+        mujoco.mj_forward(m, self.data)
+
+    def place_mount(self, pan_rad: float, tilt_rad: float) -> None:
+        """Set the pan/tilt joints (and their servos' setpoints) to these angles."""
+        self.data.qpos[self._qpos[names.PAN_JOINT]] = pan_rad
+        self.data.qpos[self._qpos[names.TILT_JOINT]] = tilt_rad
+        self.set_mount(pan_rad, tilt_rad)
+        mujoco.mj_forward(self.model, self.data)
+
+    def place_player(self, index: int, pose: tuple[float, float, float]) -> None:
+        """Stand player ``index`` at (x_m, y_m, heading_rad) until the next update_players."""
+        mocap = self._player_mocap[index]
+        x_m, y_m, yaw_rad = pose
+        self.data.mocap_pos[mocap] = (x_m, y_m, 0.0)
+        self.data.mocap_quat[mocap] = (np.cos(yaw_rad / 2), 0.0, 0.0, np.sin(yaw_rad / 2))
 
     def balls_in_robot_frame_m(self) -> np.ndarray:
         """(N, 3) ball centres in the robot frame."""
@@ -263,3 +296,11 @@ def _held_by_pickup(balls_in_robot_frame_m: np.ndarray) -> np.ndarray:
         & (np.abs(local[:, 1]) < PICKUP_HOLD_HALF_Y_M)
         & (local[:, 2] > PICKUP_HOLD_MIN_Z_M)
     )
+
+
+def _free_joint(model: mujoco.MjModel, body: str) -> int:
+    """The free joint on ``body`` (an attachment frame); ValueError if it has none."""
+    joint = int(model.body_jntadr[model.body(body).id])
+    if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
+        raise ValueError(f"body {body!r} has no free joint")
+    return joint

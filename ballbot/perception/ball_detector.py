@@ -1,0 +1,414 @@
+"""Ball detector (paper §VI-A): mean-shift posterization, flood-filled blobs, shape and colour.
+
+The paper's pipeline, stage by stage: only the region below the horizon; mean-shift
+clustering over space and colour (Comaniciu and Meer 1999, ``cv2.pyrMeanShiftFiltering``)
+posterizes it into near-constant patches; a flood fill grows each patch into a connected
+component; components larger than a ball can be at their image row are dropped; contours
+(Suzuki and Abe 1985, ``cv2.findContours``) and a least-squares ellipse (Fitzgibbon et al. 1996,
+``cv2.fitEllipse``) give rho = M/m and Delta = 1 - area(blob)/area(ellipse); an HSV test keeps
+optic yellow. The survivors are the balls (or the largest one in single-ball mode).
+
+"Successive filtering leads to a progressively diminishing set of candidates", the paper says;
+we start the diminishing earlier: mean-shift runs only on crops around pixels whose colour
+could be a ball's (red well above blue: optic yellow has both red and green and little blue,
+the court, its lines, stones and the sky do not). That keeps a frame under ~10 ms on one core.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from ballbot.hal.calibration import CameraIntrinsics
+from ballbot.perception.camera import backproject_to_plane
+
+
+class BallSizeModel(Protocol):
+    """How big a ball can look at an image row."""
+
+    def radius_range_px(self, row: float) -> tuple[float, float]:
+        """(smallest, largest) plausible image radius of a ball centred at ``row``."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class PixelSizeModel:
+    """Without a calibration: one pixel-radius range for the whole image."""
+
+    min_radius_px: float = 1.0
+    max_radius_px: float = 30.0
+
+    def radius_range_px(self, row: float) -> tuple[float, float]:
+        """The fixed range."""
+        return self.min_radius_px, self.max_radius_px
+
+
+class CameraSizeModel:
+    """From the camera model: a ball on the court centred at row v is at a known distance.
+
+    The row's ray (at the centre column) meets the plane z = ball radius at distance D; the
+    ball's image radius is then about f R / D. The range allows for balls off the centre
+    column, in the air, or partly hidden: [low x, high x] that, plus or minus ``slack_px``.
+    """
+
+    def __init__(
+        self,
+        T_court_from_cam: np.ndarray,
+        intrinsics: CameraIntrinsics,
+        ball_radius_m: float,
+        *,
+        low: float = 0.45,
+        high: float = 1.8,
+        slack_px: float = 1.2,
+    ) -> None:
+        rows = np.arange(intrinsics.height_px, dtype=float)
+        pixels = np.column_stack([np.full_like(rows, intrinsics.cx_px), rows])
+        centres, hit = backproject_to_plane(pixels, T_court_from_cam, intrinsics, ball_radius_m)
+        distance = np.linalg.norm(centres - T_court_from_cam[:3, 3], axis=1)
+        expected = np.where(hit, intrinsics.fx_px * ball_radius_m / distance, 0.0)
+        self._low = np.maximum(expected * low - slack_px, 0.5)
+        self._high = np.where(hit, expected * high + slack_px, 0.0)
+
+    def radius_range_px(self, row: float) -> tuple[float, float]:
+        """The range at ``row`` (nothing fits above the horizon)."""
+        i = int(np.clip(round(row), 0, len(self._low) - 1))
+        return float(self._low[i]), float(self._high[i])
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BallDetectorParams:
+    """Tuning of the detector: defaults from the twin's renders and the real dev photos.
+
+    Attributes:
+        candidate_red_minus_blue: a candidate pixel's R - B (0-255).
+        candidate_min_red: and its R.
+        max_candidates: most candidate regions examined per frame (the most ball-sized).
+        crop_margin_px: context around a candidate for the mean shift.
+        meanshift_spatial_px: mean-shift spatial window radius.
+        meanshift_colour: mean-shift colour window radius.
+        max_rho: largest major/minor axis ratio of a ball's ellipse.
+        max_delta: largest 1 - area/ellipse area.
+        hue_range: OpenCV hue (0-180) of optic yellow: from sunset orange (22) through midday
+            yellow (35) to the pale yellow-green of a far ball in a phone photo (up to ~52); the
+            court is at 55-70, white lines lit by a setting sun at ~16, skin below 19.
+        min_saturation: of the blob's mean colour.
+        min_value: of the blob's mean colour.
+        max_chromaticity_step: the blob's pixels are this close to the seed's chromaticity.
+        horizon_margin_px: search from this many rows above the horizon.
+    """
+
+    candidate_red_minus_blue: int = 20
+    candidate_min_red: int = 60
+    max_candidates: int = 24
+    crop_margin_px: int = 5
+    meanshift_spatial_px: int = 3
+    meanshift_colour: int = 28
+    max_rho: float = 1.9
+    max_delta: float = 0.4
+    hue_range: tuple[int, int] = (19, 54)
+    min_saturation: int = 45
+    min_value: int = 60
+    max_chromaticity_step: float = 0.09
+    horizon_margin_px: int = 4
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BallDetection:
+    """A ball found in an image.
+
+    Attributes:
+        centre_px: (u, v) of the blob's ellipse centre.
+        radius_px: mean semi-axis of the ellipse (or the blob's equivalent radius).
+        score: confidence in [0, 1] (colour, shape and size agreement).
+        box_xywh: the blob's bounding box.
+        area_px: blob pixels.
+        rho: major/minor axis ratio.
+        delta: 1 - area/ellipse area.
+    """
+
+    centre_px: tuple[float, float]
+    radius_px: float
+    score: float
+    box_xywh: tuple[int, int, int, int]
+    area_px: int
+    rho: float
+    delta: float
+
+
+@dataclass(slots=True)
+class DetectionTrace:
+    """What each stage kept, for figures and debugging (pass one in to have it filled)."""
+
+    candidates: np.ndarray | None = None  # (H, W) bool candidate pixels
+    crops: list[tuple[tuple[int, int, int, int], np.ndarray]] = field(default_factory=list)
+    components: list[tuple[np.ndarray, str]] = field(default_factory=list)  # (contour, verdict)
+
+
+def candidate_mask(
+    image_bgr: np.ndarray, params: BallDetectorParams, first_row: int, ignore: np.ndarray | None
+) -> np.ndarray:
+    """(H, W) bool: pixels whose colour could be a ball's."""
+    mask = np.zeros(image_bgr.shape[:2], bool)
+    region = image_bgr[first_row:].astype(np.int16)
+    red, blue = region[:, :, 2], region[:, :, 0]
+    mask[first_row:] = ((red - blue) >= params.candidate_red_minus_blue) & (
+        red >= params.candidate_min_red
+    )
+    if ignore is not None:
+        mask &= ~ignore
+    return mask
+
+
+def detect_balls(
+    image_bgr: np.ndarray,
+    size_model: BallSizeModel,
+    params: BallDetectorParams = BallDetectorParams(),
+    *,
+    horizon_row: float | None = None,
+    ignore: np.ndarray | None = None,
+    multi: bool = True,
+    trace: DetectionTrace | None = None,
+) -> list[BallDetection]:
+    """Find balls.
+
+    Args:
+        image_bgr: (H, W, 3) uint8 image.
+        size_model: plausible ball radii per row (CameraSizeModel or PixelSizeModel).
+        params: tuning.
+        horizon_row: image row of the horizon; None searches the whole image.
+        ignore: (H, W) bool pixels to leave out (the robot's pickup, letterbox bars).
+        multi: all survivors (best first), or only the largest one (the paper's mode).
+        trace: filled with the intermediate stages when given.
+
+    Returns:
+        Detections, best score first.
+    """
+    height, width = image_bgr.shape[:2]
+    first_row = (
+        0
+        if horizon_row is None
+        else int(np.clip(math.floor(horizon_row) - params.horizon_margin_px, 0, height))
+    )
+    candidates = candidate_mask(image_bgr, params, first_row, ignore)
+    if trace is not None:
+        trace.candidates = candidates
+    count, _, stats, _ = cv2.connectedComponentsWithStats(candidates.astype(np.uint8), 8)
+    plausible = []
+    for x, y, w, h, area in stats[1:]:
+        low, high = size_model.radius_range_px(y + h / 2)
+        if max(w, h) > 2.5 * high + 2:  # far too big for a ball at this row
+            continue
+        misfit = abs(math.sqrt(area / math.pi) - (low + high) / 2) / max(high, 1e-6)
+        plausible.append((misfit, (int(x), int(y), int(w), int(h)), (low, high)))
+    # Examine the most ball-sized first, and not too many: a sunset turns much orange.
+    plausible.sort(key=lambda item: item[0])
+    found: list[BallDetection] = []
+    for _, box, radius_range in plausible[: params.max_candidates]:
+        detection = _examine(image_bgr, candidates, box, radius_range, params, trace)
+        if detection is not None:
+            found.append(detection)
+    found = _suppress_duplicates(found)
+    if not multi and found:
+        return [max(found, key=lambda d: d.area_px)]
+    return sorted(found, key=lambda d: -d.score)
+
+
+def _examine(
+    image: np.ndarray,
+    candidates: np.ndarray,
+    box: tuple[int, int, int, int],
+    radius_range: tuple,
+    params: BallDetectorParams,
+    trace: DetectionTrace | None,
+) -> BallDetection | None:
+    """Mean shift, flood fill, contour, ellipse and colour tests on one candidate region."""
+    x, y, w, h = box
+    m = params.crop_margin_px
+    x0, y0 = max(0, x - m), max(0, y - m)
+    x1, y1 = min(image.shape[1], x + w + m), min(image.shape[0], y + h + m)
+    crop = np.ascontiguousarray(image[y0:y1, x0:x1])
+    # maxLevel 0: at full resolution (the default pyramid level 1 smears a 3 px ball's colour
+    # over its neighbours when it is upsampled back).
+    posterized = cv2.pyrMeanShiftFiltering(
+        crop, params.meanshift_spatial_px, params.meanshift_colour, maxLevel=0
+    )
+    if trace is not None:
+        trace.crops.append(((x0, y0, x1 - x0, y1 - y0), posterized))
+    yellow = _ball_coloured(posterized, params)
+    seed = _seed(posterized, yellow, (x - x0, y - y0, w, h))
+    if seed is None:
+        verdict, detection = "not yellow", None
+        blob = np.zeros(yellow.shape, bool)
+    else:
+        blob = _flood(posterized, seed, yellow & _same_chromaticity(posterized, seed, params))
+        verdict, detection = _judge(blob, posterized, (x0, y0), radius_range, params)
+    if trace is not None and blob.any():
+        contours, _ = cv2.findContours(
+            blob.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
+        )
+        trace.components.append((contours[0] + np.array([x0, y0]), verdict))
+    return detection
+
+
+def _ball_coloured(posterized: np.ndarray, params: BallDetectorParams) -> np.ndarray:
+    """(h, w) bool: posterized patches whose colour is optic yellow, lit or shaded.
+
+    Shading darkens a patch but keeps its hue, so value and saturation are asked for loosely
+    here; the blob's mean colour must pass the full test later.
+    """
+    hsv = cv2.cvtColor(posterized, cv2.COLOR_BGR2HSV)
+    lo, hi = params.hue_range
+    return (
+        (hsv[:, :, 0] >= lo)
+        & (hsv[:, :, 0] <= hi)
+        & (hsv[:, :, 1] >= 0.7 * params.min_saturation)
+        & (hsv[:, :, 2] >= 0.6 * params.min_value)
+    )
+
+
+def _seed(
+    posterized: np.ndarray, yellow: np.ndarray, box: tuple[int, int, int, int]
+) -> tuple[int, int] | None:
+    """The candidate region's most ball-coloured pixel (largest R - B among yellow ones)."""
+    x, y, w, h = box
+    patch = posterized[y : y + h, x : x + w].astype(np.int16)
+    score = np.where(yellow[y : y + h, x : x + w], patch[:, :, 2] - patch[:, :, 0], -1000)
+    row, col = np.unravel_index(int(np.argmax(score)), score.shape)
+    if score[row, col] <= -1000:
+        return None
+    return int(x + col), int(y + row)
+
+
+def _same_chromaticity(
+    posterized: np.ndarray, seed: tuple[int, int], params: BallDetectorParams
+) -> np.ndarray:
+    """(h, w) bool: pixels with the seed's chromaticity (r, g) = (R, G) / (R + G + B).
+
+    Shading scales a surface's channels together and leaves its chromaticity: the lit and the
+    shaded side of a ball agree, the orange-lit leg or stone beside it does not.
+    """
+    rgb = posterized[:, :, ::-1].astype(np.float32) + 1.0
+    chroma = rgb[:, :, :2] / rgb.sum(axis=2, keepdims=True)
+    distance = np.abs(chroma - chroma[seed[1], seed[0]]).max(axis=2)
+    return distance <= params.max_chromaticity_step
+
+
+def _flood(posterized: np.ndarray, seed: tuple[int, int], yellow: np.ndarray) -> np.ndarray:
+    """(h, w) bool: the connected optic-yellow patches of the posterized crop around ``seed``.
+
+    A flood fill over the posterized image (8-connected) that may cross from patch to patch,
+    lit top to shaded bottom, but never into a patch of another colour.
+    """
+    h, w = posterized.shape[:2]
+    mask = np.ones((h + 2, w + 2), np.uint8)  # 1 blocks the fill ...
+    mask[1:-1, 1:-1][yellow] = 0  # ... except on ball-coloured patches
+    flags = 8 | cv2.FLOODFILL_MASK_ONLY | (2 << 8)
+    cv2.floodFill(posterized.copy(), mask, seed, (0, 0, 0), (255, 255, 255), (255, 255, 255), flags)
+    return mask[1:-1, 1:-1] == 2
+
+
+def _judge(
+    blob: np.ndarray,
+    posterized: np.ndarray,
+    offset: tuple[int, int],
+    radius_range: tuple[float, float],
+    params: BallDetectorParams,
+) -> tuple[str, BallDetection | None]:
+    """Size, shape and colour tests; returns (verdict, detection or None)."""
+    area = int(blob.sum())
+    if area == 0:
+        return "empty", None
+    low, high = radius_range
+    equivalent_r = math.sqrt(area / math.pi)
+    if equivalent_r > high:
+        return "too large", None
+    if equivalent_r < low:
+        return "too small", None
+    if blob[0].any() or blob[-1].any() or blob[:, 0].any() or blob[:, -1].any():
+        return "leaks out", None  # grew to the crop's edge: part of something bigger
+    rows, cols = np.nonzero(blob)
+    centre, radius, rho, delta = _shape(blob, area, rows, cols)
+    if rho > params.max_rho or delta > params.max_delta:
+        return "not round", None
+    hue, saturation, value = _mean_hsv(posterized, blob)
+    lo_hue, hi_hue = params.hue_range
+    if not (
+        lo_hue <= hue <= hi_hue
+        and saturation >= params.min_saturation
+        and value >= params.min_value
+    ):
+        return "not yellow", None
+    score = _score(hue, params.hue_range, rho, delta, equivalent_r, radius_range)
+    box = (
+        int(cols.min() + offset[0]),
+        int(rows.min() + offset[1]),
+        int(np.ptp(cols) + 1),
+        int(np.ptp(rows) + 1),
+    )
+    return "ball", BallDetection(
+        centre_px=(centre[0] + offset[0], centre[1] + offset[1]),
+        radius_px=radius,
+        score=score,
+        box_xywh=box,
+        area_px=area,
+        rho=rho,
+        delta=delta,
+    )
+
+
+def _shape(
+    blob: np.ndarray, area: int, rows: np.ndarray, cols: np.ndarray
+) -> tuple[tuple[float, float], float, float, float]:
+    """Centre, radius, rho and Delta from the least-squares ellipse of the blob's contour.
+
+    Blobs whose contour has fewer than 5 points (a ball a few pixels across) cannot carry an
+    ellipse; they count as round, with their pixel centroid and equivalent radius.
+    """
+    contours, _ = cv2.findContours(blob.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    contour = max(contours, key=len)
+    if len(contour) < 5 or area < 12:
+        return (float(cols.mean()), float(rows.mean())), math.sqrt(area / math.pi), 1.0, 0.0
+    (cx, cy), (a, b), _ = cv2.fitEllipse(contour)
+    major, minor = max(a, b), max(min(a, b), 1e-6)
+    ellipse_area = math.pi * major * minor / 4.0
+    # The blob's area counts whole pixels, the ellipse passes through their centres: compare
+    # like with like by growing the ellipse by half a pixel.
+    grown = math.pi * (major + 1.0) * (minor + 1.0) / 4.0
+    delta = max(0.0, 1.0 - area / grown) if ellipse_area > 0 else 1.0
+    return (float(cx), float(cy)), (major + minor) / 4.0, major / minor, delta
+
+
+def _mean_hsv(posterized: np.ndarray, blob: np.ndarray) -> tuple[float, float, float]:
+    mean = posterized[blob].mean(axis=0).astype(np.uint8).reshape(1, 1, 3)
+    hue, saturation, value = cv2.cvtColor(mean, cv2.COLOR_BGR2HSV)[0, 0]
+    return float(hue), float(saturation), float(value)
+
+
+def _score(
+    hue: float,
+    hue_range: tuple[int, int],
+    rho: float,
+    delta: float,
+    radius: float,
+    radius_range: tuple[float, float],
+) -> float:
+    centre, half = (hue_range[0] + hue_range[1]) / 2, (hue_range[1] - hue_range[0]) / 2
+    colour = max(0.0, 1.0 - abs(hue - centre) / half)
+    shape = (1.0 / rho) * (1.0 - delta)
+    low, high = radius_range
+    expected = (low + high) / 2
+    size = max(0.0, 1.0 - abs(radius - expected) / max(high - low, 1e-6))
+    return float(np.clip(0.4 * colour + 0.4 * shape + 0.2 * size, 0.0, 1.0))
+
+
+def _suppress_duplicates(found: list[BallDetection]) -> list[BallDetection]:
+    """Keep the best of detections whose centres lie within each other's radius."""
+    kept: list[BallDetection] = []
+    for detection in sorted(found, key=lambda d: -d.score):
+        if all(math.dist(detection.centre_px, k.centre_px) > max(k.radius_px, 1.5) for k in kept):
+            kept.append(detection)
+    return kept

@@ -1,0 +1,190 @@
+"""Court-line detector (paper §IV-A): light regions, a probabilistic Hough transform, merging.
+
+The paper thresholds the grayscale image for light regions, runs the probabilistic Hough
+transform (Matas et al., CVIU 2000; ``cv2.HoughLinesP``) and removes duplicates by grouping
+segments of similar angle and distance. Here "light" is relative: a morphological top-hat keeps
+what is brighter than its surroundings and thinner than its kernel (a painted stripe, not the
+bright court below a dark fence), then a contrast threshold and a saturation cap (lines are
+white, balls are not). So it holds from midday to sunset without retuning. Only rows below the
+horizon are searched, and the robot's own pickup is masked out. The output is pixel segments;
+the localization compares them with the court model in the image plane.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LineDetectorParams:
+    """Tuning of the line detector (defaults tuned on the twin's renders, all presets).
+
+    Attributes:
+        tophat_px: top-hat kernel: widest stripe (px) still seen as a line (odd).
+        contrast: a line pixel is this much brighter (0-255) than the opened image.
+        max_saturation: and at most this saturated (0-255): white paint, not a yellow ball.
+        hough_threshold: accumulator votes for a line.
+        min_length_px: shortest segment kept.
+        max_gap_px: gap bridged within a segment.
+        merge_angle_deg: segments closer in angle than this ...
+        merge_distance_px: ... and this close to each other's line are one.
+        horizon_margin_px: search from this many rows below the horizon: the court meets the
+            fence there, and lines that far are beyond use.
+    """
+
+    tophat_px: int = 31
+    contrast: float = 8.0
+    max_saturation: int = 90
+    hough_threshold: int = 14
+    min_length_px: int = 12
+    max_gap_px: int = 8
+    merge_angle_deg: float = 6.0
+    merge_distance_px: float = 5.0
+    horizon_margin_px: int = 6
+
+
+def line_mask(
+    image_bgr: np.ndarray,
+    params: LineDetectorParams,
+    first_row: int,
+    ignore: np.ndarray | None = None,
+) -> np.ndarray:
+    """(H, W) uint8 mask (255) of stripe-like light, unsaturated pixels from ``first_row`` on.
+
+    Args:
+        image_bgr: the image.
+        params: tuning.
+        first_row: rows above are not searched.
+        ignore: (H, W) bool pixels to leave out (the robot's own pickup).
+    """
+    mask = np.zeros(image_bgr.shape[:2], np.uint8)
+    if first_row >= image_bgr.shape[0]:
+        return mask
+    region = image_bgr[first_row:]
+    gray = cv2.cvtColor(region, cv2.COLOR_BGR2GRAY)
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (params.tophat_px, params.tophat_px))
+    tophat = cv2.morphologyEx(gray, cv2.MORPH_TOPHAT, kernel)
+    local = np.where(tophat > params.contrast, 255, 0).astype(np.uint8)
+    saturation = cv2.cvtColor(region, cv2.COLOR_BGR2HSV)[:, :, 1]
+    local[saturation > params.max_saturation] = 0
+    mask[first_row:] = local
+    if ignore is not None:
+        mask[ignore] = 0
+    return mask
+
+
+def detect_court_lines(
+    image_bgr: np.ndarray,
+    params: LineDetectorParams = LineDetectorParams(),
+    horizon_row: float | None = None,
+    ignore: np.ndarray | None = None,
+) -> np.ndarray:
+    """Detect court-line segments.
+
+    Args:
+        image_bgr: (H, W, 3) uint8 image.
+        params: tuning.
+        horizon_row: image row of the horizon (camera model); None searches the whole image.
+        ignore: (H, W) bool pixels to leave out (the robot's pickup: self_mask.self_mask).
+
+    Returns:
+        (N, 4) float array of segments (u0, v0, u1, v1), pixels, merged.
+    """
+    first_row = (
+        0 if horizon_row is None else max(0, int(math.ceil(horizon_row)) + params.horizon_margin_px)
+    )
+    mask = line_mask(image_bgr, params, first_row, ignore)
+    raw = cv2.HoughLinesP(
+        mask,
+        1,
+        math.pi / 180.0,
+        params.hough_threshold,
+        minLineLength=params.min_length_px,
+        maxLineGap=params.max_gap_px,
+    )
+    if raw is None:
+        return np.zeros((0, 4))
+    segments = raw.reshape(-1, 4).astype(float)
+    return merge_segments(
+        segments, params.merge_angle_deg, params.merge_distance_px, stripe_widths_px(mask, segments)
+    )
+
+
+def stripe_widths_px(mask: np.ndarray, segments: np.ndarray, reach_px: int = 30) -> np.ndarray:
+    """Width of the mask's stripe across each segment's midpoint (N,), in pixels.
+
+    A near line is a stripe tens of pixels wide and the Hough transform finds several segments
+    inside it; they are one line if they lie within the stripe's width of each other.
+    """
+    height, width = mask.shape
+    mid = (segments[:, :2] + segments[:, 2:]) / 2
+    direction = segments[:, 2:] - segments[:, :2]
+    normal = np.column_stack([-direction[:, 1], direction[:, 0]])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
+    steps = np.arange(-reach_px, reach_px + 1)
+    points = mid[:, None, :] + steps[None, :, None] * normal[:, None, :]
+    cols = np.clip(np.round(points[..., 0]).astype(int), 0, width - 1)
+    rows = np.clip(np.round(points[..., 1]).astype(int), 0, height - 1)
+    on = mask[rows, cols] > 0
+    # The run of stripe pixels through the midpoint, out to the first gap on either side.
+    before = np.cumprod(on[:, reach_px::-1], axis=1).sum(axis=1)
+    after = np.cumprod(on[:, reach_px:], axis=1).sum(axis=1)
+    return np.maximum(before + after - 1, 0).astype(float)
+
+
+def segment_angles(segments: np.ndarray) -> np.ndarray:
+    """Undirected angle of each segment (N, 4) in [0, pi)."""
+    return np.mod(
+        np.arctan2(segments[:, 3] - segments[:, 1], segments[:, 2] - segments[:, 0]), math.pi
+    )
+
+
+def merge_segments(
+    segments: np.ndarray, angle_deg: float, distance_px: float, widths_px: np.ndarray | None = None
+) -> np.ndarray:
+    """Greedy grouping of near-collinear segments; each group becomes its extent along its line.
+
+    Longest first: a segment joins the first group whose seed (its longest segment) it lies
+    along: angle within ``angle_deg`` and both end points within ``distance_px`` of the seed's
+    line, or within the stripe's width there (``widths_px``, per segment) when that is more. A
+    group is replaced by the span of its end points along the seed's direction, at the mean
+    offset of its end points from that line.
+    """
+    if len(segments) == 0:
+        return np.zeros((0, 4))
+    starts, ends = segments[:, :2], segments[:, 2:]
+    lengths = np.linalg.norm(ends - starts, axis=1)
+    order = np.argsort(-lengths)
+    directions = (ends - starts) / np.maximum(lengths, 1e-9)[:, None]
+    normals = np.column_stack([-directions[:, 1], directions[:, 0]])
+    angles = segment_angles(segments)
+    max_angle = math.radians(angle_deg)
+    seeds: list[int] = []
+    members: list[list[int]] = []
+    for i in order:
+        if seeds:
+            s = np.array(seeds)
+            diff = np.abs(angles[i] - angles[s])
+            close_angle = np.minimum(diff, math.pi - diff) <= max_angle
+            offset_a = np.abs(np.einsum("ij,ij->i", starts[i] - starts[s], normals[s]))
+            offset_b = np.abs(np.einsum("ij,ij->i", ends[i] - starts[s], normals[s]))
+            reach = distance_px if widths_px is None else np.maximum(distance_px, widths_px[s])
+            fits = close_angle & (offset_a <= reach) & (offset_b <= reach)
+            if fits.any():
+                members[int(np.argmax(fits))].append(i)
+                continue
+        seeds.append(i)
+        members.append([i])
+    merged = []
+    for seed, group in zip(seeds, members, strict=True):
+        points = np.vstack([starts[group], ends[group]])
+        origin, direction, normal = starts[seed], directions[seed], normals[seed]
+        t = (points - origin) @ direction
+        offset = float(np.mean((points - origin) @ normal))
+        base = origin + offset * normal
+        merged.append(np.concatenate([base + t.min() * direction, base + t.max() * direction]))
+    return np.array(merged)

@@ -1,0 +1,92 @@
+"""Both detectors on one image, with or without a calibration: what ``ballbot detect`` runs.
+
+With the rig's calibration (and the mount's tilt) the horizon, the balls' plausible sizes per
+row and the robot's own pickup come from the camera model. Without one (a photo from any
+camera), the whole image is searched except black letterbox bars, and a ball may be any size
+from 1.5 px to 6% of the image width in radius.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballbot.geometry import ballbot_robot, regulation_ball
+from ballbot.hal.calibration import RigCalibration
+from ballbot.perception.ball_detector import (
+    BallDetection,
+    BallDetectorParams,
+    CameraSizeModel,
+    PixelSizeModel,
+    detect_balls,
+)
+from ballbot.perception.camera import Side, T_court_from_camera, horizon_row
+from ballbot.perception.court_lines import LineDetectorParams, detect_court_lines
+from ballbot.perception.self_mask import self_mask
+
+
+class ImageSizeMismatch(ValueError):
+    """The image is not the size the calibration was made for."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ImageDetections:
+    """What one image shows.
+
+    Attributes:
+        balls: ball detections, best first.
+        lines: (N, 4) line segments (u0, v0, u1, v1).
+        horizon_row: the horizon used (None without a calibration).
+    """
+
+    balls: tuple[BallDetection, ...]
+    lines: np.ndarray
+    horizon_row: float | None
+
+
+def letterbox_rows(image_bgr: np.ndarray, level: float = 6.0) -> np.ndarray:
+    """(H, W) bool: rows that are black bars (mean brightness below ``level``)."""
+    mask = np.zeros(image_bgr.shape[:2], bool)
+    mask[image_bgr.mean(axis=(1, 2)) < level] = True
+    return mask
+
+
+def detect_image(
+    image_bgr: np.ndarray,
+    calibration: RigCalibration | None = None,
+    *,
+    tilt_rad: float = 0.0,
+    pan_rad: float = 0.0,
+    ball_params: BallDetectorParams | None = None,
+    line_params: LineDetectorParams | None = None,
+) -> ImageDetections:
+    """Run the ball and line detectors on a left-camera image.
+
+    Raises:
+        ImageSizeMismatch: a calibration is given and the image is another size.
+    """
+    ball_params = ball_params or BallDetectorParams()
+    line_params = line_params or LineDetectorParams()
+    ball_params = ball_params or BallDetectorParams()
+    line_params = line_params or LineDetectorParams()
+    height, width = image_bgr.shape[:2]
+    if calibration is None:
+        ignore = letterbox_rows(image_bgr)
+        size = PixelSizeModel(1.5, 0.06 * width)
+        balls = detect_balls(image_bgr, size, ball_params, ignore=ignore)
+        lines = detect_court_lines(image_bgr, line_params, ignore=ignore)
+        return ImageDetections(balls=tuple(balls), lines=lines, horizon_row=None)
+    intrinsics = calibration.left
+    if (width, height) != (intrinsics.width_px, intrinsics.height_px):
+        raise ImageSizeMismatch(
+            f"image is {width}x{height} but the calibration is for "
+            f"{intrinsics.width_px}x{intrinsics.height_px}"
+        )
+    camera = T_court_from_camera(np.zeros(3), calibration, pan_rad, tilt_rad, Side.LEFT)
+    horizon = horizon_row(intrinsics, tilt_rad)
+    ignore = self_mask(ballbot_robot(), calibration, pan_rad, tilt_rad, Side.LEFT)
+    size = CameraSizeModel(camera, intrinsics, regulation_ball().radius_m)
+    balls = detect_balls(image_bgr, size, ball_params, horizon_row=horizon, ignore=ignore)
+    lines = detect_court_lines(image_bgr, line_params, horizon_row=horizon, ignore=ignore)
+    return ImageDetections(balls=tuple(balls), lines=lines, horizon_row=horizon)
