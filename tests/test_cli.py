@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
 
 from ballbot.cli import main
@@ -134,3 +135,50 @@ def test_link_corruption_without_the_serial_link_is_refused(capsys):
 def test_link_corruption_must_be_a_probability():
     with pytest.raises(SystemExit):
         main(["sim", "run", "x.toml", "--hal", "serial", "--link-corruption", "1.5"])
+
+
+def test_detect_reports_each_image_skips_unreadable_ones_and_writes_json(tmp_path, capsys):
+    good = tmp_path / "court.png"
+    image = np.zeros((240, 320, 3), np.uint8)
+    image[:] = (77, 107, 61)
+    cv2.circle(image, (100, 150), 7, (80, 250, 225), -1)
+    cv2.line(image, (0, 200), (319, 150), (235, 235, 235), 4)
+    cv2.imwrite(str(good), image)
+    broken = tmp_path / "broken.jpg"
+    broken.write_bytes(b"not a jpeg")
+    out = tmp_path / "detections.json"
+    assert (
+        main(
+            [
+                "detect",
+                str(tmp_path),
+                str(tmp_path / "missing.png"),
+                "--json",
+                str(out),
+                "--draw",
+                str(tmp_path / "drawn"),
+            ]
+        )
+        == 0
+    )
+    captured = capsys.readouterr()
+    assert "broken.jpg" in captured.err and "missing.png" in captured.err
+    data = json.loads(out.read_text())
+    (entry,) = data["images"].values()
+    assert len(entry["balls"]) == 1 and entry["balls"][0]["box_xywh"][0] == pytest.approx(93, abs=2)
+    assert len(entry["lines"]) == 1
+    assert data["skipped"] == 2
+    assert (tmp_path / "drawn" / "court_detections.png").is_file()
+
+
+def test_detect_with_a_calibration_checks_the_image_size(tmp_path, capsys):
+    from ballbot.geometry import ballbot_robot
+    from ballbot.hal.calibration import ideal_rig_calibration
+    from ballbot.hal.calibration_file import save_rig_calibration
+
+    calib = tmp_path / "calib.yaml"
+    save_rig_calibration(calib, ideal_rig_calibration(ballbot_robot()))
+    big = tmp_path / "big.png"
+    cv2.imwrite(str(big), np.zeros((480, 640, 3), np.uint8) + 90)
+    assert main(["detect", str(big), "--calib", str(calib)]) == 2  # nothing readable left
+    assert "640x480" in capsys.readouterr().err

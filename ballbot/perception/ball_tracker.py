@@ -7,11 +7,14 @@ is statistically close to (Mahalanobis gate); a new track stays tentative until 
 seen in ``confirm_hits`` of its first ``confirm_window`` frames, so a one-frame false positive
 never becomes a target; a track not seen for ``lost_after_s`` is dropped. A confirmed track
 whose speed stays below ``stationary_speed_mps`` for ``stationary_after_s`` is stationary: the
-mission's dead ball.
+mission's dead ball. Speed here is measured over that window (how far the filtered position
+moved), which is steadier than the filter's velocity state for a ball that sits still under
+noisy measurements.
 """
 
 from __future__ import annotations
 
+import collections
 import itertools
 from dataclasses import dataclass, field
 
@@ -33,8 +36,8 @@ class TrackerParams:
         confirm_hits: hits within ``confirm_window`` frames that confirm a track.
         confirm_window: frames over which a new track must prove itself.
         lost_after_s: a track unseen this long is dropped.
-        stationary_speed_mps: below this speed ...
-        stationary_after_s: ... for this long, a ball is stationary (dead).
+        stationary_speed_mps: a ball that moved less than this speed ...
+        stationary_after_s: ... over this window is stationary (dead).
         initial_speed_std_mps: velocity uncertainty of a new track.
     """
 
@@ -59,8 +62,8 @@ class Track:
     frames: int = 1
     hits: int = 1
     confirmed: bool = False
-    slow_since_s: float | None = None
     history: list[bool] = field(default_factory=lambda: [True])
+    recent: collections.deque = field(default_factory=collections.deque)  # (t_s, (2,) xy)
 
     @property
     def position_m(self) -> np.ndarray:
@@ -78,12 +81,16 @@ class Track:
         return float(np.hypot(*self.velocity_mps))
 
     def is_stationary(self, now_s: float, params: TrackerParams) -> bool:
-        """Confirmed, and slow for long enough: a dead ball."""
-        return (
-            self.confirmed
-            and self.slow_since_s is not None
-            and now_s - self.slow_since_s >= params.stationary_after_s
-        )
+        """Confirmed, seen lately over the whole window, and moved less than slow x window."""
+        if not self.confirmed or len(self.recent) < 2:
+            return False
+        if now_s - self.last_seen_s > params.lost_after_s:
+            return False
+        if self.recent[-1][0] - self.recent[0][0] < 0.9 * params.stationary_after_s:
+            return False
+        points = np.array([p for _, p in self.recent])
+        spread = 2.0 * float(np.max(np.linalg.norm(points - points.mean(axis=0), axis=1)))
+        return spread <= params.stationary_speed_mps * params.stationary_after_s
 
 
 class BallTracker:
@@ -151,11 +158,9 @@ class BallTracker:
         window = track.history[: self.params.confirm_window]
         if not track.confirmed and sum(window) >= self.params.confirm_hits:
             track.confirmed = True
-        slow = track.speed_mps < self.params.stationary_speed_mps
-        if slow and track.slow_since_s is None:
-            track.slow_since_s = t_s
-        elif not slow:
-            track.slow_since_s = None
+        track.recent.append((t_s, track.position_m))
+        while t_s - track.recent[0][0] > self.params.stationary_after_s:
+            track.recent.popleft()
 
     def _new_track(self, measurement: BallPosition, t_s: float) -> Track:
         kf = KalmanFilter(dim_x=4, dim_z=2)

@@ -70,8 +70,9 @@ def test_painted_lines_are_found_once_each_and_nothing_else():
     segments = detect_court_lines(image, horizon_row=40)
     assert len(segments) == 2
     angles = sorted(np.degrees(np.arctan2(s[3] - s[1], s[2] - s[0])) % 180 for s in segments)
-    assert angles == pytest.approx([180 - np.degrees(np.arctan2(179, 40)),
-                                    180 - np.degrees(np.arctan2(50, 319))], abs=2)
+    assert angles == pytest.approx(
+        [180 - np.degrees(np.arctan2(179, 40)), 180 - np.degrees(np.arctan2(50, 319))], abs=2
+    )
 
 
 def test_near_collinear_duplicates_merge_into_their_extent():
