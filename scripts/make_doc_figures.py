@@ -1,4 +1,4 @@
-"""Render the figures of docs/models.md: the car, and the left camera in each lighting preset.
+"""Render the figures of docs/: the car, the left camera per lighting preset, detector stages.
 
 .venv/bin/python scripts/make_doc_figures.py [--out docs/img]
 """
@@ -12,7 +12,11 @@ import cv2
 import numpy as np
 
 from ballbot.hal.messages import DriveCommand, Odometry, Pickup
-from ballbot.scenario import parse_scenario
+from ballbot.perception.ball_detector import DetectionTrace
+from ballbot.perception.draw import draw_stages
+from ballbot.perception.frame_detector import detect_image
+from ballbot.scenario import Lighting, parse_scenario
+from sim.labelled_frames import FrameGenerator
 from sim.rendering import StereoRenderer
 from sim.runner import seed_streams, sim_robot_config
 from sim.scene import compile_scene
@@ -74,6 +78,24 @@ def car_with_balls() -> World:
     return world
 
 
+PHOTO = Path(__file__).resolve().parents[2] / "shared/data/real_court_photos/dev/court_06.jpg"
+
+
+def detector_stages(out: Path) -> None:
+    """Fig. 9-like stages for a labelled render (calibrated) and a real dev photo (not)."""
+    generator = FrameGenerator(Lighting.MIDDAY, seed=4)
+    frame = generator.frame(4.0)
+    generator.close()
+    trace = DetectionTrace()
+    found = detect_image(frame.left, frame.calibration, tilt_rad=frame.tilt_rad, trace=trace)
+    cv2.imwrite(str(out / "stages_render.png"), draw_stages(frame.left, trace, found))
+    if PHOTO.is_file():
+        photo = cv2.imread(str(PHOTO))
+        trace = DetectionTrace()
+        found = detect_image(photo, trace=trace)
+        cv2.imwrite(str(out / "stages_real.png"), draw_stages(photo, trace, found))
+
+
 def main() -> None:
     """Write every figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -90,6 +112,7 @@ def main() -> None:
         left, _ = renderer.render_pair(world.data)
         renderer.close()
         cv2.imwrite(str(out / f"left_{lighting}.png"), left)
+    detector_stages(out)
     print(f"wrote figures to {out}")
 
 

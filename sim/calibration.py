@@ -50,6 +50,18 @@ def _camera_in_parent(model: mujoco.MjModel, camera: str) -> np.ndarray:
     return t
 
 
+def camera_pose(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> np.ndarray:
+    """(4, 4) the camera's optical frame in the world (court) frame.
+
+    As MuJoCo's kinematics last computed it (mj_forward or mj_step).
+    """
+    cam = model.camera(camera).id
+    t = np.eye(4)
+    t[:3, :3] = data.cam_xmat[cam].reshape(3, 3) @ R_MJCAM_FROM_OPTICAL
+    t[:3, 3] = data.cam_xpos[cam]
+    return t
+
+
 def rig_calibration(model: mujoco.MjModel) -> RigCalibration:
     """The stereo rig's calibration as the compiled model defines it.
 

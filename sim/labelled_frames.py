@@ -6,6 +6,10 @@ car, the balls, the players and the stones, and renders. Ground truth: each ball
 pixel box (from a segmentation render, so occlusion by the pickup or a leg counts), its world
 position and distance, and the court lines' visible segments within a range of the camera.
 Deterministic by seed.
+
+The truth is the simulator's own: camera poses are read from MuJoCo's kinematics and lines are
+projected here with a plain pinhole (the renders have no lens distortion), never with the
+stack's camera model, which the frames exist to test.
 """
 
 from __future__ import annotations
@@ -19,16 +23,9 @@ import numpy as np
 
 from ballbot.geometry import itf_doubles_court
 from ballbot.hal.calibration import RigCalibration
-from ballbot.perception.camera import (
-    Side,
-    T_court_from_camera,
-    backproject_to_plane,
-    project_points,
-    project_segments,
-)
 from ballbot.scenario import Lighting, parse_scenario
 from sim import names
-from sim.calibration import rig_calibration
+from sim.calibration import camera_pose, rig_calibration
 from sim.rendering import StereoRenderer
 from sim.scene import compile_scene
 from sim.sensors import ImageModel
@@ -96,12 +93,8 @@ class LabelledFrame:
     pan_rad: float
     tilt_rad: float
     calibration: RigCalibration
-
-    def T_court_from(self, side: Side) -> np.ndarray:  # noqa: N802
-        """The camera's optical frame in the court frame."""
-        return T_court_from_camera(
-            np.array(self.pose), self.calibration, self.pan_rad, self.tilt_rad, side
-        )
+    T_court_from_left: np.ndarray  # (4, 4) optical frames in the court frame, from MuJoCo
+    T_court_from_right: np.ndarray
 
 
 class FrameGenerator:
@@ -178,31 +171,60 @@ class FrameGenerator:
         pose = self._place_robot(rng)
         tilt = math.radians(rng.uniform(9.0, 15.0))
         world.place_mount(0.0, tilt)
-        camera = T_court_from_camera(np.array(pose), self.calibration, 0.0, tilt, Side.LEFT)
+        camera = camera_pose(world.model, world.data, names.CAMERA_LEFT)
         self._place_ball(0, camera, distance_m, bearing_deg=rng.uniform(-24.0, 24.0))
         self._place_ball(1, camera, rng.uniform(9.0, 14.0), bearing_deg=rng.uniform(-28.0, 28.0))
         if self.distractors:
             self._place_distractors(camera, rng)
+        frame = self._render(pose, tilt, self._index)
+        self._index += 1
+        return frame
+
+    def _render(self, pose: tuple[float, float, float], tilt: float, index: int) -> LabelledFrame:
+        """Expose the current scene and label it."""
+        model, data = self.world.model, self.world.data
+        left_cam = camera_pose(model, data, names.CAMERA_LEFT)
+        right_cam = camera_pose(model, data, names.CAMERA_RIGHT)
         left, right = (
             self._image_model.apply(image, self._image_rng)
-            for image in self._renderer.render_pair(world.data)
+            for image in self._renderer.render_pair(data)
         )
-        labels = {side: self._ball_labels(side, pose, tilt) for side in Side}
-        frame = LabelledFrame(
-            index=self._index,
+        return LabelledFrame(
+            index=index,
             lighting=self.lighting,
             left=left,
             right=right,
-            balls_left=labels[Side.LEFT],
-            balls_right=labels[Side.RIGHT],
-            lines_left=self._line_labels(camera),
+            balls_left=self._ball_labels(
+                names.CAMERA_LEFT, left_cam, self.calibration.left.camera_matrix
+            ),
+            balls_right=self._ball_labels(
+                names.CAMERA_RIGHT, right_cam, self.calibration.right.camera_matrix
+            ),
+            lines_left=self._line_labels(left_cam),
             pose=pose,
             pan_rad=0.0,
             tilt_rad=tilt,
             calibration=self.calibration,
+            T_court_from_left=left_cam,
+            T_court_from_right=right_cam,
         )
-        self._index += 1
-        return frame
+
+    def sequence(self, distance_m: float, count: int) -> Iterator[LabelledFrame]:
+        """``count`` consecutive frames of one placement, the players walking past.
+
+        The robot and the balls keep still; each frame is a new exposure (new sensor noise)
+        and the players have moved on 7 cm (a walk at 1 m/s, 15 frames a second).
+        """
+        first = self.frame(distance_m)
+        yield first
+        headings = self._rng.uniform(-math.pi, math.pi, size=2)
+        for _ in range(1, count):
+            for index in range(2 if self.distractors else 0):
+                x, y, _ = self.world.player_position_m(index)
+                step = 0.067 * np.array([math.cos(headings[index]), math.sin(headings[index])])
+                self.world.place_player(index, (x + step[0], y + step[1], headings[index]))
+            mujoco.mj_forward(self.world.model, self.world.data)
+            yield self._render(first.pose, first.tilt_rad, first.index)
 
     # --- placement --------------------------------------------------------------------------
 
@@ -266,15 +288,14 @@ class FrameGenerator:
 
     # --- truth --------------------------------------------------------------------------------
 
-    def _segmentation(self, side: Side) -> np.ndarray:
-        camera = names.CAMERA_LEFT if side is Side.LEFT else names.CAMERA_RIGHT
+    def _segmentation(self, camera: str) -> np.ndarray:
         self._segmenter.update_scene(self.world.data, camera=camera)
         return self._segmenter.render()[:, :, 0].copy()
 
-    def _ball_labels(self, side: Side, pose: tuple, tilt: float) -> tuple[BallLabel, ...]:
-        seg = self._segmentation(side)
-        camera = T_court_from_camera(np.array(pose), self.calibration, 0.0, tilt, side)
-        intrinsics = self.calibration.left if side is Side.LEFT else self.calibration.right
+    def _ball_labels(
+        self, camera_name: str, camera: np.ndarray, k: np.ndarray
+    ) -> tuple[BallLabel, ...]:
+        seg = self._segmentation(camera_name)
         labels = []
         for index, geom in enumerate(self._ball_geoms):
             centre = self.world.ball_positions_m()[index]
@@ -285,11 +306,8 @@ class FrameGenerator:
                 if rows.size
                 else (0, 0, 0, 0)
             )
-            r = intrinsics.fx_px * self.world.ball_radius_m / distance
-            points_cam = (centre - camera[:3, 3]) @ camera[:3, :3]
-            k = intrinsics.camera_matrix
-            u = k[0, 0] * points_cam[0] / points_cam[2] + k[0, 2]
-            v = k[1, 1] * points_cam[1] / points_cam[2] + k[1, 2]
+            r = k[0, 0] * self.world.ball_radius_m / distance
+            u, v = _pinhole(centre[None], camera, k)[0]
             labels.append(
                 BallLabel(
                     box_xywh=box,
@@ -304,8 +322,10 @@ class FrameGenerator:
         return tuple(labels)
 
     def _line_labels(self, camera: np.ndarray) -> tuple[LineLabel, ...]:
-        seg = self._segmentation(Side.LEFT)
+        seg = self._segmentation(names.CAMERA_LEFT)
         ground = seg == self._ground_geom
+        intrinsics = self.calibration.left
+        k, width, height = intrinsics.camera_matrix, intrinsics.width_px, intrinsics.height_px
         origin = camera[:3, 3]
         labels = []
         for line in COURT.lines:
@@ -314,15 +334,18 @@ class FrameGenerator:
             )
             if clipped is None:
                 continue
-            ends = np.array([[*clipped[0], 0.0], [*clipped[1], 0.0]])
-            pixels, visible = project_segments(ends[None], camera, self.calibration.left)
-            if not visible[0]:
+            start, end = (np.array([*point, 0.0]) for point in clipped)
+            span = _clip_to_frustum(start, end, camera, k, width, height)
+            if span is None:
                 continue
-            (u0, v0), (u1, v1) = pixels[0]
+            # The visible part's two ends and middle on the court, and in the image.
+            ground_points = start + np.array(span)[:, None] * (end - start)
+            pixels = _pinhole(ground_points, camera, k)
+            (u0, v0), _, (u1, v1) = pixels
             samples = np.linspace(0.0, 1.0, 24)
-            us = np.clip(np.round(u0 + samples * (u1 - u0)).astype(int), 0, 319)
-            vs = np.clip(np.round(v0 + samples * (v1 - v0)).astype(int), 0, 239)
-            widths = self._half_widths_px(line, pixels[0], camera)
+            us = np.clip(np.round(u0 + samples * (u1 - u0)).astype(int), 0, width - 1)
+            vs = np.clip(np.round(v0 + samples * (v1 - v0)).astype(int), 0, height - 1)
+            widths = _half_widths_px(line, ground_points, camera, k)
             # Visible: long enough, on open court, and at least a pixel thick in its middle.
             if (
                 math.hypot(u1 - u0, v1 - v0) >= 20.0
@@ -332,25 +355,75 @@ class FrameGenerator:
                 labels.append(
                     LineLabel(
                         name=line.name,
-                        segment_px=(u0, v0, u1, v1),
+                        segment_px=(float(u0), float(v0), float(u1), float(v1)),
                         half_width_px=float(widths.max()),
                     )
                 )
         return tuple(labels)
 
-    def _half_widths_px(self, line, segment_px: np.ndarray, camera: np.ndarray) -> np.ndarray:
-        """Half the stripe's image width at the visible segment's two ends and middle."""
-        (u0, v0), (u1, v1) = segment_px
-        pixels = np.array([[u0, v0], [(u0 + u1) / 2, (v0 + v1) / 2], [u1, v1]])
-        ground, hit = backproject_to_plane(pixels, camera, self.calibration.left)
-        along = np.array(line.end_m) - np.array(line.start_m)
-        normal = np.array([-along[1], along[0], 0.0]) / np.linalg.norm(along)
-        offsets = np.vstack(
-            [ground + normal * line.width_m / 2, ground - normal * line.width_m / 2]
-        )
-        projected, _ = project_points(offsets, camera, self.calibration.left)
-        widths = np.linalg.norm(projected[:3] - projected[3:], axis=1) / 2
-        return np.where(hit, widths, 0.0)
+
+def _pinhole(points_court: np.ndarray, camera: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """(N, 2) pixels of court points in front of a distortion-free camera."""
+    optical = (points_court - camera[:3, 3]) @ camera[:3, :3]
+    return optical[:, :2] / optical[:, 2:3] * np.diag(k)[:2] + k[:2, 2]
+
+
+def _clip_to_frustum(
+    a: np.ndarray,
+    b: np.ndarray,
+    camera: np.ndarray,
+    k: np.ndarray,
+    width: int,
+    height: int,
+    near_m: float = 0.05,
+) -> tuple[float, float, float] | None:
+    """(t0, t_mid, t1) of the part of court segment a-b that the camera sees, or None.
+
+    In the optical frame the view is five half-spaces linear in the point: z >= near, and
+    0 <= fx x / z + cx <= W - 1 and the same for v, multiplied through by z. Each bounds t
+    along the segment (Liang-Barsky).
+    """
+    pa, pb = ((p - camera[:3, 3]) @ camera[:3, :3] for p in (a, b))
+    fx, fy, cx, cy = k[0, 0], k[1, 1], k[0, 2], k[1, 2]
+    planes = np.array(  # rows n: n . p >= 0 (plus the near plane below)
+        [
+            [fx, 0.0, cx],
+            [-fx, 0.0, width - 1 - cx],
+            [0.0, fy, cy],
+            [0.0, -fy, height - 1 - cy],
+        ]
+    )
+    start, rate = planes @ pa, planes @ (pb - pa)
+    start = np.append(start, pa[2] - near_m)
+    rate = np.append(rate, pb[2] - pa[2])
+    t0, t1 = 0.0, 1.0
+    for s0, r in zip(start, rate, strict=True):
+        if r == 0.0:
+            if s0 < 0.0:
+                return None
+        elif r > 0.0:
+            t0 = max(t0, -s0 / r)
+        else:
+            t1 = min(t1, -s0 / r)
+    if t0 >= t1:
+        return None
+    return t0, (t0 + t1) / 2, t1
+
+
+def _half_widths_px(
+    line, ground_points: np.ndarray, camera: np.ndarray, k: np.ndarray
+) -> np.ndarray:
+    """Half the stripe's image width at three points along it (3,)."""
+    along = np.array(line.end_m) - np.array(line.start_m)
+    normal = np.array([-along[1], along[0], 0.0]) / np.linalg.norm(along)
+    sides = _pinhole(
+        np.vstack(
+            [ground_points + normal * line.width_m / 2, ground_points - normal * line.width_m / 2]
+        ),
+        camera,
+        k,
+    )
+    return np.linalg.norm(sides[:3] - sides[3:], axis=1) / 2
 
 
 def _clip_to_disc(

@@ -236,6 +236,10 @@ class World:
         self.set_mount(pan_rad, tilt_rad)
         mujoco.mj_forward(self.model, self.data)
 
+    def player_position_m(self, index: int) -> np.ndarray:
+        """(3,) where player ``index`` stands."""
+        return self.data.mocap_pos[self._player_mocap[index]].copy()
+
     def place_player(self, index: int, pose: tuple[float, float, float]) -> None:
         """Stand player ``index`` at (x_m, y_m, heading_rad) until the next update_players."""
         mocap = self._player_mocap[index]

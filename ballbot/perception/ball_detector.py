@@ -26,6 +26,8 @@ import numpy as np
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.perception.camera import backproject_to_plane
 
+TINY_BLOB_PX = 12  # fewer pixels than this carry no useful ellipse
+
 
 class BallSizeModel(Protocol):
     """How big a ball can look at an image row."""
@@ -89,13 +91,19 @@ class BallDetectorParams:
         max_candidates: most candidate regions examined per frame (the most ball-sized).
         crop_margin_px: context around a candidate for the mean shift.
         meanshift_spatial_px: mean-shift spatial window radius.
-        meanshift_colour: mean-shift colour window radius.
+        meanshift_colour: mean-shift colour window radius, for a crop whose brightest
+            channel reaches ``meanshift_reference_level``; a darker crop gets a window
+            smaller in proportion, down to ``meanshift_min_scale`` of it.
         max_rho: largest major/minor axis ratio of a ball's ellipse.
         max_delta: largest 1 - area/ellipse area.
         hue_range: OpenCV hue (0-180) of optic yellow: from sunset orange (22) through midday
             yellow (35) to the pale yellow-green of a far ball in a phone photo (up to ~52); the
             court is at 55-70, white lines lit by a setting sun at ~16, skin below 19.
         min_saturation: of the blob's mean colour.
+        min_saturation_tiny: of a tiny blob's (under 12 px, too few for an ellipse): with no
+            shape to go by, only a strong colour tells a far ball from the yellowish fringe
+            where a leg or a stone blurs into the court (saturation ~60-80 against a ball's
+            ~120 and up).
         min_value: of the blob's mean colour.
         max_chromaticity_step: the blob's pixels are this close to the seed's chromaticity.
         horizon_margin_px: search from this many rows above the horizon.
@@ -107,10 +115,13 @@ class BallDetectorParams:
     crop_margin_px: int = 5
     meanshift_spatial_px: int = 3
     meanshift_colour: int = 28
+    meanshift_reference_level: float = 160.0
+    meanshift_min_scale: float = 0.35
     max_rho: float = 1.9
     max_delta: float = 0.4
     hue_range: tuple[int, int] = (19, 54)
     min_saturation: int = 45
+    min_saturation_tiny: int = 100
     min_value: int = 60
     max_chromaticity_step: float = 0.09
     horizon_margin_px: int = 4
@@ -151,12 +162,23 @@ class DetectionTrace:
 def candidate_mask(
     image_bgr: np.ndarray, params: BallDetectorParams, first_row: int, ignore: np.ndarray | None
 ) -> np.ndarray:
-    """(H, W) bool: pixels whose colour could be a ball's."""
+    """(H, W) bool: pixels whose colour could be a ball's.
+
+    Red well above blue (optic yellow has red and green, little blue), and a ball's hue: that
+    keeps out the court, white lines and stones in daylight, and at sunset (when the low sun
+    turns everything orange) the lines, skin and stones, whose hue falls below a ball's.
+    """
     mask = np.zeros(image_bgr.shape[:2], bool)
-    region = image_bgr[first_row:].astype(np.int16)
-    red, blue = region[:, :, 2], region[:, :, 0]
-    mask[first_row:] = ((red - blue) >= params.candidate_red_minus_blue) & (
-        red >= params.candidate_min_red
+    region = image_bgr[first_row:]
+    wide = region.astype(np.int16)
+    red, blue = wide[:, :, 2], wide[:, :, 0]
+    hue = cv2.cvtColor(region, cv2.COLOR_BGR2HSV)[:, :, 0]
+    lo, hi = params.hue_range
+    mask[first_row:] = (
+        ((red - blue) >= params.candidate_red_minus_blue)
+        & (red >= params.candidate_min_red)
+        & (hue >= lo)
+        & (hue <= hi)
     )
     if ignore is not None:
         mask &= ~ignore
@@ -234,7 +256,7 @@ def _examine(
     # maxLevel 0: at full resolution (the default pyramid level 1 smears a 3 px ball's colour
     # over its neighbours when it is upsampled back).
     posterized = cv2.pyrMeanShiftFiltering(
-        crop, params.meanshift_spatial_px, params.meanshift_colour, maxLevel=0
+        crop, params.meanshift_spatial_px, _colour_window(crop, params), maxLevel=0
     )
     if trace is not None:
         trace.crops.append(((x0, y0, x1 - x0, y1 - y0), posterized))
@@ -252,6 +274,16 @@ def _examine(
         )
         trace.components.append((contours[0] + np.array([x0, y0]), verdict))
     return detection
+
+
+def _colour_window(crop: np.ndarray, params: BallDetectorParams) -> float:
+    """The mean-shift colour radius for a crop, scaled with its exposure.
+
+    Dimmer light scales every colour difference down with it: a far ball in the dusk differs
+    from the court by less than the daylight window and would be averaged into it.
+    """
+    scale = float(crop.max()) / params.meanshift_reference_level
+    return params.meanshift_colour * min(1.0, max(params.meanshift_min_scale, scale))
 
 
 def _ball_coloured(posterized: np.ndarray, params: BallDetectorParams) -> np.ndarray:
@@ -331,16 +363,21 @@ def _judge(
     if blob[0].any() or blob[-1].any() or blob[:, 0].any() or blob[:, -1].any():
         return "leaks out", None  # grew to the crop's edge: part of something bigger
     rows, cols = np.nonzero(blob)
+    tiny = area < TINY_BLOB_PX
     centre, radius, rho, delta = _shape(blob, area, rows, cols)
-    if rho > params.max_rho or delta > params.max_delta:
+    if tiny:
+        # No ellipse for so few pixels; a far ball's blob is still about as wide as tall,
+        # a fringe along a leg or a post is one pixel wide and several tall.
+        w, h = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
+        rho = max(w, h) / min(w, h)
+        if max(w, h) > min(w, h) + 1:
+            return "not round", None
+    elif rho > params.max_rho or delta > params.max_delta:
         return "not round", None
     hue, saturation, value = _mean_hsv(posterized, blob)
     lo_hue, hi_hue = params.hue_range
-    if not (
-        lo_hue <= hue <= hi_hue
-        and saturation >= params.min_saturation
-        and value >= params.min_value
-    ):
+    min_saturation = params.min_saturation_tiny if tiny else params.min_saturation
+    if not (lo_hue <= hue <= hi_hue and saturation >= min_saturation and value >= params.min_value):
         return "not yellow", None
     score = _score(hue, params.hue_range, rho, delta, equivalent_r, radius_range)
     box = (
@@ -370,7 +407,7 @@ def _shape(
     """
     contours, _ = cv2.findContours(blob.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     contour = max(contours, key=len)
-    if len(contour) < 5 or area < 12:
+    if len(contour) < 5 or area < TINY_BLOB_PX:
         return (float(cols.mean()), float(rows.mean())), math.sqrt(area / math.pi), 1.0, 0.0
     (cx, cy), (a, b), _ = cv2.fitEllipse(contour)
     major, minor = max(a, b), max(min(a, b), 1e-6)

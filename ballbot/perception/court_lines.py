@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+BORDER_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class LineDetectorParams:
@@ -25,7 +27,9 @@ class LineDetectorParams:
 
     Attributes:
         tophat_px: top-hat kernel: widest stripe (px) still seen as a line (odd).
-        contrast: a line pixel is this much brighter (0-255) than the opened image.
+        contrast: a line pixel is this much brighter (0-255) than the opened image ...
+        contrast_over_texture: ... and this many times the median top-hat response, the
+            court's own texture and noise (about 4 in the twin, 8 in a grainy photo).
         max_saturation: and at most this saturated (0-255): white paint, not a yellow ball.
         hough_threshold: accumulator votes for a line.
         min_length_px: shortest segment kept.
@@ -34,10 +38,18 @@ class LineDetectorParams:
         merge_distance_px: ... and this close to each other's line are one.
         horizon_margin_px: search from this many rows below the horizon: the court meets the
             fence there, and lines that far are beyond use.
+        min_extent_px: light specks smaller than this across (sensor or salt noise, a pebble)
+            are not stripes and are dropped before the Hough transform, which would otherwise
+            string them into lines.
+        impulse_fraction: when more than this fraction of pixels stand out from their 3x3
+            median by over 40 DN, the image carries salt-and-pepper noise (hot pixels, a
+            damaged or augmented photo) and is median-filtered first; a clean image keeps its
+            one-pixel far lines, which the filter would erase (the twin's renders: < 0.15%).
     """
 
     tophat_px: int = 31
     contrast: float = 8.0
+    contrast_over_texture: float = 2.0
     max_saturation: int = 90
     hough_threshold: int = 14
     min_length_px: int = 12
@@ -45,6 +57,8 @@ class LineDetectorParams:
     merge_angle_deg: float = 6.0
     merge_distance_px: float = 5.0
     horizon_margin_px: int = 6
+    min_extent_px: int = 5
+    impulse_fraction: float = 0.0025
 
 
 def line_mask(
@@ -66,14 +80,27 @@ def line_mask(
         return mask
     region = image_bgr[first_row:]
     gray = cv2.cvtColor(region, cv2.COLOR_BGR2GRAY)
+    smoothed = cv2.medianBlur(gray, 3)
+    _, impulses = cv2.threshold(cv2.absdiff(gray, smoothed), 40, 255, cv2.THRESH_BINARY)
+    if cv2.countNonZero(impulses) > params.impulse_fraction * gray.size:
+        gray = smoothed
     kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (params.tophat_px, params.tophat_px))
     tophat = cv2.morphologyEx(gray, cv2.MORPH_TOPHAT, kernel)
-    local = np.where(tophat > params.contrast, 255, 0).astype(np.uint8)
+    texture = float(np.median(tophat[::4, ::4]))
+    contrast = max(params.contrast, params.contrast_over_texture * texture)
+    _, local = cv2.threshold(tophat, contrast, 255, cv2.THRESH_BINARY)
     saturation = cv2.cvtColor(region, cv2.COLOR_BGR2HSV)[:, :, 1]
-    local[saturation > params.max_saturation] = 0
-    mask[first_row:] = local
+    _, white = cv2.threshold(saturation, params.max_saturation, 255, cv2.THRESH_BINARY_INV)
     if ignore is not None:
-        mask[ignore] = 0
+        white[ignore[first_row:]] = 0
+    local = cv2.bitwise_and(local, white)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(local, connectivity=8)
+    specks = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT])
+    specks = specks < params.min_extent_px
+    specks[0] = False  # the background
+    if specks.any():
+        local[specks[labels]] = 0
+    mask[first_row:] = local
     return mask
 
 
@@ -98,8 +125,11 @@ def detect_court_lines(
         0 if horizon_row is None else max(0, int(math.ceil(horizon_row)) + params.horizon_margin_px)
     )
     mask = line_mask(image_bgr, params, first_row, ignore)
+    # A near line is a stripe tens of pixels wide; its two borders carry the same lines for a
+    # fraction of the Hough transform's work (a thin far line is all border and stays whole).
+    border = cv2.subtract(mask, cv2.erode(mask, BORDER_KERNEL))
     raw = cv2.HoughLinesP(
-        mask,
+        border,
         1,
         math.pi / 180.0,
         params.hough_threshold,
@@ -152,39 +182,40 @@ def merge_segments(
     along: angle within ``angle_deg`` and both end points within ``distance_px`` of the seed's
     line, or within the stripe's width there (``widths_px``, per segment) when that is more. A
     group is replaced by the span of its end points along the seed's direction, at the mean
-    offset of its end points from that line.
+    offset of its end points from that line. Who may join whom is one (N, N) test up front.
     """
     if len(segments) == 0:
         return np.zeros((0, 4))
+    order = np.argsort(-np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]))
+    segments = segments[order]
+    widths = None if widths_px is None else np.asarray(widths_px)[order]
     starts, ends = segments[:, :2], segments[:, 2:]
-    lengths = np.linalg.norm(ends - starts, axis=1)
-    order = np.argsort(-lengths)
-    directions = (ends - starts) / np.maximum(lengths, 1e-9)[:, None]
+    lengths = np.maximum(np.linalg.norm(ends - starts, axis=1), 1e-9)
+    directions = (ends - starts) / lengths[:, None]
     normals = np.column_stack([-directions[:, 1], directions[:, 0]])
     angles = segment_angles(segments)
-    max_angle = math.radians(angle_deg)
+    diff = np.abs(angles[:, None] - angles[None, :])
+    close = np.minimum(diff, math.pi - diff) <= math.radians(angle_deg)
+    # offsets[i, j]: how far segment i's end points lie from segment j's line.
+    offset_a = np.abs(np.einsum("ijk,jk->ij", starts[:, None, :] - starts[None, :, :], normals))
+    offset_b = np.abs(np.einsum("ijk,jk->ij", ends[:, None, :] - starts[None, :, :], normals))
+    reach = distance_px if widths is None else np.maximum(distance_px, widths)[None, :]
+    fits = close & (offset_a <= reach) & (offset_b <= reach)
+    group_of = np.full(len(segments), -1)
     seeds: list[int] = []
-    members: list[list[int]] = []
-    for i in order:
-        if seeds:
-            s = np.array(seeds)
-            diff = np.abs(angles[i] - angles[s])
-            close_angle = np.minimum(diff, math.pi - diff) <= max_angle
-            offset_a = np.abs(np.einsum("ij,ij->i", starts[i] - starts[s], normals[s]))
-            offset_b = np.abs(np.einsum("ij,ij->i", ends[i] - starts[s], normals[s]))
-            reach = distance_px if widths_px is None else np.maximum(distance_px, widths_px[s])
-            fits = close_angle & (offset_a <= reach) & (offset_b <= reach)
-            if fits.any():
-                members[int(np.argmax(fits))].append(i)
-                continue
-        seeds.append(i)
-        members.append([i])
+    for i in range(len(segments)):
+        joined = np.nonzero(fits[i, seeds])[0] if seeds else ()
+        if len(joined):
+            group_of[i] = seeds[joined[0]]
+        else:
+            seeds.append(i)
+            group_of[i] = i
     merged = []
-    for seed, group in zip(seeds, members, strict=True):
-        points = np.vstack([starts[group], ends[group]])
+    for seed in seeds:
+        members = group_of == seed
+        points = np.vstack([starts[members], ends[members]])
         origin, direction, normal = starts[seed], directions[seed], normals[seed]
         t = (points - origin) @ direction
-        offset = float(np.mean((points - origin) @ normal))
-        base = origin + offset * normal
+        base = origin + float(np.mean((points - origin) @ normal)) * normal
         merged.append(np.concatenate([base + t.min() * direction, base + t.max() * direction]))
     return np.array(merged)

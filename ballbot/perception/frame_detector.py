@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ballbot.geometry import ballbot_robot, regulation_ball
@@ -18,6 +19,7 @@ from ballbot.perception.ball_detector import (
     BallDetection,
     BallDetectorParams,
     CameraSizeModel,
+    DetectionTrace,
     PixelSizeModel,
     detect_balls,
 )
@@ -45,10 +47,27 @@ class ImageDetections:
     horizon_row: float | None
 
 
-def letterbox_rows(image_bgr: np.ndarray, level: float = 6.0) -> np.ndarray:
-    """(H, W) bool: rows that are black bars (mean brightness below ``level``)."""
-    mask = np.zeros(image_bgr.shape[:2], bool)
-    mask[image_bgr.mean(axis=(1, 2)) < level] = True
+def letterbox_rows(
+    image_bgr: np.ndarray, darkest: float = 50.0, flatness: float = 6.0, margin: int = 2
+) -> np.ndarray:
+    """(H, W) bool: black bars along the top and bottom edges.
+
+    A bar is a run of rows from the edge that are dark (the edge row's median at most
+    ``darkest``: an exposure boost lifts black to ~40) and flat (each row's 75th percentile
+    within ``flatness`` of the edge row's, so sparse salt noise does not break the run), and
+    ``margin`` rows beyond, where the bar's edge blurs into the picture.
+    """
+    gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
+    median = np.median(gray, axis=1)
+    upper = np.percentile(gray, 75, axis=1)
+    mask = np.zeros(gray.shape, bool)
+    for rows in (np.arange(len(gray)), np.arange(len(gray))[::-1]):
+        if median[rows[0]] > darkest:
+            continue
+        flat = upper[rows] <= upper[rows[0]] + flatness
+        run = len(rows) if flat.all() else int(np.argmin(flat))
+        if run:
+            mask[rows[: run + margin]] = True
     return mask
 
 
@@ -60,21 +79,22 @@ def detect_image(
     pan_rad: float = 0.0,
     ball_params: BallDetectorParams | None = None,
     line_params: LineDetectorParams | None = None,
+    trace: DetectionTrace | None = None,
 ) -> ImageDetections:
     """Run the ball and line detectors on a left-camera image.
+
+    ``trace``, when given, is filled with the ball detector's intermediate stages.
 
     Raises:
         ImageSizeMismatch: a calibration is given and the image is another size.
     """
     ball_params = ball_params or BallDetectorParams()
     line_params = line_params or LineDetectorParams()
-    ball_params = ball_params or BallDetectorParams()
-    line_params = line_params or LineDetectorParams()
     height, width = image_bgr.shape[:2]
     if calibration is None:
         ignore = letterbox_rows(image_bgr)
         size = PixelSizeModel(1.5, 0.06 * width)
-        balls = detect_balls(image_bgr, size, ball_params, ignore=ignore)
+        balls = detect_balls(image_bgr, size, ball_params, ignore=ignore, trace=trace)
         lines = detect_court_lines(image_bgr, line_params, ignore=ignore)
         return ImageDetections(balls=tuple(balls), lines=lines, horizon_row=None)
     intrinsics = calibration.left
@@ -87,6 +107,8 @@ def detect_image(
     horizon = horizon_row(intrinsics, tilt_rad)
     ignore = self_mask(ballbot_robot(), calibration, pan_rad, tilt_rad, Side.LEFT)
     size = CameraSizeModel(camera, intrinsics, regulation_ball().radius_m)
-    balls = detect_balls(image_bgr, size, ball_params, horizon_row=horizon, ignore=ignore)
+    balls = detect_balls(
+        image_bgr, size, ball_params, horizon_row=horizon, ignore=ignore, trace=trace
+    )
     lines = detect_court_lines(image_bgr, line_params, horizon_row=horizon, ignore=ignore)
     return ImageDetections(balls=tuple(balls), lines=lines, horizon_row=horizon)

@@ -148,26 +148,34 @@ def match_stereo(
     rig: RigCalibration,
     max_row_px: float = 3.0,
     min_range_m: float = 0.3,
+    expected_disparity_px: list[float | None] | None = None,
 ) -> list[tuple[int, int]]:
     """Pairs (i_left, j_right) of the same ball, for the rig's parallel cameras.
 
     Parallel cameras side by side see a point on the same row, further right in the left
     image: a match shares the row (within ``max_row_px``, plus a radius) and has a positive
-    disparity no larger than a ball at ``min_range_m`` would give. Greedy by row error.
+    disparity no larger than a ball at ``min_range_m`` would give. Two balls side by side at
+    one range share a row, so where the left detection's disparity can be predicted (from its
+    monocular range: ``expected_disparity_px``, per left detection, None where unknown) a
+    match must also agree with it, within 2 px or half of it. Greedy by row and disparity
+    error.
     """
     max_disparity = rig.left.fx_px * rig.baseline_m / min_range_m
+    expected = expected_disparity_px or [None] * len(left)
     candidates = []
     for i, a in enumerate(left):
         for j, b in enumerate(right):
             row = abs(a.centre_px[1] - b.centre_px[1])
             disparity = a.centre_px[0] - b.centre_px[0]
             size = abs(a.radius_px - b.radius_px)
+            surprise = 0.0 if expected[i] is None else abs(disparity - expected[i])
             if (
                 row <= max_row_px + 0.3 * a.radius_px
                 and 0.0 < disparity <= max_disparity
                 and size <= 1.0 + 0.3 * a.radius_px
+                and surprise <= max(2.0, 0.5 * (expected[i] or 0.0))
             ):
-                candidates.append((row + size, i, j))
+                candidates.append((row + size + surprise, i, j))
     pairs, used_left, used_right = [], set(), set()
     for _, i, j in sorted(candidates):
         if i not in used_left and j not in used_right:
@@ -207,10 +215,11 @@ def locate_balls(
     monocular range alone otherwise.
     """
     t_left = T_court_from_camera(pose_court, rig, pan_rad, tilt_rad, Side.LEFT)
-    pairs = dict(match_stereo(left, right, rig))
+    monos = [monocular_position(d, t_left, rig.left, ball_radius_m) for d in left]
+    expected = [None if m is None else _disparity_px(m.position_m, t_left, rig) for m in monos]
+    pairs = dict(match_stereo(left, right, rig, expected_disparity_px=expected))
     positions = []
-    for i, detection in enumerate(left):
-        mono = monocular_position(detection, t_left, rig.left, ball_radius_m)
+    for i, (detection, mono) in enumerate(zip(left, monos, strict=True)):
         stereo = (
             stereo_position(detection, right[pairs[i]], pose_court, rig, pan_rad, tilt_rad)
             if i in pairs
@@ -221,3 +230,11 @@ def locate_balls(
         elif stereo is not None or mono is not None:
             positions.append(stereo or mono)
     return positions
+
+
+def _disparity_px(
+    point_court: np.ndarray, T_court_from_left: np.ndarray, rig: RigCalibration
+) -> float:
+    """The disparity a point at this position would show (parallel cameras: f b / depth)."""
+    depth = float((point_court - T_court_from_left[:3, 3]) @ T_court_from_left[:3, 2])
+    return rig.left.fx_px * rig.baseline_m / max(depth, 1e-3)

@@ -6,9 +6,15 @@ import cv2
 import numpy as np
 import pytest
 
-from ballbot.perception.ball_detector import DetectionTrace, PixelSizeModel, detect_balls
+from ballbot.perception.ball_detector import (
+    BallDetectorParams,
+    DetectionTrace,
+    PixelSizeModel,
+    detect_balls,
+)
 from ballbot.perception.color_threshold import detect_ball_by_threshold
 from ballbot.perception.court_lines import detect_court_lines, merge_segments
+from ballbot.perception.frame_detector import letterbox_rows
 
 COURT_BGR = (77, 107, 61)
 BALL_BGR = (80, 250, 225)
@@ -82,3 +88,63 @@ def test_near_collinear_duplicates_merge_into_their_extent():
     assert len(merged) == 2
     spans = sorted(abs(m[2] - m[0]) for m in merged)
     assert spans == pytest.approx([100, 100])
+
+
+# A ball 5 m off at sunset, as the twin renders it (BGR; the 3 x 4 ball and a ring of court).
+DUSK_BALL = np.array(
+    [
+        [[25, 42, 33], [28, 39, 34], [29, 44, 35], [31, 39, 33], [29, 38, 32]],
+        [[29, 41, 35], [30, 49, 46], [24, 66, 57], [27, 53, 44], [33, 43, 35]],
+        [[25, 44, 41], [28, 64, 66], [25, 75, 78], [24, 65, 65], [24, 47, 38]],
+        [[22, 46, 36], [26, 63, 66], [22, 71, 78], [23, 64, 64], [23, 43, 37]],
+        [[28, 40, 30], [28, 50, 36], [21, 59, 58], [25, 49, 45], [23, 36, 26]],
+        [[25, 39, 27], [22, 40, 29], [26, 41, 31], [26, 38, 31], [22, 34, 27]],
+    ],
+    np.uint8,
+)
+
+
+def test_a_far_ball_in_the_dusk_is_not_averaged_into_the_court():
+    # It differs from the dark court by less than the daylight mean-shift window; the window
+    # shrinks with the exposure.
+    rng = np.random.default_rng(5)
+    image = np.clip(rng.normal((26, 41, 32), 2.0, (240, 320, 3)), 0, 255).astype(np.uint8)
+    image[99:105, 149:154] = DUSK_BALL
+    found = detect_balls(image, PixelSizeModel(0.5, 4.3))
+    assert [d.centre_px for d in found] == [pytest.approx((151, 101.5), abs=0.8)]
+    daylight_window = BallDetectorParams(meanshift_min_scale=1.0, meanshift_reference_level=1.0)
+    assert detect_balls(image, PixelSizeModel(0.5, 4.3), daylight_window) == []
+
+
+def test_a_tiny_vivid_blob_is_a_ball_but_a_pale_fringe_is_not():
+    image = court()
+    image[60:62, 100:102] = BALL_BGR  # a ball 10 m off: 2 x 2 px of optic yellow
+    cv2.rectangle(image, (200, 40), (209, 90), (120, 150, 190), -1)  # a leg ...
+    image[50:56, 210] = (40, 110, 130)  # ... and the orange fringe where it blurs into green
+    image[70:72, 250:252] = (76, 95, 99)  # a pale speck (sensor noise on a line's edge)
+    found = detect_balls(image, PixelSizeModel(0.5, 3.0))
+    assert [d.centre_px for d in found] == [pytest.approx((100.5, 60.5), abs=0.6)]
+
+
+def test_salt_and_pepper_noise_is_not_strung_into_lines():
+    # A worn, grainy court of low saturation (a phone photo's), then 3% salt and pepper.
+    rng = np.random.default_rng(3)
+    image = np.clip(rng.normal((120, 140, 118), 6.0, (240, 320, 3)), 0, 255).astype(np.uint8)
+    cv2.line(image, (0, 200), (319, 150), (235, 235, 235), 5)
+    cv2.line(image, (160, 239), (200, 60), (235, 235, 235), 3)
+    noise = rng.random(image.shape[:2])
+    image[noise < 0.015] = 0
+    image[noise > 0.985] = 255
+    segments = detect_court_lines(image)
+    assert len(segments) == 2
+
+
+def test_letterbox_bars_are_found_through_noise_and_only_when_there():
+    rng = np.random.default_rng(4)
+    image = court(480, 640)
+    image[:60] = image[420:] = 18  # bars lifted by an exposure boost
+    noise = rng.random(image.shape[:2]) < 0.02
+    image[noise] = 255
+    rows = letterbox_rows(image)[:, 0]
+    assert rows[:62].all() and rows[418:].all() and not rows[62:418].any()
+    assert not letterbox_rows(court(480, 640)).any()

@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 import pytest
 
-from ballbot.geometry import ballbot_robot, regulation_ball
+from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
 from ballbot.perception.ball_detector import CameraSizeModel, detect_balls
-from ballbot.perception.camera import Side, horizon_row
+from ballbot.perception.camera import Side, T_court_from_camera, horizon_row, project_segments
 from ballbot.perception.court_lines import detect_court_lines
 from ballbot.perception.self_mask import self_mask
 from ballbot.perception.stereo import match_stereo, stereo_position
@@ -19,6 +19,7 @@ from sim.labelled_frames import FrameGenerator, LabelledFrame, LineLabel
 
 pytestmark = [pytest.mark.sim, pytest.mark.render]
 ROBOT, BALL_R = ballbot_robot(), regulation_ball().radius_m
+COURT = itf_doubles_court()
 
 
 @pytest.fixture(scope="module", params=list(Lighting), ids=lambda lighting: lighting.value)
@@ -62,20 +63,54 @@ def stripe_centre_offset(gray: np.ndarray, label: LineLabel, fraction: float) ->
     return float(abs((steps * excess).sum() / excess.sum()))
 
 
+def stack_projection(frame: LabelledFrame, label: LineLabel) -> LineLabel:
+    """The label's line as the stack's camera model projects it, over the label's extent."""
+    camera = T_court_from_camera(
+        np.array(frame.pose), frame.calibration, frame.pan_rad, frame.tilt_rad, Side.LEFT
+    )
+    line = next(line for line in COURT.lines if line.name == label.name)
+    ends = np.array([[[*line.start_m, 0.0], [*line.end_m, 0.0]]])
+    pixels, visible = project_segments(ends, camera, frame.calibration.left)
+    assert visible[0]
+    s0, s1 = pixels[0]
+    d = (s1 - s0) / np.linalg.norm(s1 - s0)
+    a, b = (
+        s0 + ((np.array(end) - s0) @ d) * d for end in (label.segment_px[:2], label.segment_px[2:])
+    )
+    return LineLabel(name=label.name, segment_px=(*a, *b), half_width_px=label.half_width_px)
+
+
 def test_projected_court_lines_agree_with_rendered_line_pixels():
     generator = FrameGenerator(Lighting.MIDDAY, seed=5, distractors=False)
     offsets = []
     for frame in generator.frames(20, distances_m=(2.0, 4.0)):
         gray = cv2.cvtColor(frame.left, cv2.COLOR_BGR2GRAY).astype(np.float32)
         for label in frame.lines_left:
+            projected = stack_projection(frame, label)
             for fraction in np.linspace(0.1, 0.9, 9):
-                offset = stripe_centre_offset(gray, label, fraction)
+                offset = stripe_centre_offset(gray, projected, fraction)
                 if offset is not None:
                     offsets.append(offset)
     generator.close()
     assert len(offsets) > 100
     assert np.mean(offsets) < 2.0
     assert np.median(offsets) < 1.0
+
+
+def test_the_stack_places_the_cameras_where_mujoco_has_them(generator):
+    for frame in generator.frames(5):
+        for side, truth in (
+            (Side.LEFT, frame.T_court_from_left),
+            (Side.RIGHT, frame.T_court_from_right),
+        ):
+            stack = T_court_from_camera(
+                np.array(frame.pose), frame.calibration, frame.pan_rad, frame.tilt_rad, side
+            )
+            np.testing.assert_allclose(stack, truth, atol=1e-6)
+
+
+def camera_of(frame: LabelledFrame, side: Side) -> np.ndarray:
+    return frame.T_court_from_left if side is Side.LEFT else frame.T_court_from_right
 
 
 def line_found(label: LineLabel, segments: np.ndarray) -> bool:
@@ -117,7 +152,7 @@ def test_line_detector_finds_90_percent_of_visible_segments_within_3_m(generator
 
 def detect(frame: LabelledFrame, side: Side):
     intrinsics = frame.calibration.left if side is Side.LEFT else frame.calibration.right
-    size = CameraSizeModel(frame.T_court_from(side), intrinsics, BALL_R)
+    size = CameraSizeModel(camera_of(frame, side), intrinsics, BALL_R)
     return detect_balls(
         frame.left if side is Side.LEFT else frame.right,
         size,
@@ -159,7 +194,7 @@ def test_stereo_range_error_is_under_5_percent_at_3_m(generator):
         position = stereo_position(
             left[i], right[j], np.array(frame.pose), frame.calibration, 0.0, frame.tilt_rad
         )
-        camera = frame.T_court_from(Side.LEFT)[:3, 3]
+        camera = frame.T_court_from_left[:3, 3]
         truth = float(np.linalg.norm(np.array(ball.world_m) - camera))
         errors.append(abs(position.range_m - truth) / truth)
     assert np.median(errors) < 0.05 and max(errors) < 0.1
