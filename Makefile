@@ -20,6 +20,7 @@ lint: setup
 bench: setup
 	$(BIN)/python benchmarks/sim_speed.py --json out/bench/sim_speed.json
 	$(BIN)/python benchmarks/serial_link.py --json out/bench/serial_link.json
+	$(BIN)/python benchmarks/perception.py --json out/bench/perception.json
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

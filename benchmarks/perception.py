@@ -2,12 +2,13 @@
 
     python benchmarks/perception.py --json out/bench/perception.json [--quick]
 
-Per lighting preset: ``--frames`` labelled renders (300; 60 with --quick) with the main ball
-at a distance drawn uniformly from 0.5 to 8 m and the distractors on (trees, a bench, stones,
-players' legs and white shoes, a second ball far off). Recall by distance for the mean-shift
-detector and the colour-threshold baseline; false targets over short sequences through the
-tracker; stereo range error at 3 m; court-line recall within 3 m; detector times (median, one
-core); the real eval photos with no calibration (IoU >= 0.3 against the labels).
+Per lighting preset: ``--frames`` labelled renders (480; 64 with --quick) with the main ball
+0.5 to 8 m away, as many in each distance bin (uniform within it), and the distractors on
+(trees, a bench, stones, players' legs and white shoes, a second ball far off). Recall by
+distance for the mean-shift detector and the colour-threshold baseline; false targets over
+short sequences through the tracker; stereo range error at 3 m; court-line recall within 3 m;
+detector times (median, one core); the real eval photos with no calibration (IoU >= 0.3
+against the labels).
 """
 
 from __future__ import annotations
@@ -120,7 +121,10 @@ def preset_frames(lighting: Lighting, frames: int, seed: int) -> dict:
     hits = {name: [[0, 0] for _ in BINS_M] for name in ("meanshift", "threshold")}
     line_hits = line_total = 0
     ball_ms, line_ms, stereo = [], [], []
-    for frame in generator.frames(frames):
+    rng = np.random.default_rng(seed)
+    # Stratified: the same number of balls in every distance bin (uniform within it).
+    distances = (rng.uniform(*BINS_M[i % len(BINS_M)]) for i in range(frames))
+    for frame in (generator.frame(float(d)) for d in distances):
         ball = frame.balls_left[0]
         found = detect(frame, Side.LEFT, context, ball_ms)
         start = time.perf_counter()
@@ -243,11 +247,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run, print the tables, write JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, required=True)
-    parser.add_argument("--quick", action="store_true", help="60 frames per preset")
+    parser.add_argument("--quick", action="store_true", help="64 frames per preset")
     parser.add_argument("--frames", type=int, default=None)
     parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args(argv)
-    frames = args.frames or (60 if args.quick else 300)
+    frames = args.frames or (64 if args.quick else 480)
     sequences = 6 if args.quick else 30
     per_preset, fp_frames = {}, [0, 0]
     for lighting in Lighting:
@@ -283,6 +287,10 @@ def main(argv: list[str] | None = None) -> int:
         ),
         **real_photos("eval"),
         "recall_by_distance": {"bins_m": BINS_M, **table},
+        "balls_per_bin": {
+            p: [r["hits"]["meanshift"][b][1] for b in range(len(BINS_M))]
+            for p, r in per_preset.items()
+        },
         "line_recall_by_preset": {
             p: round(r["line"][0] / r["line"][1], 3) for p, r in per_preset.items()
         },
@@ -300,6 +308,8 @@ def main(argv: list[str] | None = None) -> int:
     for preset, rows in table.items():
         for name, row in rows.items():
             print(f"  {preset:<9} {name:<10} " + "  ".join(f"{v:6.2f}" for v in row))
+        counts = results["balls_per_bin"][preset]
+        print(f"  {preset:<9} {'balls':<10} " + "  ".join(f"{n:6d}" for n in counts))
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {args.json}")

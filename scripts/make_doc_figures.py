@@ -88,12 +88,18 @@ def detector_stages(out: Path) -> None:
     generator.close()
     trace = DetectionTrace()
     found = detect_image(frame.left, frame.calibration, tilt_rad=frame.tilt_rad, trace=trace)
-    cv2.imwrite(str(out / "stages_render.png"), draw_stages(frame.left, trace, found))
+    stages = draw_stages(frame.left, trace, found)
+    big = cv2.resize(stages, None, fx=2, fy=2, interpolation=cv2.INTER_NEAREST)
+    cv2.imwrite(str(out / "stages_render.jpg"), big, [cv2.IMWRITE_JPEG_QUALITY, 90])
     if PHOTO.is_file():
         photo = cv2.imread(str(PHOTO))
         trace = DetectionTrace()
         found = detect_image(photo, trace=trace)
-        cv2.imwrite(str(out / "stages_real.png"), draw_stages(photo, trace, found))
+        cv2.imwrite(
+            str(out / "stages_real.jpg"),
+            draw_stages(photo, trace, found),
+            [cv2.IMWRITE_JPEG_QUALITY, 90],
+        )
 
 
 def main() -> None:

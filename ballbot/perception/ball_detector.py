@@ -370,7 +370,7 @@ def _judge(
         # a fringe along a leg or a post is one pixel wide and several tall.
         w, h = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
         rho = max(w, h) / min(w, h)
-        if max(w, h) > min(w, h) + 1:
+        if max(w, h) > 2 * min(w, h) + 1:
             return "not round", None
     elif rho > params.max_rho or delta > params.max_delta:
         return "not round", None

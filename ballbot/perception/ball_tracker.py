@@ -5,11 +5,15 @@ improved by filtering the position of the ball between frames" (§VI-B). Each tr
 filterpy constant-velocity Kalman filter in the court frame. A measurement joins the track it
 is statistically close to (Mahalanobis gate); a new track stays tentative until it has been
 seen in ``confirm_hits`` of its first ``confirm_window`` frames, so a one-frame false positive
-never becomes a target; a track not seen for ``lost_after_s`` is dropped. A confirmed track
-whose speed stays below ``stationary_speed_mps`` for ``stationary_after_s`` is stationary: the
-mission's dead ball. Speed here is measured over that window (how far the filtered position
-moved), which is steadier than the filter's velocity state for a ball that sits still under
-noisy measurements.
+never becomes a target; a track not seen for ``lost_after_s`` is dropped. Between the two it
+coasts: kept, so the ball regains its track (and id) when it shows again, but not offered as a
+target after ``report_unseen_s``, since its position is then a guess (a flicker confirmed in
+three quick frames would otherwise wander off on its noisy velocity for the rest of the time).
+
+A confirmed track whose speed stays below ``stationary_speed_mps`` for ``stationary_after_s``
+is stationary: the mission's dead ball. Speed here is measured over that window (how far the
+filtered position moved), which is steadier than the filter's velocity state for a ball that
+sits still under noisy measurements.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ class TrackerParams:
         confirm_hits: hits within ``confirm_window`` frames that confirm a track.
         confirm_window: frames over which a new track must prove itself.
         lost_after_s: a track unseen this long is dropped.
+        report_unseen_s: a confirmed track unseen this long is no target until seen again.
         stationary_speed_mps: a ball that moved less than this speed ...
         stationary_after_s: ... over this window is stationary (dead).
         initial_speed_std_mps: velocity uncertainty of a new track.
@@ -46,6 +51,7 @@ class TrackerParams:
     confirm_hits: int = 3
     confirm_window: int = 5
     lost_after_s: float = 0.7
+    report_unseen_s: float = 0.2
     stationary_speed_mps: float = 0.1
     stationary_after_s: float = 1.0
     initial_speed_std_mps: float = 3.0
@@ -103,15 +109,20 @@ class BallTracker:
         self._last_s: float | None = None
 
     def confirmed(self) -> list[Track]:
-        """Tracks that are targets (confirmed)."""
+        """Confirmed tracks, seen lately or coasting."""
         return [t for t in self.tracks if t.confirmed]
+
+    def targets(self, now_s: float) -> list[Track]:
+        """Confirmed tracks seen within ``report_unseen_s`` of ``now_s``."""
+        limit = self.params.report_unseen_s
+        return [t for t in self.tracks if t.confirmed and now_s - t.last_seen_s <= limit]
 
     def stationary(self, now_s: float) -> list[Track]:
         """Confirmed tracks of balls at rest."""
         return [t for t in self.tracks if t.is_stationary(now_s, self.params)]
 
     def update(self, t_s: float, measurements: list[BallPosition]) -> list[Track]:
-        """Predict to ``t_s``, associate, update, create and prune; returns confirmed tracks."""
+        """Predict to ``t_s``, associate, update, create and prune; returns the targets."""
         dt = 0.0 if self._last_s is None else max(0.0, t_s - self._last_s)
         self._last_s = t_s
         for track in self.tracks:
@@ -120,7 +131,7 @@ class BallTracker:
         for measurement in unmatched:
             self.tracks.append(self._new_track(measurement, t_s))
         self._prune(t_s)
-        return self.confirmed()
+        return self.targets(t_s)
 
     def _predict(self, track: Track, dt: float) -> None:
         track.kf.F = np.array([[1, 0, dt, 0], [0, 1, 0, dt], [0, 0, 1, 0], [0, 0, 0, 1]], float)

@@ -64,3 +64,16 @@ def test_a_ball_unseen_for_long_is_dropped():
     for k in range(10, 30):
         tracker.update(k * FRAME_S, [])
     assert tracker.tracks == []
+
+
+def test_a_coasting_track_is_no_target_but_keeps_its_id_when_seen_again():
+    tracker = BallTracker()
+    for k in range(5):
+        (first,) = tracker.update(k * FRAME_S, [seen_at(3.0, 1.0)]) or [None]
+    assert first is not None
+    # Hidden behind a leg for 0.4 s: still tracked, no longer offered as a target.
+    for k in range(5, 11):
+        targets = tracker.update(k * FRAME_S, [])
+    assert targets == [] and tracker.confirmed() == [first]
+    (again,) = tracker.update(11 * FRAME_S, [seen_at(3.0, 1.0)])
+    assert again.track_id == first.track_id
