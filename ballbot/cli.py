@@ -25,13 +25,30 @@ from typing import Any
 from ballbot.config import ConfigError
 from ballbot.mission.script import ScriptedDriver
 from ballbot.scenario import Scenario, load_scenario
+from ballbot.telemetry import Telemetry
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
+
+def make_driver(scenario: Scenario, rng: Any, telemetry: Telemetry | None = None) -> Any:
+    """The stack's driver for a scenario: its script, localizing if the scenario asks."""
+    driver = ScriptedDriver(scenario.script)
+    if not scenario.localization.enabled:
+        return driver
+    from ballbot.localization.localizer import Localizer  # noqa: PLC0415 - only when asked
+    from ballbot.mission.localizing import LocalizingDriver  # noqa: PLC0415
+
+    localizer = Localizer(
+        scenario.robot.prior,
+        rng,
+        particles=scenario.localization.particles,
+        telemetry=telemetry,
+    )
+    return LocalizingDriver(driver, localizer)
+
+
 # name -> constructor of the stack's driver for a scenario (more arrive with the autonomy).
-DRIVERS: dict[str, Callable[[Scenario, Any], Any]] = {
-    "script": lambda scenario, rng: ScriptedDriver(scenario.script),
-}
+DRIVERS: dict[str, Callable[[Scenario, Any], Any]] = {"script": make_driver}
 
 
 class CliError(Exception):

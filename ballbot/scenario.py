@@ -57,6 +57,17 @@ class MetricKind(enum.Enum):
     STOPPED_AFTER = "stopped_after"
     HEADING_CHANGE = "heading_change"
     DISPLACEMENT = "displacement"
+    POSITION_RMS = "position_rms"
+    HEADING_RMS = "heading_rms"
+    TIME_TO_LOCALIZE = "time_to_localize"
+
+
+LOCALIZATION_METRICS = (
+    MetricKind.POSITION_RMS,
+    MetricKind.HEADING_RMS,
+    MetricKind.TIME_TO_LOCALIZE,
+)
+ESTIMATORS = ("mcl", "odometry")
 
 
 class Op(enum.Enum):
@@ -157,13 +168,38 @@ class LinkConfig:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class LocalizationConfig:
+    """Whether the stack localizes during the run, and with how many particles."""
+
+    enabled: bool
+    particles: int | None  # None: the default for the start prior
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Kidnap:
+    """The referee picks the robot up at ``at_s`` and puts it down at ``pose`` (x, y, theta)."""
+
+    at_s: float
+    pose: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class MetricConfig:
-    """A named number the referee computes from ground truth over a time window."""
+    """A named number the referee computes from ground truth over a time window.
+
+    ``estimator``, ``tolerance_m``, ``tolerance_rad``, ``hold_s`` and ``up_to_symmetry`` are for
+    the localization kinds (docs/scenarios.md).
+    """
 
     name: str
     kind: MetricKind
     from_s: float
     to_s: float
+    estimator: str = "mcl"
+    tolerance_m: float = 0.5
+    tolerance_rad: float = math.radians(10.0)
+    hold_s: float = 2.0
+    up_to_symmetry: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -196,6 +232,8 @@ class Scenario:
     script: tuple[ScriptStep, ...]
     sim: SimConfig
     link: LinkConfig
+    localization: LocalizationConfig
+    kidnaps: tuple[Kidnap, ...]
     metrics: tuple[MetricConfig, ...]
     criteria: tuple[Criterion, ...]
 
@@ -236,11 +274,14 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         script=_script(top.table("driver", {})),
         sim=_sim(top.table("sim", {})),
         link=_link(top.table("link", {}), duration_s),
+        localization=_localization(top.table("localization", {})),
+        kidnaps=top.tables("kidnap", lambda t: _kidnap(t, duration_s)),
         metrics=top.tables("metrics", lambda t: _metric(t, duration_s)),
         criteria=top.tables("criteria", _criterion),
     )
     top.finish()
     _check_criteria_refer_to_metrics(scenario, top)
+    _check_localization_metrics(scenario, top)
     return scenario
 
 
@@ -375,16 +416,53 @@ def _link(table: Table, duration_s: float) -> LinkConfig:
     return config
 
 
+def _localization(table: Table) -> LocalizationConfig:
+    config = LocalizationConfig(
+        enabled=table.boolean("enabled", False),
+        particles=(
+            table.integer("particles", minimum=10, maximum=100_000)
+            if table.has("particles")
+            else None
+        ),
+    )
+    table.finish()
+    return config
+
+
+def _kidnap(table: Table, duration_s: float) -> Kidnap:
+    x_m, y_m, heading_deg = table.numbers("to", 3)
+    _within_area(table, "to", (x_m, y_m))
+    return Kidnap(
+        at_s=table.number("at_s", minimum=0.0, maximum=duration_s),
+        pose=(x_m, y_m, math.radians(heading_deg)),
+    )
+
+
 def _metric(table: Table, duration_s: float) -> MetricConfig:
     from_s = table.number("from_s", 0.0, minimum=0.0, maximum=duration_s)
     to_s = table.number("to_s", duration_s, minimum=0.0, maximum=duration_s)
     if to_s < from_s:
         raise table.error("to_s", f"must not be before from_s ({from_s:g}), got {to_s:g}")
+    kind = table.choice("kind", MetricKind, what="metric kind")
+    if kind not in LOCALIZATION_METRICS:
+        return MetricConfig(name=table.string("name"), kind=kind, from_s=from_s, to_s=to_s)
+    estimator = table.string("estimator", "mcl")
+    if estimator not in ESTIMATORS:
+        raise table.error(
+            "estimator", f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}"
+        )
     return MetricConfig(
         name=table.string("name"),
-        kind=table.choice("kind", MetricKind, what="metric kind"),
+        kind=kind,
         from_s=from_s,
         to_s=to_s,
+        estimator=estimator,
+        tolerance_m=table.number("tolerance_m", 0.5, minimum=0.0, exclusive_minimum=True),
+        tolerance_rad=math.radians(
+            table.number("tolerance_deg", 10.0, minimum=0.0, maximum=180.0, exclusive_minimum=True)
+        ),
+        hold_s=table.number("hold_s", 2.0, minimum=0.0),
+        up_to_symmetry=table.boolean("up_to_symmetry", False),
     )
 
 
@@ -394,6 +472,19 @@ def _criterion(table: Table) -> Criterion:
         op=table.choice("op", Op, what="operator"),
         threshold=table.number("value"),
     )
+
+
+def _check_localization_metrics(scenario: Scenario, top: Table) -> None:
+    for index, metric in enumerate(scenario.metrics):
+        if metric.kind in LOCALIZATION_METRICS and not scenario.localization.enabled:
+            raise top.error(
+                f"metrics[{index}].kind",
+                f"{metric.kind.value!r} needs the stack to localize: set [localization] enabled",
+            )
+        if metric.kind in LOCALIZATION_METRICS and not scenario.sim.cameras:
+            raise top.error(
+                f"metrics[{index}].kind", f"{metric.kind.value!r} needs the cameras ([sim] cameras)"
+            )
 
 
 def _check_criteria_refer_to_metrics(scenario: Scenario, top: Table) -> None:

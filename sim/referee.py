@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ballbot.hal.messages import PoseEstimate
 from ballbot.scenario import Criterion, MetricConfig, MetricKind
 from sim.world import Truth
 
@@ -31,6 +32,8 @@ class TruthLog:
         ball_in_front: (N, B) ball ahead of the car.
         watchdog_trips: (last DRIVE received, motors stopped) firmware times of every trip.
         link_cut_s: when the serial line was cut, if it was.
+        estimates: per stack estimator ("mcl", "odometry"), (N, 3) poses, NaN where it had none.
+        localized: per estimator, (N,) whether it said it was localized.
     """
 
     t_s: np.ndarray
@@ -43,6 +46,8 @@ class TruthLog:
     ball_in_front: np.ndarray
     watchdog_trips: tuple[tuple[float, float], ...] = ()
     link_cut_s: float | None = None
+    estimates: dict[str, np.ndarray] = field(default_factory=dict)
+    localized: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class TruthRecorder:
@@ -51,12 +56,19 @@ class TruthRecorder:
     def __init__(self, n_balls: int) -> None:
         self._n_balls = n_balls
         self._rows: list[tuple[Truth, float, float]] = []
+        self._estimates: list[dict[str, PoseEstimate]] = []
 
     def record(
-        self, truth: Truth, *, commanded_speed_mps: float, encoder_distance_m: float
+        self,
+        truth: Truth,
+        *,
+        commanded_speed_mps: float,
+        encoder_distance_m: float,
+        estimates: dict[str, PoseEstimate] | None = None,
     ) -> None:
-        """Add one sample."""
+        """Add one sample (with what the stack's estimators said at the time, if anything)."""
         self._rows.append((truth, commanded_speed_mps, encoder_distance_m))
+        self._estimates.append(estimates or {})
 
     def log(
         self,
@@ -78,7 +90,25 @@ class TruthRecorder:
             ball_in_front=np.array([t.ball_in_front for t in truths], dtype=bool).reshape(n, b),
             watchdog_trips=tuple(watchdog_trips),
             link_cut_s=link_cut_s,
+            estimates={name: self._poses(name) for name in self._names()},
+            localized={
+                name: np.array(
+                    [bool(e[name].localized) if name in e else False for e in self._estimates]
+                )
+                for name in self._names()
+            },
         )
+
+    def _names(self) -> list[str]:
+        return sorted({name for row in self._estimates for name in row})
+
+    def _poses(self, name: str) -> np.ndarray:
+        poses = np.full((len(self._estimates), 3), np.nan)
+        for i, row in enumerate(self._estimates):
+            estimate = row.get(name)
+            if estimate is not None and estimate.pose is not None:
+                poses[i] = estimate.pose
+        return poses
 
 
 def circle_fit_radius_m(points: np.ndarray) -> float:
@@ -180,6 +210,58 @@ def _stopped_after(log: TruthLog, w: np.ndarray) -> float:
     return float(log.t_s[after][0] - log.link_cut_s) if after.any() else math.nan
 
 
+def _errors(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Position and heading errors (NaN where the estimator had no pose) over the window."""
+    estimate = log.estimates.get(metric.estimator)
+    if estimate is None:
+        n = int(w.sum())
+        return np.full(n, np.nan), np.full(n, np.nan)
+    truth, guess = log.pose[w], estimate[w]
+    position = np.hypot(*(guess[:, :2] - truth[:, :2]).T)
+    heading = np.abs((guess[:, 2] - truth[:, 2] + math.pi) % (2 * math.pi) - math.pi)
+    if metric.up_to_symmetry:
+        twin = np.column_stack([-truth[:, 0], -truth[:, 1], truth[:, 2] + math.pi])
+        twin_position = np.hypot(*(guess[:, :2] - twin[:, :2]).T)
+        twin_heading = np.abs((guess[:, 2] - twin[:, 2] + math.pi) % (2 * math.pi) - math.pi)
+        use_twin = twin_position < position
+        position = np.where(use_twin, twin_position, position)
+        heading = np.where(use_twin, twin_heading, heading)
+    return position, heading
+
+
+def _position_rms(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """RMS position error over the window; a sample with no estimate counts as NaN."""
+    position, _ = _errors(log, w, metric)
+    return float(np.sqrt(np.mean(position**2))) if position.size else math.nan
+
+
+def _heading_rms(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """RMS heading error (degrees) over the window."""
+    _, heading = _errors(log, w, metric)
+    return float(np.degrees(np.sqrt(np.mean(heading**2)))) if heading.size else math.nan
+
+
+def _time_to_localize(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """From the window's start until the estimate is within tolerance, to stay so for hold_s.
+
+    (Or to the window's end, if that comes first.) NaN if it never is.
+    """
+    position, heading = _errors(log, w, metric)
+    times = log.t_s[w]
+    good = (position <= metric.tolerance_m) & (heading <= metric.tolerance_rad)
+    bad_before = np.concatenate([[0], np.cumsum(~good)])  # bad samples before index i
+    until = np.searchsorted(times, times + metric.hold_s, side="right")
+    held = good & (bad_before[until] - bad_before[np.arange(len(times))] == 0)
+    first = np.nonzero(held)[0]
+    return float(times[first[0]] - times[0]) if first.size else math.nan
+
+
+ESTIMATE_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig], float]] = {
+    MetricKind.POSITION_RMS: _position_rms,
+    MetricKind.HEADING_RMS: _heading_rms,
+    MetricKind.TIME_TO_LOCALIZE: _time_to_localize,
+}
+
 METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
     MetricKind.TURNING_RADIUS: _turning_radius,
     MetricKind.MEAN_SPEED: _mean_speed,
@@ -197,7 +279,14 @@ METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
 
 def compute_metrics(metrics: tuple[MetricConfig, ...], log: TruthLog) -> dict[str, float]:
     """Each metric's value over its window (NaN when the window holds no samples)."""
-    return {m.name: METRICS[m.kind](log, _window(log, m)) for m in metrics}
+    return {
+        m.name: (
+            ESTIMATE_METRICS[m.kind](log, _window(log, m), m)
+            if m.kind in ESTIMATE_METRICS
+            else METRICS[m.kind](log, _window(log, m))
+        )
+        for m in metrics
+    }
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

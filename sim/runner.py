@@ -16,9 +16,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ballbot.hal.messages import Event, Odometry, StereoFrame
+from ballbot.hal.messages import Event, Odometry, PoseEstimate, StereoFrame
 from ballbot.hal.robot import Robot
 from ballbot.scenario import Scenario
+from ballbot.telemetry import NullTelemetry, Telemetry
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
 from sim.scene import compile_scene
 from sim.sensors import ImageModel
@@ -39,6 +40,10 @@ class Driver(Protocol):
     @property
     def last_command(self) -> Any:
         """The last drive command it sent (after limits), for the referee's speed metrics."""
+        ...
+
+    def estimates(self) -> dict[str, PoseEstimate]:
+        """What the stack's pose estimators believe now (empty if it does not localize)."""
         ...
 
 
@@ -215,6 +220,7 @@ class _Loop:
         backend: Backend,
         driver: Driver,
         on_frame: Callable[[StereoFrame, World], None] | None,
+        telemetry: Telemetry,
     ) -> None:
         self.scenario, self.world, self.robot, self.driver = (
             scenario,
@@ -223,6 +229,8 @@ class _Loop:
             driver,
         )
         self.on_frame = on_frame
+        self.telemetry = telemetry
+        self._kidnaps = sorted(scenario.kidnaps, key=lambda k: k.at_s)
         self.recorder = TruthRecorder(len(scenario.balls))
         self.counts = {"odometry": 0, "frames": 0}
         # Truth is sampled on its own clock, so the referee keeps watching when no odometry
@@ -237,6 +245,7 @@ class _Loop:
         duration = self.scenario.duration_s
         next_progress = wall_start + interval_s
         while self.robot.now_s() < duration - 1e-9:
+            self._kidnap()
             self._handle(
                 self.robot.next_event(min(self._truth_period_s, duration - self.robot.now_s()))
             )
@@ -262,6 +271,25 @@ class _Loop:
             if self.on_frame is not None:
                 self.on_frame(event, self.world)
         self.driver.on_event(event, self.robot)
+        if isinstance(event, StereoFrame):
+            self._publish_truth(event.t_s)
+
+    def _kidnap(self) -> None:
+        """The referee's hand: move the car where the scenario says, when it says."""
+        while self._kidnaps and self.world.time_s >= self._kidnaps[0].at_s - 1e-9:
+            kidnap = self._kidnaps.pop(0)
+            self.world.place_car(kidnap.pose)
+            self.telemetry.text(f"kidnapped to {kidnap.pose}")
+
+    def _publish_truth(self, t_s: float) -> None:
+        """Truth and the estimators' errors, for people (never for the stack)."""
+        truth = self.world.car_pose()
+        self.telemetry.set_time(t_s)
+        self.telemetry.pose("truth", truth)
+        for name, estimate in self.driver.estimates().items():
+            if estimate.pose is not None:
+                error = float(np.hypot(estimate.pose[0] - truth[0], estimate.pose[1] - truth[1]))
+                self.telemetry.scalar(f"series/position_error_m/{name}", error)
 
     def _sample_truth(self) -> None:
         while self.world.time_s >= self._next_truth_s - 1e-9:
@@ -269,6 +297,7 @@ class _Loop:
                 self.world.truth(),
                 encoder_distance_m=self._encoder_m,
                 commanded_speed_mps=self.driver.last_command.speed_mps,
+                estimates=self.driver.estimates(),
             )
             self._next_truth_s += self._truth_period_s
 
@@ -297,6 +326,7 @@ def run_scenario(
     progress: Callable[[Progress], None] | None = None,
     progress_interval_s: float = 2.0,
     on_frame: Callable[[StereoFrame, World], None] | None = None,
+    telemetry: Telemetry | None = None,
 ) -> RunResult:
     """Run ``scenario`` to its duration and judge it.
 
@@ -309,14 +339,23 @@ def run_scenario(
         link_corruption: overrides the scenario's link corruption (serial only).
         progress: called about every ``progress_interval_s`` of wall time.
         progress_interval_s: wall time between progress calls.
-        on_frame: called with each stereo frame and the world (for telemetry).
+        on_frame: called with each stereo frame and the world.
+        telemetry: where truth and the estimators' errors are published at each frame (the
+            driver publishes its own state there if it was given the same one).
     """
     scenario = prepare_scenario(scenario, seed=seed, hal=hal, link_corruption=link_corruption)
     rngs = seed_streams(scenario.seed)
     wall_start = time.perf_counter()
     world = World(compile_scene(scenario, rngs[0]), scenario)
     backend = HALS[hal](world, scenario, rngs)
-    loop = _Loop(scenario, world, backend, make_driver(scenario, rngs[2]), on_frame)
+    loop = _Loop(
+        scenario,
+        world,
+        backend,
+        make_driver(scenario, rngs[2]),
+        on_frame,
+        telemetry or NullTelemetry(),
+    )
     try:
         loop.run(progress, progress_interval_s, wall_start)
         link = backend.link_report()

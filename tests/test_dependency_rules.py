@@ -9,9 +9,11 @@ import pytest
 
 ROOT = Path(__file__).parent.parent
 
-# sim/ sees the HAL and the stack's facts and descriptions, never its algorithms.
+# sim/ sees the HAL, the telemetry interface and the stack's facts and descriptions, never its
+# algorithms.
 SIM_MAY_IMPORT = (
     "ballbot.hal",
+    "ballbot.telemetry",
     "ballbot.geometry",
     "ballbot.scenario",
     "ballbot.court_raster",

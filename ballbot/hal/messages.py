@@ -132,3 +132,23 @@ class StereoFrame:
 
 Event = Odometry | StereoFrame
 """What a Robot delivers, in time order."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PoseEstimate:
+    """What one of the stack's pose estimators believes, as it reports it outward.
+
+    Not a HAL event: the stack hands these to whoever runs it (the sim's referee, telemetry),
+    never the other way round.
+
+    Attributes:
+        t_s: when (HAL clock).
+        pose: (x_m, y_m, theta_rad) of the rear-axle centre, or None when it has no estimate.
+        localized: whether the estimator trusts it.
+        n_modes: how many distinct hypotheses it holds (the court's symmetry made visible).
+    """
+
+    t_s: float
+    pose: tuple[float, float, float] | None
+    localized: bool
+    n_modes: int = 1

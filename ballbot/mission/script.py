@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry
+from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, PoseEstimate
 from ballbot.hal.robot import Robot
 from ballbot.scenario import ScriptStep
 
@@ -54,6 +54,10 @@ class ScriptedDriver:
         return DriveCommand(
             speed_mps=step.speed_mps, steering_rad=step.steering_rad, pickup=step.pickup
         )
+
+    def estimates(self) -> dict[str, PoseEstimate]:
+        """A script knows nothing of where it is."""
+        return {}
 
     def on_event(self, event: Event, robot: Robot) -> None:
         """Refresh the drive command on odometry; send a new step's mount setpoint."""

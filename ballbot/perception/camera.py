@@ -9,6 +9,7 @@ tangential distortion), written in numpy so it vectorizes over points.
 from __future__ import annotations
 
 import enum
+import math
 
 import cv2
 import numpy as np
@@ -163,6 +164,25 @@ def backproject_to_plane(
     return points, hit
 
 
+def ground_depth_row(
+    T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics, depth_m: float
+) -> float:
+    """Image row of the ground ``depth_m`` in front of the camera (along its optical axis).
+
+    For a level camera every ground point at that depth lies on this row; rows below it see
+    nearer ground. Infinite when the camera cannot see that far down (looking up).
+    """
+    r, t = T_robot_from_cam[:3, :3], T_robot_from_cam[:3, 3]
+    axis, down = r[:, 2], r[:, 1]  # optical axis and image-down direction, robot frame
+    height = t[2]
+    # Points x_cam = (0, y, depth) on the ground: t_z + y down_z + depth axis_z = 0.
+    if abs(down[2]) < 1e-12:
+        return math.inf
+    y = -(height + depth_m * axis[2]) / down[2]
+    k = intrinsics.camera_matrix
+    return float(k[1, 1] * y / depth_m + k[1, 2])
+
+
 def horizon_row(intrinsics: CameraIntrinsics, tilt_rad: float) -> float:
     """Image row of the horizon for a level robot and a camera pitched down by ``tilt_rad``.
 
@@ -201,14 +221,14 @@ def _clip_segment_to_near_plane(
 
 
 def _clip_to_box(
-    p: np.ndarray, q: np.ndarray, width: int, height: int
+    p: np.ndarray, q: np.ndarray, width: int, height: int, top: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Liang-Barsky clipping of pixel segments (N, 2) to [0, W-1] x [0, H-1]."""
+    """Liang-Barsky clipping of pixel segments (N, 2) to [0, W-1] x [top, H-1]."""
     d = q - p
     t0, t1 = np.zeros(len(p)), np.ones(len(p))
     keep = np.ones(len(p), dtype=bool)
-    for axis, high in ((0, width - 1.0), (1, height - 1.0)):
-        for edge_p, edge_q in ((-d[:, axis], p[:, axis] - 0.0), (d[:, axis], high - p[:, axis])):
+    for axis, low, high in ((0, 0.0, width - 1.0), (1, top, height - 1.0)):
+        for edge_p, edge_q in ((-d[:, axis], p[:, axis] - low), (d[:, axis], high - p[:, axis])):
             parallel = edge_p == 0
             keep &= ~(parallel & (edge_q < 0))
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -242,17 +262,32 @@ def project_segments(
     """
     segments = np.asarray(segments_court, dtype=float).reshape(-1, 2, 3)
     r, t = T_court_from_cam[:3, :3], T_court_from_cam[:3, 3]
-    a_cam = (segments[:, 0] - t) @ r
-    b_cam = (segments[:, 1] - t) @ r
+    return project_camera_segments(
+        (segments[:, 0] - t) @ r, (segments[:, 1] - t) @ r, intrinsics, near_m
+    )
+
+
+def project_camera_segments(
+    a_cam: np.ndarray,
+    b_cam: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    near_m: float = 0.05,
+    top_px: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``project_segments`` for segments already in the optical frame: ends (N, 3) and (N, 3).
+
+    What a batch of poses shares (one camera, many particles) is done once this way. Segments
+    are clipped to the image rows from ``top_px`` down (a detector's search region).
+    """
     a_cam, b_cam, in_front = _clip_segment_to_near_plane(a_cam, b_cam, near_m)
     camera_frame = np.eye(4)
-    pixels = np.full((len(segments), 2, 2), np.nan)
+    pixels = np.full((len(a_cam), 2, 2), np.nan)
     if in_front.any():
         ends = np.vstack([a_cam[in_front], b_cam[in_front]])
         px, _ = project_points(ends, camera_frame, intrinsics)
         n = int(in_front.sum())
         p, q = px[:n], px[n:]
-        p, q, inside = _clip_to_box(p, q, intrinsics.width_px, intrinsics.height_px)
+        p, q, inside = _clip_to_box(p, q, intrinsics.width_px, intrinsics.height_px, top_px)
         idx = np.nonzero(in_front)[0]
         pixels[idx, 0], pixels[idx, 1] = p, q
         in_front[idx[~inside]] = False

@@ -87,6 +87,10 @@ class Recorder:
             self.seen.append(event)
             robot.send_drive(self.last_command)
 
+    def estimates(self):
+        """It does not localize."""
+        return {}
+
 
 def test_a_failed_criterion_makes_the_run_fail():
     scenario = scenario_from(

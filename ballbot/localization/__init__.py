@@ -1,0 +1,1 @@
+"""Court-line Monte Carlo localization (paper §IV): motion and observation models, the filter."""

@@ -1,0 +1,62 @@
+"""The court as the localization sees it: every painted line's centreline, on the ground.
+
+Taken from ``ballbot.geometry`` (the one definition the twin's court texture is rasterized
+from), so the model and the world cannot disagree. The court is symmetric under a half turn
+about its centre: a pose and its twin (``half_turn``) see exactly the same lines.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballbot.geometry import Court, itf_doubles_court
+
+
+@dataclass(frozen=True, slots=True)
+class CourtModel:
+    """Line centrelines.
+
+    Attributes:
+        names: one per line (ballbot.geometry's names).
+        segments_m: (L, 2, 2) end points (x_m, y_m), court frame.
+        half_extent_m: (x, y) half size of the fenced area (court and run-off).
+    """
+
+    names: tuple[str, ...]
+    segments_m: np.ndarray
+    half_extent_m: tuple[float, float]
+
+    @property
+    def directions(self) -> np.ndarray:
+        """(L, 2) unit vectors along each line."""
+        d = self.segments_m[:, 1] - self.segments_m[:, 0]
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def court_model(court: Court | None = None) -> CourtModel:
+    """The model of ``court`` (the ITF doubles court by default)."""
+    court = court or itf_doubles_court()
+    segments = np.array([[line.start_m, line.end_m] for line in court.lines], dtype=float)
+    segments.setflags(write=False)
+    return CourtModel(
+        names=tuple(line.name for line in court.lines),
+        segments_m=segments,
+        half_extent_m=court.area_half_extent_m,
+    )
+
+
+def half_turn(poses: np.ndarray) -> np.ndarray:
+    """The poses (N, 3) turned half round the court's centre: indistinguishable by the lines."""
+    poses = np.asarray(poses, dtype=float)
+    out = np.empty_like(poses)
+    out[..., 0], out[..., 1] = -poses[..., 0], -poses[..., 1]
+    out[..., 2] = wrap_angle(poses[..., 2] + math.pi)
+    return out
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
+    """Angle(s) into [-pi, pi)."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi

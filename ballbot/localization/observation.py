@@ -1,0 +1,214 @@
+"""The observation update of paper Fig. 5, vectorized over particles and lines.
+
+For each particle the known court lines are projected into its camera image (the paper's
+backprojection, compared in the image plane because a pitch vibration moves near and far lines
+alike there). A detected segment z_j and an expected one zhat_k agree by
+
+    p_jk = exp(-(d_perp^2 + d_gap^2) / (2 sigma_px^2) - dangle^2 / (2 sigma_angle^2))
+
+where d_perp is the detected segment's midpoint distance from the expected line, d_gap how far
+the two lie apart along it (0 where they overlap) and dangle their angle. Then, per particle,
+
+    w1 = prod_j (1 + max_k p_jk)         a matching line is rewarded, an extra one is not
+    w2 = prod_k max(miss, max_j p_jk)    an expected line not seen costs a little (``miss``)
+    w <- w (w1 + w2)
+
+Expected lines are what the detector could find: the part of each line in the image below
+the row of the ground ``max_depth_m`` ahead (the detector is reliable to about 3 m, and the
+localizer has it search only those rows: model and detector see the same region), at least
+``min_length_px`` long there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballbot.hal.calibration import CameraIntrinsics
+from ballbot.localization.court_model import CourtModel
+from ballbot.perception.camera import ground_depth_row, project_camera_segments
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ObservationParams:
+    """Tuning of the line likelihood.
+
+    Attributes:
+        sigma_px: image distance (across and along) at which agreement falls to exp(-1/2).
+        sigma_angle_rad: angle difference at which it falls to exp(-1/2).
+        miss: the factor an expected but undetected line costs (1: nothing, 0: everything);
+            the paper: "penalized slightly", or particles that expect nothing win.
+        max_depth_m: lines are compared below the image row of the ground this far ahead.
+        min_length_px: and must be this long in the image (the detector's shortest segment).
+        cull_range_m: lines farther than this on the ground are not projected at all (a quick
+            cull: at the image's edges ground at ``max_depth_m`` is ~1.2 times as far).
+    """
+
+    sigma_px: float = 8.0
+    sigma_angle_rad: float = math.radians(6.0)
+    miss: float = 0.6
+    max_depth_m: float = 4.5
+    min_length_px: float = 12.0
+    cull_range_m: float = 7.0
+
+
+def search_top_row(
+    T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics, params: ObservationParams
+) -> float:
+    """The first image row compared: the ground ``max_depth_m`` ahead (or the top)."""
+    return max(0.0, ground_depth_row(T_robot_from_cam, intrinsics, params.max_depth_m))
+
+
+def _clip_to_disc(
+    a: np.ndarray, b: np.ndarray, centre: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segments a-b (..., 2) clipped to a disc; returns (a', b', non-empty)."""
+    d = b - a
+    f = a - centre
+    qa = np.einsum("...i,...i->...", d, d)
+    qb = 2.0 * np.einsum("...i,...i->...", f, d)
+    qc = np.einsum("...i,...i->...", f, f) - radius * radius
+    disc = qb * qb - 4.0 * qa * qc
+    root = np.sqrt(np.maximum(disc, 0.0))
+    t0 = np.maximum(0.0, (-qb - root) / (2.0 * qa))
+    t1 = np.minimum(1.0, (-qb + root) / (2.0 * qa))
+    keep = (disc > 0.0) & (t0 < t1)
+    return a + t0[..., None] * d, a + t1[..., None] * d, keep
+
+
+@dataclass(frozen=True, slots=True)
+class ExpectedLines:
+    """The visible expected lines of a batch of particles, as a flat list of (particle, line).
+
+    Attributes:
+        particle: (V,) particle index of each visible expected segment.
+        line: (V,) its court line.
+        segments: (V, 4) pixel segments (u0, v0, u1, v1).
+        n_particles: N.
+        n_lines: L.
+    """
+
+    particle: np.ndarray
+    line: np.ndarray
+    segments: np.ndarray
+    n_particles: int
+    n_lines: int
+
+    def dense(self) -> tuple[np.ndarray, np.ndarray]:
+        """((N, L, 4) segments, NaN where not visible; (N, L) visible)."""
+        segments = np.full((self.n_particles, self.n_lines, 4), np.nan)
+        segments[self.particle, self.line] = self.segments
+        visible = np.zeros((self.n_particles, self.n_lines), bool)
+        visible[self.particle, self.line] = True
+        return segments, visible
+
+
+def expected_lines(
+    particles: np.ndarray,
+    model: CourtModel,
+    T_robot_from_cam: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    params: ObservationParams = ObservationParams(),
+) -> ExpectedLines:
+    """The court lines as each particle's camera would see them.
+
+    Args:
+        particles: (N, 3) robot poses x_m, y_m, theta_rad.
+        model: the court's lines.
+        T_robot_from_cam: (4, 4) the camera's optical frame in the robot frame (mount angles
+            of this frame).
+        intrinsics: the camera's.
+        params: range and length limits.
+    """
+    particles = np.asarray(particles, dtype=float).reshape(-1, 3)
+    n, lines = len(particles), len(model.segments_m)
+    cos, sin = np.cos(particles[:, 2]), np.sin(particles[:, 2])
+    # Court line ends in each particle's robot frame: R(theta)^T (p - t).
+    rel = model.segments_m[None, :, :, :] - particles[:, None, None, :2]  # (N, L, 2, 2)
+    x = cos[:, None, None] * rel[..., 0] + sin[:, None, None] * rel[..., 1]
+    y = -sin[:, None, None] * rel[..., 0] + cos[:, None, None] * rel[..., 1]
+    ends = np.stack([x, y], axis=-1)
+    camera_ground = T_robot_from_cam[:2, 3]
+    a, b, near = _clip_to_disc(ends[:, :, 0], ends[:, :, 1], camera_ground, params.cull_range_m)
+    particle, line = np.nonzero(near)
+    a, b = a[particle, line], b[particle, line]
+    r, t = T_robot_from_cam[:3, :3], T_robot_from_cam[:3, 3]
+    zeros = np.zeros((len(a), 1))
+    a_cam = (np.hstack([a, zeros]) - t) @ r
+    b_cam = (np.hstack([b, zeros]) - t) @ r
+    top = search_top_row(T_robot_from_cam, intrinsics, params)
+    pixels, visible = project_camera_segments(a_cam, b_cam, intrinsics, top_px=top)
+    pixels = pixels.reshape(-1, 4)
+    length = np.hypot(pixels[:, 2] - pixels[:, 0], pixels[:, 3] - pixels[:, 1])
+    visible &= np.nan_to_num(length) >= params.min_length_px
+    return ExpectedLines(
+        particle=particle[visible],
+        line=line[visible],
+        segments=pixels[visible],
+        n_particles=n,
+        n_lines=lines,
+    )
+
+
+def match_probabilities(
+    detected: np.ndarray, expected: np.ndarray, params: ObservationParams = ObservationParams()
+) -> np.ndarray:
+    """p_jk for each pair of a detected and an expected segment: (V, J).
+
+    Args:
+        detected: (J, 4) detected pixel segments.
+        expected: (V, 4) expected pixel segments.
+        params: the spreads.
+    """
+    if len(detected) == 0 or len(expected) == 0:
+        return np.zeros((len(expected), len(detected)))
+    e0, e1 = expected[:, None, :2], expected[:, None, 2:]  # (V, 1, 2)
+    length = np.maximum(np.linalg.norm(e1 - e0, axis=-1), 1e-9)  # (V, 1)
+    along = (e1 - e0) / length[..., None]
+    d0, d1 = detected[None, :, :2], detected[None, :, 2:]  # (1, J, 2)
+    rel_mid = 0.5 * (d0 + d1) - e0  # (V, J, 2)
+    perp = np.abs(rel_mid[..., 0] * along[..., 1] - rel_mid[..., 1] * along[..., 0])
+    s0 = ((d0 - e0) * along).sum(axis=-1)
+    s1 = ((d1 - e0) * along).sum(axis=-1)
+    low, high = np.minimum(s0, s1), np.maximum(s0, s1)
+    gap = np.maximum(0.0, np.maximum(low - length, -high))
+    angle_d = np.arctan2(d1[..., 1] - d0[..., 1], d1[..., 0] - d0[..., 0])
+    angle_e = np.arctan2(along[..., 1], along[..., 0])
+    diff = np.abs(angle_d - angle_e) % math.pi
+    diff = np.minimum(diff, math.pi - diff)
+    exponent = (perp**2 + gap**2) / (2.0 * params.sigma_px**2) + diff**2 / (
+        2.0 * params.sigma_angle_rad**2
+    )
+    return np.exp(-exponent)
+
+
+def fig5_weights(
+    p: np.ndarray, expected: ExpectedLines, n_detected: int, miss: float
+) -> np.ndarray:
+    """w1 + w2 of Fig. 5 for each particle (N,), from p (V, J) over the visible pairs."""
+    n, lines = expected.n_particles, expected.n_lines
+    dense = np.zeros((n, lines, n_detected))
+    dense[expected.particle, expected.line] = p
+    w1 = np.prod(1.0 + dense.max(axis=1), axis=1) if n_detected else np.ones(n)
+    best_for_expected = np.full((n, lines), 1.0)
+    best_for_expected[expected.particle, expected.line] = np.maximum(
+        miss, p.max(axis=1) if n_detected else 0.0
+    )
+    return w1 + np.prod(best_for_expected, axis=1)
+
+
+def line_likelihood(
+    particles: np.ndarray,
+    detected: np.ndarray,
+    model: CourtModel,
+    T_robot_from_cam: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    params: ObservationParams = ObservationParams(),
+) -> np.ndarray:
+    """(N,) the factor w1 + w2 each particle's weight is multiplied by."""
+    expected = expected_lines(particles, model, T_robot_from_cam, intrinsics, params)
+    detected = np.asarray(detected, float).reshape(-1, 4)
+    p = match_probabilities(detected, expected.segments, params)
+    return fig5_weights(p, expected, len(detected), params.miss)

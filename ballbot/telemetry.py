@@ -1,0 +1,81 @@
+"""Telemetry: the stack publishes its state through this Protocol, passed in, never imported.
+
+Backends: ``NullTelemetry`` (nothing, the default), ``ballbot.viz.rerun_telemetry`` (a rerun
+recording; the ``viz`` extra). Names are slash paths under the backend's root, mirroring
+frames: ``court/...`` in the court frame, ``robot/<estimator>`` poses, ``camera/left`` the
+left image and what is drawn on it, ``series/<name>`` scalars over time.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class Telemetry(Protocol):
+    """Where the stack's state goes."""
+
+    def set_time(self, t_s: float) -> None:
+        """Stamp what follows with this (HAL clock) time."""
+        ...
+
+    def court_lines(self, segments_m: np.ndarray) -> None:
+        """The court's lines (L, 2, 2), once."""
+        ...
+
+    def pose(self, name: str, pose: np.ndarray, covariance: np.ndarray | None = None) -> None:
+        """A pose (3,) estimate or truth, named."""
+        ...
+
+    def particles(self, particles: np.ndarray, weights: np.ndarray) -> None:
+        """The particle set (N, 3) and its normalized weights (N,)."""
+        ...
+
+    def image(self, name: str, image_bgr: np.ndarray) -> None:
+        """A camera image."""
+        ...
+
+    def image_segments(
+        self, name: str, segments_px: np.ndarray, colour: tuple[int, int, int]
+    ) -> None:
+        """Pixel segments (K, 4) drawn on an image, colour RGB."""
+        ...
+
+    def scalar(self, name: str, value: float) -> None:
+        """A number over time."""
+        ...
+
+    def text(self, message: str) -> None:
+        """A log line."""
+        ...
+
+
+class NullTelemetry:
+    """Discards everything."""
+
+    def set_time(self, t_s: float) -> None:
+        """Nothing."""
+
+    def court_lines(self, segments_m: np.ndarray) -> None:
+        """Nothing."""
+
+    def pose(self, name: str, pose: np.ndarray, covariance: np.ndarray | None = None) -> None:
+        """Nothing."""
+
+    def particles(self, particles: np.ndarray, weights: np.ndarray) -> None:
+        """Nothing."""
+
+    def image(self, name: str, image_bgr: np.ndarray) -> None:
+        """Nothing."""
+
+    def image_segments(
+        self, name: str, segments_px: np.ndarray, colour: tuple[int, int, int]
+    ) -> None:
+        """Nothing."""
+
+    def scalar(self, name: str, value: float) -> None:
+        """Nothing."""
+
+    def text(self, message: str) -> None:
+        """Nothing."""
