@@ -15,7 +15,7 @@ import numpy as np
 from ballbot.geometry import Robot, ballbot_robot
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import Event, Odometry, PoseEstimate, StereoFrame
-from ballbot.localization.court_model import CourtModel, court_model
+from ballbot.localization.court_model import CourtModel, court_model, half_turn
 from ballbot.localization.mcl import MclParams, MonteCarloLocalization
 from ballbot.localization.motion import OdometryIntegrator, arc_step
 from ballbot.localization.observation import expected_lines, search_top_row
@@ -84,9 +84,19 @@ class Localizer:
             StartPrior.ZONE: zone_particles,
             StartPrior.UNKNOWN: uniform_particles,
         }[prior]
-        self.filter = MonteCarloLocalization(
-            draw(count, rng), self.model, rng, params or MclParams()
+        unknown = prior is StartPrior.UNKNOWN
+        # An unknown start keeps the twins and mixes in observation-driven samples all along,
+        # and never lets an early fix (perhaps a look-alike place) become the replacements'
+        # prior.
+        params = params or (
+            MclParams(keep_symmetry=True, min_injection=0.02, trust_after_updates=10**9)
+            if unknown
+            else MclParams()
         )
+        initial = draw(count, rng)
+        if params.keep_symmetry:
+            initial[count // 2 :] = half_turn(initial[: count - count // 2])[: count - count // 2]
+        self.filter = MonteCarloLocalization(initial, self.model, rng, params)
         self.dead_reckoning = DeadReckoning(
             corner_start_pose() if prior is StartPrior.CORNER else None
         )

@@ -14,10 +14,13 @@ Recovery (the paper's "global initialization failures"), two mechanisms:
   dead band for false detections that come and go) is replaced;
 - the replacements are drawn from the observation (sensor resetting, Lenser and Veloso 2000,
   the proposal of Mixture MCL, Thrun et al. 2001): a detected line back-projected onto the
-  ground is laid on a random court line, either way round, at a random place along it: a pose
-  that explains that line. Most are wrong and die; the right ones are there to be found. Most
-  are placed near the last confident pose (a slip or a knock moves the robot metres, not across
-  the court), the rest anywhere.
+  ground is laid on every court line, either way round, at places every 25 cm along it; each
+  such pose explains that line, and is scored by the whole observation and by how plausible
+  its place is given the last confident pose (a Gaussian of ``reset_radius_m / 2``, floored
+  at ``far_weight``: a slip or a knock moves the robot metres, not across the court, and
+  without that prior the court's half-turn twin of the true pose would be as likely as the
+  pose itself). Replacements are drawn in proportion to that score and take the place of the
+  lightest particles.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ballbot.hal.calibration import CameraIntrinsics
-from ballbot.localization.court_model import CourtModel, wrap_angle
+from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
 from ballbot.localization.estimate import Mode, ModeParams, find_modes
 from ballbot.localization.motion import MotionNoise, sample_motion
 from ballbot.localization.observation import ObservationParams, line_likelihood
@@ -47,11 +50,18 @@ class MclParams:
         resample_below: resample when the effective sample size falls below this share of N.
         alpha_slow: long-term average's rate (per update with lines).
         alpha_fast: short-term average's rate.
-        max_injection: largest share of particles replaced at one resampling.
+        max_injection: largest share of particles replaced at one update.
+        min_injection: share replaced at every update with lines, lost or not (Mixture MCL's
+            constant mix of observation-driven samples; 0 once the start is known).
         injection_ratio: replace only once the short-term average falls below this share of
             the long-term one (a dead band: false detections come and go).
-        reset_radius_m: replacements near the last confident pose fall within this distance.
-        local_share: share of the replacements placed near it (when there is one).
+        reset_radius_m: replacements are plausible within about this of the last confident
+            pose (a Gaussian of half this).
+        reset_turn_rad: and within about this of its heading (a knock turns the robot, it
+            rarely turns it round: the court's many local look-alikes facing the other way
+            would otherwise be as good).
+        far_weight: the least prior weight of a replacement, relative to a survivor.
+        proposal_step_m: spacing of the candidate places along each court line.
         max_line_range_m: detected lines farther than this on the ground seed no replacements.
         roughen_m: position jitter added after resampling (against depletion).
         roughen_rad: heading jitter.
@@ -60,6 +70,11 @@ class MclParams:
         localize_std_rad: ... and heading, to become localized;
         lose_weight: localized is lost below this share ...
         lose_std_m: ... or above this spread.
+        trust_after_updates: the filter must have been localized this many updates in a row
+            before its pose becomes the prior for replacements.
+        keep_symmetry: keep the particle set symmetric under the court's half turn (for an
+            unknown start, where nothing the lines show can ever break the symmetry: resampling
+            noise would otherwise pick one twin at random and call it the answer).
     """
 
     motion: MotionNoise = MotionNoise()
@@ -69,9 +84,12 @@ class MclParams:
     alpha_slow: float = 0.02
     alpha_fast: float = 0.25
     max_injection: float = 0.1
+    min_injection: float = 0.0
     injection_ratio: float = 0.5
     reset_radius_m: float = 6.0
-    local_share: float = 0.7
+    reset_turn_rad: float = math.radians(60.0)
+    far_weight: float = 0.02
+    proposal_step_m: float = 0.25
     max_line_range_m: float = 5.0
     roughen_m: float = 0.01
     roughen_rad: float = 0.004
@@ -80,6 +98,8 @@ class MclParams:
     localize_std_rad: float = math.radians(10.0)
     lose_weight: float = 0.35
     lose_std_m: float = 0.75
+    trust_after_updates: int = 45
+    keep_symmetry: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -90,7 +110,8 @@ class Estimate:
         pose: (3,) the dominant mode's pose, or None when no mode stands out.
         covariance: (3, 3) its covariance, or None.
         modes: every mode, heaviest first.
-        localized: the dominant mode is heavy and tight (with hysteresis).
+        localized: the dominant mode is heavy and tight (with hysteresis); with
+            ``keep_symmetry``, the dominant mode and its twin together.
         ess: effective sample size after the last update.
         injected: particles replaced at the last update.
     """
@@ -132,6 +153,8 @@ class MonteCarloLocalization:
     weights: np.ndarray = field(init=False)
     localized: bool = field(init=False, default=False)
     last_confident: np.ndarray | None = field(init=False, default=None)
+    _driven_m: float = field(init=False, default=0.0)  # since the last confident fix
+    _localized_updates: int = field(init=False, default=0)
     _averages: _Averages = field(init=False, default_factory=_Averages)
     _ess: float = field(init=False)
     _injected: int = field(init=False, default=0)
@@ -154,6 +177,7 @@ class MonteCarloLocalization:
         self.particles = sample_motion(
             self.particles, distance_m, turn_rad, self.params.motion, self.rng
         )
+        self._driven_m += abs(distance_m)
         self._modes = None
 
     def update(
@@ -182,12 +206,14 @@ class MonteCarloLocalization:
             weights / total if total > 0 and np.isfinite(total) else np.full(self.n, 1.0 / self.n)
         )
         self._ess = effective_sample_size(self.weights)
-        self._injected = 0
-        if self._ess < self.params.resample_below * self.n or injection > 0.0:
-            proposals = self._proposals(
-                int(round(injection * self.n)), detected, T_robot_from_cam, intrinsics
-            )
-            self._resample(proposals)
+        if self._ess < self.params.resample_below * self.n:
+            self._resample()
+        if len(detected):
+            injection = max(injection, self.params.min_injection)
+        proposals = self._proposals(
+            int(round(injection * self.n)), detected, T_robot_from_cam, intrinsics
+        )
+        self._inject(proposals)
         self._update_localized()
 
     def estimate(self) -> Estimate:
@@ -219,16 +245,51 @@ class MonteCarloLocalization:
             return 0.0
         return float(np.clip(1.0 - a.fast / (p.injection_ratio * a.slow), 0.0, p.max_injection))
 
-    def _resample(self, proposals: np.ndarray) -> None:
-        keep = self.n - len(proposals)
-        survivors = self.particles[systematic_resample(self.weights, self.rng, keep)]
+    def _resample(self) -> None:
+        """Systematic resampling, roughened; with ``keep_symmetry`` half, and their twins."""
+        if self.params.keep_symmetry:
+            half = self.particles[systematic_resample(self.weights, self.rng, self.n // 2)]
+            survivors = np.vstack([half, half_turn(half)])
+            if len(survivors) < self.n:
+                survivors = np.vstack([survivors, survivors[: self.n - len(survivors)]])
+        else:
+            survivors = self.particles[systematic_resample(self.weights, self.rng)]
         jitter = self.rng.standard_normal(survivors.shape) * np.array(
             [self.params.roughen_m, self.params.roughen_m, self.params.roughen_rad]
         )
-        self.particles = np.vstack([survivors + jitter, proposals])
+        self.particles = survivors + jitter
         self.particles[:, 2] = wrap_angle(self.particles[:, 2])
         self.weights = np.full(self.n, 1.0 / self.n)
+
+    def _inject(self, proposals: np.ndarray) -> None:
+        """Replace the lightest particles with ``proposals`` (and, if symmetric, their twins).
+
+        A replacement weighs what an average particle does, times its prior plausibility.
+        """
+        if self.params.keep_symmetry and len(proposals):
+            half = proposals[: max(1, len(proposals) // 2)]
+            proposals = np.vstack([half, half_turn(half)])
         self._injected = len(proposals)
+        if not len(proposals):
+            return
+        lightest = np.argpartition(self.weights, len(proposals) - 1)[: len(proposals)]
+        self.particles[lightest] = proposals
+        self.weights[lightest] = self._prior_weight(proposals) / self.n
+        self.weights /= self.weights.sum()
+
+    def _prior_weight(self, poses: np.ndarray) -> np.ndarray:
+        """How plausible each replacement's place is, given the last confident pose (0-1].
+
+        The spread grows by the distance driven since that fix: the longer ago, the less
+        it says.
+        """
+        if self.last_confident is None or len(poses) == 0:
+            return np.ones(len(poses))
+        sigma = 0.5 * self.params.reset_radius_m + self._driven_m
+        d2 = np.sum((poses[:, :2] - self.last_confident[:2]) ** 2, axis=1)
+        turn = wrap_angle(poses[:, 2] - self.last_confident[2])
+        exponent = 0.5 * d2 / sigma**2 + 0.5 * (turn / self.params.reset_turn_rad) ** 2
+        return np.maximum(np.exp(-exponent), self.params.far_weight)
 
     def _proposals(
         self,
@@ -237,65 +298,97 @@ class MonteCarloLocalization:
         T_robot_from_cam: np.ndarray,
         intrinsics: CameraIntrinsics,
     ) -> np.ndarray:
-        """``count`` poses each explaining one detected line (see the module docstring)."""
+        """``count`` poses drawn from the observation (see the module docstring).
+
+        Candidates: each of the (up to three) longest detected lines, back-projected onto the
+        ground, laid on every court line, either way round, every ``proposal_step_m`` along
+        it. Each candidate is scored by the whole observation (Fig. 5) times its prior
+        plausibility, and the proposals are drawn in proportion to the score, with a little
+        jitter.
+        """
         if count <= 0 or len(detected) == 0:
             return np.zeros((0, 3))
+        candidates = self._candidates(detected, T_robot_from_cam, intrinsics)
+        if len(candidates) == 0:
+            return np.zeros((0, 3))
+        score = line_likelihood(
+            candidates, detected, self.model, T_robot_from_cam, intrinsics, self.params.observation
+        )
+        score = score * self._prior_weight(candidates)
+        picks = self.rng.choice(len(candidates), size=count, p=score / score.sum())
+        jitter = self.rng.standard_normal((count, 3)) * np.array(
+            [0.5 * self.params.proposal_step_m, 0.5 * self.params.proposal_step_m, 0.01]
+        )
+        poses = candidates[picks] + jitter
+        poses[:, 2] = wrap_angle(poses[:, 2])
+        return poses
+
+    def _candidates(
+        self, detected: np.ndarray, T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics
+    ) -> np.ndarray:
+        """(C, 3) poses each of which lays a detected line exactly on a court line."""
         ends = detected.reshape(-1, 2)
         ground, hit = backproject_to_plane(ends, T_robot_from_cam, intrinsics, 0.0)
         ground = ground[:, :2].reshape(-1, 2, 2)
         hit = hit.reshape(-1, 2).all(axis=1)
         camera = T_robot_from_cam[:2, 3]
-        far = np.linalg.norm(ground.mean(axis=1) - camera, axis=1) > self.params.max_line_range_m
-        usable = hit & ~far & (np.linalg.norm(ground[:, 1] - ground[:, 0], axis=1) > 0.2)
-        if not usable.any():
+        lengths = np.linalg.norm(ground[:, 1] - ground[:, 0], axis=1)
+        near = np.linalg.norm(ground.mean(axis=1) - camera, axis=1) <= self.params.max_line_range_m
+        usable = np.nonzero(hit & near & (np.nan_to_num(lengths) > 0.3))[0]
+        if not len(usable):
             return np.zeros((0, 3))
-        lines = ground[usable]
-        lengths = np.linalg.norm(lines[:, 1] - lines[:, 0], axis=1)
-        local = self.last_confident is not None
-        draws = count * (8 if local else 1)
-        j = self.rng.choice(len(lines), size=draws, p=lengths / lengths.sum())
-        k = self.rng.integers(0, len(self.model.segments_m), size=draws)
-        flip = self.rng.integers(0, 2, size=draws)
-        seen_dir = lines[j, 1] - lines[j, 0]
-        court_dir = self.model.directions[k]
-        heading = (
-            np.arctan2(court_dir[:, 1], court_dir[:, 0])
-            + math.pi * flip
-            - np.arctan2(seen_dir[:, 1], seen_dir[:, 0])
-        )
-        u = self.rng.random(draws)
-        a, b = self.model.segments_m[k, 0], self.model.segments_m[k, 1]
-        on_court = a + u[:, None] * (b - a)
-        mid = lines[j].mean(axis=1)
-        cos, sin = np.cos(heading), np.sin(heading)
-        position = on_court - np.column_stack(
-            [cos * mid[:, 0] - sin * mid[:, 1], sin * mid[:, 0] + cos * mid[:, 1]]
-        )
-        poses = np.column_stack([position, wrap_angle(heading)])
-        if not local:
-            return poses
-        near = (
-            np.linalg.norm(poses[:, :2] - self.last_confident[:2], axis=1)
-            <= self.params.reset_radius_m
-        )
-        n_local = min(int(round(self.params.local_share * count)), int(near.sum()))
-        # The local ones first, then the others, then more local ones if the others run out.
-        ordered = np.vstack([poses[near][:n_local], poses[~near], poses[near][n_local:]])
-        return ordered[:count]
+        usable = usable[np.argsort(-lengths[usable])][:3]
+        # Places along every court line, and the line's direction there.
+        step = self.params.proposal_step_m
+        places, directions = [], []
+        for (a, b), direction in zip(self.model.segments_m, self.model.directions, strict=True):
+            n = max(1, int(np.linalg.norm(b - a) / step))
+            u = (np.arange(n) + 0.5) / n
+            places.append(a + u[:, None] * (b - a))
+            directions.append(np.repeat(direction[None], n, axis=0))
+        places, directions = np.vstack(places), np.vstack(directions)
+        court_angle = np.arctan2(directions[:, 1], directions[:, 0])
+        out = []
+        for j in usable:
+            seen = ground[j, 1] - ground[j, 0]
+            mid = ground[j].mean(axis=0)
+            for flip in (0.0, math.pi):
+                heading = court_angle + flip - math.atan2(seen[1], seen[0])
+                cos, sin = np.cos(heading), np.sin(heading)
+                position = places - np.column_stack(
+                    [cos * mid[0] - sin * mid[1], sin * mid[0] + cos * mid[1]]
+                )
+                out.append(np.column_stack([position, wrap_angle(heading)]))
+        return np.vstack(out)
 
     def _update_localized(self) -> None:
         p = self.params
         self._modes = find_modes(self.particles, self.weights, p.modes)
         best = self._modes[0] if self._modes else None
+        weight = 0.0 if best is None else best.weight
+        if best is not None and p.keep_symmetry:
+            twin = half_turn(best.pose)
+            weight += sum(
+                m.weight for m in self._modes[1:] if np.linalg.norm(m.pose[:2] - twin[:2]) < 1.0
+            )
+        lost = self._averages.fast is not None and self._averages.fast < (
+            p.injection_ratio * self._averages.slow
+        )
         if self.localized:
-            if best is None or best.weight < p.lose_weight or best.position_std_m > p.lose_std_m:
+            if lost or best is None or weight < p.lose_weight or best.position_std_m > p.lose_std_m:
                 self.localized = False
         elif (
             best is not None
-            and best.weight >= p.localize_weight
+            and weight >= p.localize_weight
             and best.position_std_m <= p.localize_std_m
             and best.heading_std_rad <= p.localize_std_rad
         ):
             self.localized = True
-        if self.localized and best is not None:
+        # A fix is trusted once the filter has been localized for a while (a look-alike place
+        # can win for a few frames) and while the lines are explained as well as usual.
+        self._localized_updates = self._localized_updates + 1 if self.localized else 0
+        explained = self._averages.fast is None or self._averages.fast >= 0.8 * self._averages.slow
+        trusted = self._localized_updates >= p.trust_after_updates
+        if trusted and best is not None and explained:
             self.last_confident = best.pose.copy()
+            self._driven_m = 0.0
