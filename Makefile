@@ -1,4 +1,5 @@
-# make demo: set up .venv and run the default scenario headless (report in out/demo/).
+# make demo: set up .venv and run the default scenario headless (report and rerun recording in
+# out/demo/).
 # make test: ruff (lint and format) and the test suite.
 PYTHON ?= python3
 VENV ?= .venv
@@ -8,7 +9,8 @@ STAMP := $(VENV)/.installed
 .PHONY: demo test setup lint bench clean
 
 demo: setup
-	$(BIN)/ballbot sim run scenarios/default.toml --report out/demo/report.json
+	$(BIN)/ballbot sim run scenarios/default.toml --report out/demo/report.json \
+		--rrd out/demo/default.rrd
 
 test: setup lint
 	$(BIN)/python -m pytest
@@ -21,6 +23,7 @@ bench: setup
 	$(BIN)/python benchmarks/sim_speed.py --json out/bench/sim_speed.json
 	$(BIN)/python benchmarks/serial_link.py --json out/bench/serial_link.json
 	$(BIN)/python benchmarks/perception.py --json out/bench/perception.json
+	$(BIN)/python benchmarks/localization.py --json out/bench/localization.json
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

@@ -1,8 +1,11 @@
 """The ``ballbot`` command: the composition root that picks backends and wires the parts.
 
-    ballbot sim run FILE [--seed N] [--report PATH] [--hal direct|serial]
-                       [--link-corruption P]         run a scenario headless, write a report
-    ballbot sim suite FILE_OR_DIR... [--report-dir D]  run several, print a table
+    ballbot sim run FILE [--seed N] [--report PATH] [--rrd PATH] [--lighting L]
+                       [--hal direct|serial] [--link-corruption P]
+                                                      run a scenario headless, write a report
+                                                      (and a rerun recording: the viz extra)
+    ballbot sim suite FILE_OR_DIR... [--report-dir D] [--lighting L]
+                                                      run several, print a table
     ballbot sim snapshot FILE --out DIR               the stereo pair at t = 0, as PNG
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
@@ -15,6 +18,7 @@ stack runs on the robot without MuJoCo.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -24,7 +28,7 @@ from typing import Any
 
 from ballbot.config import ConfigError
 from ballbot.mission.script import ScriptedDriver
-from ballbot.scenario import Scenario, load_scenario
+from ballbot.scenario import Lighting, Scenario, load_scenario
 from ballbot.telemetry import Telemetry
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -41,6 +45,7 @@ def make_driver(scenario: Scenario, rng: Any, telemetry: Telemetry | None = None
     localizer = Localizer(
         scenario.robot.prior,
         rng,
+        parked_at=scenario.robot.parked_at,
         particles=scenario.localization.particles,
         telemetry=telemetry,
     )
@@ -48,7 +53,7 @@ def make_driver(scenario: Scenario, rng: Any, telemetry: Telemetry | None = None
 
 
 # name -> constructor of the stack's driver for a scenario (more arrive with the autonomy).
-DRIVERS: dict[str, Callable[[Scenario, Any], Any]] = {"script": make_driver}
+DRIVERS: dict[str, Callable[..., Any]] = {"script": make_driver}  # (scenario, rng, telemetry)
 
 
 class CliError(Exception):
@@ -141,8 +146,33 @@ def _write_json(path: Path, data: dict[str, Any]) -> None:
         raise CliError(f"cannot write report {path}: {error.strerror}") from None
 
 
-def _run_one(path: str, args: argparse.Namespace, report_path: Path | None, quiet: bool) -> dict:
+def _rerun_telemetry(path: Path) -> Any:
+    """A rerun recording into ``path``, or a CliError that says how to get one."""
+    try:
+        from ballbot.telemetry.rerun_backend import RerunTelemetry  # noqa: PLC0415 - viz extra
+    except ModuleNotFoundError as error:
+        if error.name and error.name.split(".")[0] == "rerun":
+            raise CliError(
+                "--rrd needs the 'viz' extra (rerun-sdk is missing): pip install -e '.[viz]'"
+            ) from None
+        raise
+    try:
+        return RerunTelemetry(path)
+    except (OSError, RuntimeError) as error:
+        raise CliError(f"cannot write recording {path}: {error}") from None
+
+
+def _run_one(
+    path: str,
+    args: argparse.Namespace,
+    report_path: Path | None,
+    quiet: bool,
+    rrd_path: Path | None = None,
+) -> dict:
     scenario = _load(path)  # a bad file is reported even where the twin is not installed
+    if getattr(args, "lighting", None):
+        court = dataclasses.replace(scenario.court, lighting=Lighting(args.lighting))
+        scenario = dataclasses.replace(scenario, court=court)
     runner = _import_sim()
     hal = getattr(args, "hal", "direct")
     corruption = getattr(args, "link_corruption", None)
@@ -153,13 +183,22 @@ def _run_one(path: str, args: argparse.Namespace, report_path: Path | None, quie
     except ValueError as error:
         raise CliError(f"{path}: {error}: add --hal serial") from None
     progress = None if quiet else _ProgressLine()
+    telemetry = _rerun_telemetry(rrd_path) if rrd_path is not None else None
+
+    def driver(scenario: Scenario, rng: Any) -> Any:
+        return DRIVERS["script"](scenario, rng, telemetry)
+
     try:
-        result = runner.run_scenario(scenario, DRIVERS["script"], hal=hal, progress=progress)
+        result = runner.run_scenario(
+            scenario, driver, hal=hal, progress=progress, telemetry=telemetry
+        )
     except _twin_setup_errors() as error:
         raise CliError(str(error)) from None
     finally:
         if progress is not None:
             progress.done()
+        if telemetry is not None:
+            telemetry.close()
     report = result.report()
     if report_path is not None:
         _write_json(report_path, report)
@@ -168,10 +207,18 @@ def _run_one(path: str, args: argparse.Namespace, report_path: Path | None, quie
 
 def cmd_sim_run(args: argparse.Namespace) -> int:
     """Run one scenario; print its summary; write the report."""
-    report = _run_one(args.file, args, Path(args.report) if args.report else None, args.quiet)
+    report = _run_one(
+        args.file,
+        args,
+        Path(args.report) if args.report else None,
+        args.quiet,
+        Path(args.rrd) if args.rrd else None,
+    )
     print(_summary(report))
     if args.report:
         print(f"report    {args.report}")
+    if args.rrd:
+        print(f"recording {args.rrd}  (view: rerun {args.rrd})")
     return EXIT_OK if report["success"] else EXIT_FAILED
 
 
@@ -307,6 +354,9 @@ def cmd_detect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+LIGHTING_HELP = "override the scenarios' lighting preset"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     parser = argparse.ArgumentParser(prog="ballbot", description=__doc__.splitlines()[0])
@@ -320,6 +370,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=_seed, help="override the scenario's seed")
     run.add_argument("--report", help="write the JSON report here")
     run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument(
+        "--rrd",
+        metavar="PATH",
+        help="write a rerun recording here (the viz extra): court, poses, particles, the left "
+        "image with detected and expected lines, errors over sim time",
+    )
+    run.add_argument("--lighting", choices=[m.value for m in Lighting], help=LIGHTING_HELP)
     run.add_argument(
         "--hal",
         choices=("direct", "serial"),
@@ -339,6 +396,7 @@ def build_parser() -> argparse.ArgumentParser:
     suite.add_argument("paths", nargs="+", help="scenario files or directories")
     suite.add_argument("--seed", type=_seed, help="override every scenario's seed")
     suite.add_argument("--report-dir", help="write one JSON report per scenario here")
+    suite.add_argument("--lighting", choices=[m.value for m in Lighting], help=LIGHTING_HELP)
     suite.set_defaults(func=cmd_sim_suite)
 
     snapshot = sim.add_parser("snapshot", help="write the stereo pair at t = 0 as PNG")

@@ -41,6 +41,7 @@ class StartPrior(enum.Enum):
     CORNER = "corner"  # placed by the sideline facing the service line, a corner in view
     ZONE = "zone"  # in one of two starting zones
     UNKNOWN = "unknown"  # anywhere on the court or run-off
+    PARKED = "parked"  # at its parking spot, surveyed once: [robot] parked_at
 
 
 class MetricKind(enum.Enum):
@@ -114,6 +115,7 @@ class RobotStart:
 
     pose: tuple[float, float, float]  # x_m, y_m, theta_rad of the rear-axle centre
     prior: StartPrior
+    parked_at: tuple[float, float, float] | None = None  # what the stack is told, for PARKED
     pan_rad: float
     tilt_rad: float
 
@@ -335,9 +337,20 @@ def _within_area(table: Table, name: str, xy: tuple[float, ...]) -> None:
 def _robot(table: Table) -> RobotStart:
     x_m, y_m, heading_deg = table.numbers("start", 3)
     _within_area(table, "start", (x_m, y_m))
+    prior = table.choice("prior", StartPrior, "corner", what="start prior")
+    parked_at = None
+    if prior is StartPrior.PARKED:
+        if not table.has("parked_at"):
+            raise table.error("parked_at", 'prior = "parked" needs the parking spot [x, y, deg]')
+        px, py, pdeg = table.numbers("parked_at", 3)
+        _within_area(table, "parked_at", (px, py))
+        parked_at = (px, py, math.radians(pdeg))
+    elif table.has("parked_at"):
+        raise table.error("parked_at", f'only for prior = "parked", not {prior.value!r}')
     start = RobotStart(
         pose=(x_m, y_m, math.radians(heading_deg)),
-        prior=table.choice("prior", StartPrior, "corner", what="start prior"),
+        prior=prior,
+        parked_at=parked_at,
         pan_rad=math.radians(table.number("pan_deg", 0.0, minimum=-90.0, maximum=90.0)),
         tilt_rad=math.radians(table.number("tilt_deg", 12.0, minimum=-90.0, maximum=90.0)),
     )

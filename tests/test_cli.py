@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import cv2
@@ -182,3 +183,66 @@ def test_detect_with_a_calibration_checks_the_image_size(tmp_path, capsys):
     cv2.imwrite(str(big), np.zeros((480, 640, 3), np.uint8) + 90)
     assert main(["detect", str(big), "--calib", str(calib)]) == 2  # nothing readable left
     assert "640x480" in capsys.readouterr().err
+
+
+def short_lap(tmp_path: Path, seconds: float = 3.5) -> Path:
+    """The localization lap, cut short."""
+    text = (SCENARIOS / "localize_lap.toml").read_text()
+    path = tmp_path / "short_lap.toml"
+    path.write_text(text.replace("duration_s = 36.0", f"duration_s = {seconds}", 1))
+    return path
+
+
+@pytest.mark.sim
+@pytest.mark.render
+def test_sim_run_writes_a_rerun_recording_with_particles_and_the_left_image(tmp_path, capsys):
+    rr_chunk = pytest.importorskip("rerun.chunk")
+    rrd = tmp_path / "rec" / "lap.rrd"
+    code = main(["sim", "run", str(short_lap(tmp_path)), "--quiet", "--rrd", str(rrd)])
+    assert code in (0, 1)  # judged on 3.5 s of a 36 s lap: only the recording matters here
+    assert f"recording {rrd}" in capsys.readouterr().out
+    entities = set(rr_chunk.RrdReader(rrd).store().schema().entity_paths())
+    assert {
+        "/court/lines",
+        "/court/particles",
+        "/court/robot/truth",
+        "/court/robot/mcl",
+        "/camera/left",
+        "/camera/left/detected",
+        "/camera/left/expected_0",
+        "/series/ess",
+        "/series/position_error_m/mcl",
+    } <= entities
+
+
+def test_rrd_without_the_viz_extra_says_how_to_install_it(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("mujoco")
+    monkeypatch.setitem(sys.modules, "rerun", None)  # as if rerun-sdk were not installed
+    monkeypatch.delitem(sys.modules, "ballbot.telemetry.rerun_backend", raising=False)
+    path = SCENARIOS / "drive_square.toml"
+    assert main(["sim", "run", str(path), "--rrd", str(tmp_path / "x.rrd")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "viz" in err and "pip install" in err
+
+
+def test_an_unknown_lighting_override_is_an_argument_error():
+    with pytest.raises(SystemExit):
+        main(["sim", "run", "x.toml", "--lighting", "dusk"])
+
+
+@pytest.mark.sim
+def test_lighting_override_reaches_the_twin(tmp_path, monkeypatch):
+    import sim.runner
+
+    seen = []
+    real = sim.runner.run_scenario
+
+    def spy(scenario, *args, **kwargs):
+        seen.append(scenario.court.lighting.value)
+        return real(scenario, *args, **kwargs)
+
+    monkeypatch.setattr(sim.runner, "run_scenario", spy)
+    path = SCENARIOS / "drive_square.toml"
+    assert main(["sim", "run", str(path), "--quiet", "--lighting", "sunset"]) == 0
+    assert seen == ["sunset"]

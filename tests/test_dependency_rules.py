@@ -81,3 +81,17 @@ def test_no_module_uses_numpys_global_random_state():
                 "np.random.choice(",
             ):
                 assert call not in source, f"{path} uses {call}"
+
+
+@pytest.mark.parametrize("path", modules("ballbot"), ids=lambda p: str(p.relative_to(ROOT)))
+def test_rerun_stays_an_extra(path):
+    """Only the backend imports rerun; only the CLI imports the backend, lazily.
+
+    The robot has no rerun (there is no 32-bit ARM wheel).
+    """
+    backend = "ballbot.telemetry.rerun_backend"
+    for module, top_level in imports_of(path):
+        if root_of(module) == "rerun":
+            assert path.name == "rerun_backend.py", f"{path} imports {module}"
+        if module == backend:
+            assert path.name == "cli.py" and not top_level, f"{path} imports {module}"

@@ -115,10 +115,108 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize(("old", "new", "expected"), [b[1:] for b in BAD], ids=[b[0] for b in BAD])
-def test_bad_file_error_names_the_file_and_the_key(tmp_path, old, new, expected):
-    assert old in GOOD
-    path = write(tmp_path, GOOD.replace(old, new, 1))
+def test_missing_file_and_broken_toml_are_config_errors(tmp_path):
+    with pytest.raises(ConfigError, match="no such scenario file"):
+        load_scenario(tmp_path / "nope.toml")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_scenario(write(tmp_path, "name = [unclosed"))
+
+
+LOCALIZING = """
+name = "ok"
+duration_s = 20.0
+[robot]
+start = [-12.9, -6.0, 2.0]
+prior = "corner"
+[localization]
+enabled = true
+particles = 400
+[[kidnap]]
+at_s = 8.0
+to = [-5.5, -3.7, 91.0]
+[[driver.steps]]
+duration_s = 1.0
+speed_mps = 0.5
+[[metrics]]
+name = "t"
+kind = "time_to_localize"
+from_s = 8.0
+tolerance_m = 0.3
+tolerance_deg = 8.0
+hold_s = 1.5
+up_to_symmetry = true
+[[metrics]]
+name = "odo"
+kind = "position_rms"
+estimator = "odometry"
+[[criteria]]
+metric = "t"
+op = "<="
+value = 15.0
+"""
+
+
+def test_localization_keys_load_into_si_units(tmp_path):
+    scenario = load_scenario(write(tmp_path, LOCALIZING))
+    assert scenario.localization.enabled and scenario.localization.particles == 400
+    (kidnap,) = scenario.kidnaps
+    assert kidnap.at_s == 8.0 and kidnap.pose[2] == pytest.approx(math.radians(91.0))
+    metric = scenario.metrics[0]
+    assert metric.kind is MetricKind.TIME_TO_LOCALIZE and metric.up_to_symmetry
+    assert metric.tolerance_rad == pytest.approx(math.radians(8.0)) and metric.hold_s == 1.5
+    assert scenario.metrics[1].estimator == "odometry"
+
+
+BAD_LOCALIZING = [
+    (
+        "localization off",
+        "enabled = true",
+        "enabled = false",
+        ["'metrics[0].kind'", "set [localization] enabled"],
+    ),
+    ("too few particles", "particles = 400", "particles = 3", ["'localization.particles'"]),
+    ("kidnap after the end", "at_s = 8.0", "at_s = 30.0", ["'kidnap[0].at_s'"]),
+    ("kidnap off the court", "to = [-5.5,", "to = [-55.0,", ["'kidnap[0].to'", "outside"]),
+    ("kidnap pose short", "to = [-5.5, -3.7, 91.0]", "to = [-5.5, -3.7]", ["'kidnap[0].to'"]),
+    (
+        "unknown estimator",
+        'estimator = "odometry"',
+        'estimator = "gps"',
+        ["'metrics[1].estimator'", "unknown estimator 'gps'", "mcl"],
+    ),
+    ("zero tolerance", "tolerance_m = 0.3", "tolerance_m = 0.0", ["'metrics[0].tolerance_m'"]),
+    ("unknown prior", 'prior = "corner"', 'prior = "gps"', ["'robot.prior'", "unknown"]),
+    (
+        "parked without its spot",
+        'prior = "corner"',
+        'prior = "parked"',
+        ["'robot.parked_at'", "needs the parking spot"],
+    ),
+    (
+        "a spot without the parked prior",
+        'prior = "corner"',
+        'prior = "corner"\nparked_at = [-6.0, -6.4, 90.0]',
+        ["'robot.parked_at'", "only for prior"],
+    ),
+]
+
+
+def test_parked_prior_takes_the_spot_the_stack_is_told(tmp_path):
+    text = LOCALIZING.replace('prior = "corner"', 'prior = "parked"\nparked_at = [-6, -6.4, 90]')
+    scenario = load_scenario(write(tmp_path, text))
+    assert scenario.robot.parked_at == pytest.approx((-6.0, -6.4, math.pi / 2))
+    assert scenario.robot.pose[0] == pytest.approx(-12.9)  # the truth is another matter
+
+
+CASES = [(GOOD, *b) for b in BAD] + [(LOCALIZING, *b) for b in BAD_LOCALIZING]
+
+
+@pytest.mark.parametrize(
+    ("base", "old", "new", "expected"), [c[:1] + c[2:] for c in CASES], ids=[c[1] for c in CASES]
+)
+def test_bad_file_error_names_the_file_and_the_key(tmp_path, base, old, new, expected):
+    assert old in base
+    path = write(tmp_path, base.replace(old, new, 1))
     with pytest.raises(ConfigError) as caught:
         load_scenario(path)
     message = str(caught.value)
@@ -126,10 +224,3 @@ def test_bad_file_error_names_the_file_and_the_key(tmp_path, old, new, expected)
     assert "\n" not in message
     for fragment in expected:
         assert fragment in message
-
-
-def test_missing_file_and_broken_toml_are_config_errors(tmp_path):
-    with pytest.raises(ConfigError, match="no such scenario file"):
-        load_scenario(tmp_path / "nope.toml")
-    with pytest.raises(ConfigError, match="not valid TOML"):
-        load_scenario(write(tmp_path, "name = [unclosed"))

@@ -4,11 +4,18 @@ Odometry events are integrated between camera frames; at each frame both estimat
 particle filter and, for comparison, plain dead reckoning, the paper's Fig. 6), the court lines
 are detected in the left image (below the horizon, outside the robot's own pickup) and the
 filter is updated. Everything it believes is published to the telemetry passed in.
+
+The filter is updated only once the robot has moved a little (``UpdatePolicy``), the camera has
+turned, or a second has gone by: a robot standing still sees the same image again and again, and
+taking each as new evidence makes the filter ever surer of whatever a passing player or a
+look-alike line suggests (ROS AMCL's update_min_d and update_min_a, for the same reason). The
+estimates include the odometry since the last update.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,6 +29,7 @@ from ballbot.localization.observation import expected_lines, search_top_row
 from ballbot.localization.priors import (
     corner_particles,
     corner_start_pose,
+    pose_particles,
     uniform_particles,
     zone_particles,
 )
@@ -31,8 +39,14 @@ from ballbot.perception.self_mask import self_mask
 from ballbot.scenario import StartPrior
 from ballbot.telemetry import NullTelemetry, Telemetry
 
-PARTICLES = {StartPrior.CORNER: 300, StartPrior.ZONE: 300, StartPrior.UNKNOWN: 5000}
+PARTICLES = {
+    StartPrior.CORNER: 300,
+    StartPrior.PARKED: 300,
+    StartPrior.ZONE: 300,
+    StartPrior.UNKNOWN: 5000,
+}
 DETECTED_RGB, EXPECTED_RGB = (255, 0, 255), (0, 200, 255)
+SHOWN_MODES = 3  # the lines the heaviest modes expect are published, this many
 
 
 class DeadReckoning:
@@ -47,15 +61,32 @@ class DeadReckoning:
             self.pose = arc_step(self.pose, distance_m, turn_rad)
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UpdatePolicy:
+    """When a camera frame updates the filter.
+
+    Attributes:
+        min_distance_m: after driving this far since the last update ...
+        min_turn_rad: ... or turning this much ...
+        stationary_s: ... or this long after it (standing still); and whenever the mount moves.
+    """
+
+    min_distance_m: float = 0.03
+    min_turn_rad: float = math.radians(2.0)
+    stationary_s: float = 1.0
+
+
 class Localizer:
     """Particle filter plus dead reckoning, fed by HAL events.
 
     Args:
         prior: what the stack is told about its start.
         rng: all the filter's randomness.
-        particles: how many (default by prior: 300 for the corner or the two zones, 5000 for an
-            unknown start).
+        parked_at: the parking spot (x_m, y_m, theta_rad), for ``StartPrior.PARKED``.
+        particles: how many (default by prior: 300 for the corner, the parking spot or the two
+            zones, 5000 for an unknown start).
         params: the filter's tuning.
+        policy: when frames update the filter.
         robot: the robot's geometry (for the self mask).
         model: the court.
         line_params: the line detector's tuning.
@@ -67,8 +98,10 @@ class Localizer:
         prior: StartPrior,
         rng: np.random.Generator,
         *,
+        parked_at: tuple[float, float, float] | None = None,
         particles: int | None = None,
         params: MclParams | None = None,
+        policy: UpdatePolicy | None = None,
         robot: Robot | None = None,
         model: CourtModel | None = None,
         line_params: LineDetectorParams | None = None,
@@ -79,8 +112,12 @@ class Localizer:
         self.line_params = line_params or LineDetectorParams()
         self.telemetry = telemetry or NullTelemetry()
         count = particles or PARTICLES[prior]
+        if (prior is StartPrior.PARKED) != (parked_at is not None):
+            raise ValueError(f"parked_at goes with the parked prior (prior {prior.value})")
+        start = corner_start_pose() if prior is StartPrior.CORNER else parked_at
         draw = {
             StartPrior.CORNER: corner_particles,
+            StartPrior.PARKED: lambda n, rng: pose_particles(n, rng, parked_at),
             StartPrior.ZONE: zone_particles,
             StartPrior.UNKNOWN: uniform_particles,
         }[prior]
@@ -96,14 +133,17 @@ class Localizer:
         initial = draw(count, rng)
         if params.keep_symmetry:
             initial[count // 2 :] = half_turn(initial[: count - count // 2])[: count - count // 2]
-        self.filter = MonteCarloLocalization(initial, self.model, rng, params)
-        self.dead_reckoning = DeadReckoning(
-            corner_start_pose() if prior is StartPrior.CORNER else None
+        self.filter = MonteCarloLocalization(
+            initial, self.model, rng, params, anchor=None if start is None else np.array(start)
         )
+        self.dead_reckoning = DeadReckoning(start)
+        self.policy = policy or UpdatePolicy()
         self._odometry = OdometryIntegrator()
+        self._pending = (0.0, 0.0)  # odometry of skipped frames, not yet given to the filter
+        self._last_update: tuple[float, float, float] | None = None  # t_s, pan, tilt
         self._masks: dict[tuple[float, float], np.ndarray] = {}
         self._t_s = 0.0
-        self.frames = 0
+        self.updates = 0  # frames that updated the filter
         self.telemetry.court_lines(self.model.segments_m)
 
     def on_event(self, event: Event, calibration: RigCalibration) -> None:
@@ -117,24 +157,32 @@ class Localizer:
     def estimates(self) -> dict[str, PoseEstimate]:
         """The particle filter's ("mcl") and dead reckoning's ("odometry") beliefs."""
         estimate = self.filter.estimate()
+        since_frame = self._odometry.peek()
+        unseen = (self._pending[0] + since_frame[0], self._pending[1] + since_frame[1])
         mcl = PoseEstimate(
             t_s=self._t_s,
-            pose=None if estimate.pose is None else tuple(float(c) for c in estimate.pose),
+            pose=None if estimate.pose is None else _moved(estimate.pose, unseen),
             localized=estimate.localized,
             n_modes=estimate.n_modes,
         )
         dr = self.dead_reckoning.pose
         odometry = PoseEstimate(
             t_s=self._t_s,
-            pose=None if dr is None else tuple(float(c) for c in dr),
+            pose=None if dr is None else _moved(dr, since_frame),
             localized=dr is not None,
         )
         return {"mcl": mcl, "odometry": odometry}
 
     def _on_frame(self, frame: StereoFrame, calibration: RigCalibration) -> None:
         distance, turn = self._odometry.take()
-        self.filter.predict(distance, turn)
         self.dead_reckoning.move(distance, turn)
+        distance, turn = self._pending[0] + distance, self._pending[1] + turn
+        if not self._due(frame, distance, turn):
+            self._pending = (distance, turn)
+            return
+        self._pending = (0.0, 0.0)
+        self._last_update = (frame.t_s, frame.pan_rad, frame.tilt_rad)
+        self.filter.predict(distance, turn)
         intrinsics = calibration.left
         camera = T_robot_from_camera(calibration, frame.pan_rad, frame.tilt_rad, Side.LEFT)
         # Search the rows the model compares (ground within max_depth_m), never above the
@@ -148,8 +196,22 @@ class Localizer:
             ignore=self._mask(calibration, frame.pan_rad, frame.tilt_rad),
         )
         self.filter.update(segments, camera, intrinsics)
-        self.frames += 1
+        self.updates += 1
         self._publish(frame, segments, camera, calibration)
+
+    def _due(self, frame: StereoFrame, distance_m: float, turn_rad: float) -> bool:
+        """Whether this frame updates the filter (see ``UpdatePolicy``)."""
+        if self._last_update is None:
+            return True
+        t_s, pan, tilt = self._last_update
+        p = self.policy
+        return (
+            abs(distance_m) >= p.min_distance_m
+            or abs(turn_rad) >= p.min_turn_rad
+            or frame.t_s - t_s >= p.stationary_s
+            or abs(frame.pan_rad - pan) > 1e-3
+            or abs(frame.tilt_rad - tilt) > 1e-3
+        )
 
     def _mask(self, calibration: RigCalibration, pan: float, tilt: float) -> np.ndarray:
         key = (round(pan, 3), round(tilt, 3))
@@ -170,20 +232,28 @@ class Localizer:
             t.pose("odometry", self.dead_reckoning.pose)
         t.image("camera/left", frame.left)
         t.image_segments("camera/left/detected", segments, DETECTED_RGB)
-        for index, mode in enumerate(estimate.modes[:3]):
-            expected = expected_lines(
-                mode.pose[None],
-                self.model,
-                camera,
-                calibration.left,
-                self.filter.params.observation,
-            )
-            t.image_segments(f"camera/left/expected_{index}", expected.segments, EXPECTED_RGB)
+        for index in range(SHOWN_MODES):  # an empty set clears a mode that has gone
+            segments = np.zeros((0, 4))
+            if index < len(estimate.modes):
+                segments = expected_lines(
+                    estimate.modes[index].pose[None],
+                    self.model,
+                    camera,
+                    calibration.left,
+                    self.filter.params.observation,
+                ).segments
+            t.image_segments(f"camera/left/expected_{index}", segments, EXPECTED_RGB)
         t.scalar("series/ess", estimate.ess)
         t.scalar("series/modes", float(estimate.n_modes))
         t.scalar("series/localized", float(estimate.localized))
         if estimate.injected:
             t.text(f"injected {estimate.injected} particles from the lines seen")
+
+
+def _moved(pose: np.ndarray, odometry: tuple[float, float]) -> tuple[float, float, float]:
+    """A pose carried on by odometry (distance_m, turn_rad) not yet in it."""
+    x, y, theta = arc_step(np.asarray(pose, dtype=float), odometry[0], odometry[1])
+    return (float(x), float(y), float(theta))
 
 
 def heading_error_rad(a: float, b: float) -> float:

@@ -34,7 +34,11 @@ from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
 from ballbot.localization.estimate import Mode, ModeParams, find_modes
 from ballbot.localization.motion import MotionNoise, sample_motion
-from ballbot.localization.observation import ObservationParams, line_likelihood
+from ballbot.localization.observation import (
+    ObservationParams,
+    line_likelihood,
+    line_likelihood_terms,
+)
 from ballbot.localization.resampling import effective_sample_size, systematic_resample
 from ballbot.perception.camera import backproject_to_plane
 
@@ -61,6 +65,14 @@ class MclParams:
             rarely turns it round: the court's many local look-alikes facing the other way
             would otherwise be as good).
         far_weight: the least prior weight of a replacement, relative to a survivor.
+        unexplained_below: a detected line is unexplained when the particles' weighted mean
+            of its best match (max_k p_jk) is below this.
+        check_after_updates: while tracking (localized ``trust_after_updates`` in a row), a
+            detected line unexplained this many updates in a row makes the filter look for a
+            better explanation among the observation's candidates ...
+        better_by: ... and a candidate that explains the image this many times better than
+            the particles do (Fig. 5 likelihood), at a plausible place (prior above
+            ``far_weight``), brings in ``max_injection`` replacements.
         proposal_step_m: spacing of the candidate places along each court line.
         max_line_range_m: detected lines farther than this on the ground seed no replacements.
         roughen_m: position jitter added after resampling (against depletion).
@@ -89,6 +101,9 @@ class MclParams:
     reset_radius_m: float = 6.0
     reset_turn_rad: float = math.radians(60.0)
     far_weight: float = 0.02
+    unexplained_below: float = 0.3
+    check_after_updates: int = 5
+    better_by: float = 1.5
     proposal_step_m: float = 0.25
     max_line_range_m: float = 5.0
     roughen_m: float = 0.01
@@ -144,17 +159,21 @@ class MonteCarloLocalization:
         model: the court's lines.
         rng: all randomness.
         params: tuning.
+        anchor: a pose known at the start (the corner start, the parking spot), the
+            replacements' prior until the filter has a trusted fix of its own; None: anywhere.
     """
 
     particles: np.ndarray
     model: CourtModel
     rng: np.random.Generator
     params: MclParams = MclParams()
+    anchor: np.ndarray | None = None
     weights: np.ndarray = field(init=False)
     localized: bool = field(init=False, default=False)
     last_confident: np.ndarray | None = field(init=False, default=None)
     _driven_m: float = field(init=False, default=0.0)  # since the last confident fix
     _localized_updates: int = field(init=False, default=0)
+    _unexplained_updates: int = field(init=False, default=0)
     _averages: _Averages = field(init=False, default_factory=_Averages)
     _ess: float = field(init=False)
     _injected: int = field(init=False, default=0)
@@ -166,6 +185,8 @@ class MonteCarloLocalization:
         n = len(self.particles)
         self.weights = np.full(n, 1.0 / n)
         self._ess = float(n)
+        if self.anchor is not None:
+            self.last_confident = np.array(self.anchor, dtype=float).reshape(3)
 
     @property
     def n(self) -> int:
@@ -187,32 +208,52 @@ class MonteCarloLocalization:
 
         Then resample if the weights have degenerated or the particles have lost the robot.
         """
+        p = self.params
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
-        likelihood = line_likelihood(
-            self.particles,
-            detected,
-            self.model,
-            T_robot_from_cam,
-            intrinsics,
-            self.params.observation,
+        likelihood, explained = line_likelihood_terms(
+            self.particles, detected, self.model, T_robot_from_cam, intrinsics, p.observation
         )
+        explains = float(self.weights @ likelihood)  # how well the particles explain this image
         injection = 0.0
         if len(detected):
-            quality = float(self.weights @ likelihood) / (2.0 ** len(detected) + 1.0)
-            injection = self._track_quality(quality)
+            injection = self._track_quality(explains / (2.0 ** len(detected) + 1.0))
         weights = self.weights * likelihood
         total = weights.sum()
         self.weights = (
             weights / total if total > 0 and np.isfinite(total) else np.full(self.n, 1.0 / self.n)
         )
+        unexplained = bool(np.any(self.weights @ explained < p.unexplained_below))
+        self._unexplained_updates = self._unexplained_updates + 1 if unexplained else 0
         self._ess = effective_sample_size(self.weights)
-        if self._ess < self.params.resample_below * self.n:
+        if self._ess < p.resample_below * self.n:
             self._resample()
+        candidates = None
         if len(detected):
-            injection = max(injection, self.params.min_injection)
-        proposals = self._proposals(
-            int(round(injection * self.n)), detected, T_robot_from_cam, intrinsics
-        )
+            injection = max(injection, p.min_injection)
+            tracking = self._localized_updates >= p.trust_after_updates
+            if tracking and self._unexplained_updates >= p.check_after_updates:
+                # Tracking, a line the particles keep failing to explain: is there a pose near
+                # the last fix that explains the image clearly better (a kidnap the averages
+                # missed)? (While the filter converges, that is the averages' business.)
+                self._unexplained_updates = 0
+                candidates, score, fit = self._scored_candidates(
+                    detected, T_robot_from_cam, intrinsics
+                )
+                # Only a plausible place (near the last fix) counts: a look-alike across the
+                # court is what the averages, not one unexplained line, must call for.
+                plausible = score > p.far_weight * fit
+                better = (fit >= p.better_by * explains) & plausible
+                if better.any():
+                    injection = max(injection, p.max_injection)
+                    candidates, score = candidates[better], score[better]
+        count = int(round(injection * self.n))
+        proposals = np.zeros((0, 3))
+        if count > 0:
+            if candidates is None:
+                candidates, score, _ = self._scored_candidates(
+                    detected, T_robot_from_cam, intrinsics
+                )
+            proposals = self._draw(count, candidates, score)
         self._inject(proposals)
         self._update_localized()
 
@@ -291,30 +332,27 @@ class MonteCarloLocalization:
         exponent = 0.5 * d2 / sigma**2 + 0.5 * (turn / self.params.reset_turn_rad) ** 2
         return np.maximum(np.exp(-exponent), self.params.far_weight)
 
-    def _proposals(
-        self,
-        count: int,
-        detected: np.ndarray,
-        T_robot_from_cam: np.ndarray,
-        intrinsics: CameraIntrinsics,
-    ) -> np.ndarray:
-        """``count`` poses drawn from the observation (see the module docstring).
+    def _scored_candidates(
+        self, detected: np.ndarray, T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Candidate poses from the observation (see ``_candidates``), each scored.
 
-        Candidates: each of the (up to three) longest detected lines, back-projected onto the
-        ground, laid on every court line, either way round, every ``proposal_step_m`` along
-        it. Each candidate is scored by the whole observation (Fig. 5) times its prior
-        plausibility, and the proposals are drawn in proportion to the score, with a little
-        jitter.
+        Returns:
+            (candidates (C, 3), score (C,): Fig. 5 likelihood times prior plausibility,
+            fit (C,): the likelihood alone).
         """
-        if count <= 0 or len(detected) == 0:
-            return np.zeros((0, 3))
         candidates = self._candidates(detected, T_robot_from_cam, intrinsics)
         if len(candidates) == 0:
-            return np.zeros((0, 3))
-        score = line_likelihood(
+            return candidates, np.zeros(0), np.zeros(0)
+        fit = line_likelihood(
             candidates, detected, self.model, T_robot_from_cam, intrinsics, self.params.observation
         )
-        score = score * self._prior_weight(candidates)
+        return candidates, fit * self._prior_weight(candidates), fit
+
+    def _draw(self, count: int, candidates: np.ndarray, score: np.ndarray) -> np.ndarray:
+        """``count`` proposals drawn in proportion to ``score``, with a little jitter."""
+        if count <= 0 or len(candidates) == 0 or not score.sum() > 0:
+            return np.zeros((0, 3))
         picks = self.rng.choice(len(candidates), size=count, p=score / score.sum())
         jitter = self.rng.standard_normal((count, 3)) * np.array(
             [0.5 * self.params.proposal_step_m, 0.5 * self.params.proposal_step_m, 0.01]

@@ -96,6 +96,10 @@ class OdometryIntegrator:
             self._turn_rad += 0.5 * (yaw_rate_radps + last_rate) * dt
         self._last = (t_s, distance_m, yaw_rate_radps)
 
+    def peek(self) -> tuple[float, float]:
+        """(distance_m, turn_rad) since the last take, leaving it there."""
+        return (self._distance_m, self._turn_rad)
+
     def take(self) -> tuple[float, float]:
         """(distance_m, turn_rad) since the last take, and start again."""
         out = (self._distance_m, self._turn_rad)

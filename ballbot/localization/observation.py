@@ -186,17 +186,38 @@ def match_probabilities(
 
 def fig5_weights(
     p: np.ndarray, expected: ExpectedLines, n_detected: int, miss: float
-) -> np.ndarray:
-    """w1 + w2 of Fig. 5 for each particle (N,), from p (V, J) over the visible pairs."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """w1 + w2 of Fig. 5 for each particle from p (V, J) over the visible pairs.
+
+    Returns:
+        (w, explained): (N,) w1 + w2, and (N, J) how well each particle explains each detected
+        line (max_k p_jk, the factor w1 takes).
+    """
     n, lines = expected.n_particles, expected.n_lines
     dense = np.zeros((n, lines, n_detected))
     dense[expected.particle, expected.line] = p
-    w1 = np.prod(1.0 + dense.max(axis=1), axis=1) if n_detected else np.ones(n)
+    explained = dense.max(axis=1) if lines else np.zeros((n, n_detected))
+    w1 = np.prod(1.0 + explained, axis=1)
     best_for_expected = np.full((n, lines), 1.0)
     best_for_expected[expected.particle, expected.line] = np.maximum(
         miss, p.max(axis=1) if n_detected else 0.0
     )
-    return w1 + np.prod(best_for_expected, axis=1)
+    return w1 + np.prod(best_for_expected, axis=1), explained
+
+
+def line_likelihood_terms(
+    particles: np.ndarray,
+    detected: np.ndarray,
+    model: CourtModel,
+    T_robot_from_cam: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    params: ObservationParams = ObservationParams(),
+) -> tuple[np.ndarray, np.ndarray]:
+    """((N,) the factor w1 + w2 each particle's weight is multiplied by, (N, J) max_k p_jk)."""
+    expected = expected_lines(particles, model, T_robot_from_cam, intrinsics, params)
+    detected = np.asarray(detected, float).reshape(-1, 4)
+    p = match_probabilities(detected, expected.segments, params)
+    return fig5_weights(p, expected, len(detected), params.miss)
 
 
 def line_likelihood(
@@ -208,7 +229,6 @@ def line_likelihood(
     params: ObservationParams = ObservationParams(),
 ) -> np.ndarray:
     """(N,) the factor w1 + w2 each particle's weight is multiplied by."""
-    expected = expected_lines(particles, model, T_robot_from_cam, intrinsics, params)
-    detected = np.asarray(detected, float).reshape(-1, 4)
-    p = match_probabilities(detected, expected.segments, params)
-    return fig5_weights(p, expected, len(detected), params.miss)
+    return line_likelihood_terms(particles, detected, model, T_robot_from_cam, intrinsics, params)[
+        0
+    ]

@@ -7,6 +7,8 @@
   same sideline facing back (the mirror image, which the lines tell apart, unlike a half turn).
   The paper needed about 200 particles for this.
 - Unknown: anywhere in the fenced area, any heading; the paper needed about 5000.
+- Parked: at the robot's parking spot beside the court, surveyed once (the ball boy's home,
+  where it waits and returns); known as well as the corner start.
 """
 
 from __future__ import annotations
@@ -66,17 +68,21 @@ def start_zones(court: Court | None = None) -> tuple[StartZone, StartZone]:
     )
 
 
-def corner_particles(
+def pose_particles(
     n: int,
     rng: np.random.Generator,
-    court: Court | None = None,
+    pose: tuple[float, float, float],
     position_std_m: float = 0.3,
     heading_std_rad: float = math.radians(8.0),
 ) -> np.ndarray:
-    """(n, 3) around the corner start."""
-    centre = np.array(corner_start_pose(court))
+    """(n, 3) around a pose the robot was put down at by hand (or parked at)."""
     spread = np.array([position_std_m, position_std_m, heading_std_rad])
-    return centre + spread * rng.standard_normal((n, 3))
+    return np.asarray(pose, dtype=float) + spread * rng.standard_normal((n, 3))
+
+
+def corner_particles(n: int, rng: np.random.Generator, court: Court | None = None) -> np.ndarray:
+    """(n, 3) around the corner start."""
+    return pose_particles(n, rng, corner_start_pose(court))
 
 
 def zone_particles(n: int, rng: np.random.Generator, court: Court | None = None) -> np.ndarray:

@@ -1,9 +1,10 @@
 """Telemetry: the stack publishes its state through this Protocol, passed in, never imported.
 
-Backends: ``NullTelemetry`` (nothing, the default), ``ballbot.viz.rerun_telemetry`` (a rerun
-recording; the ``viz`` extra). Names are slash paths under the backend's root, mirroring
-frames: ``court/...`` in the court frame, ``robot/<estimator>`` poses, ``camera/left`` the
-left image and what is drawn on it, ``series/<name>`` scalars over time.
+Backends: ``NullTelemetry`` (nothing, the default), ``ballbot.telemetry.rerun_backend`` (a rerun
+recording; the ``viz`` extra). Names mirror frames: poses (``truth``, ``mcl``, ``odometry``),
+the particles and the court lines are in the court frame (the rerun backend puts them under
+``court/``); images and what is drawn on them are named ``camera/left[/...]``; scalars
+``series/<name>``. The time is the HAL clock's.
 """
 
 from __future__ import annotations

@@ -1,0 +1,164 @@
+"""The Fig. 5 observation update: the vectorized one equals a plain per-particle reading of it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ballbot.geometry import ballbot_robot
+from ballbot.hal.calibration import ideal_rig_calibration
+from ballbot.localization.court_model import court_model
+from ballbot.localization.mcl import MonteCarloLocalization
+from ballbot.localization.observation import (
+    ObservationParams,
+    expected_lines,
+    line_likelihood,
+    search_top_row,
+)
+from ballbot.localization.priors import corner_particles, corner_start_pose
+from ballbot.perception.camera import (
+    Side,
+    T_court_from_robot,
+    T_robot_from_camera,
+    project_camera_segments,
+)
+
+RIG = ideal_rig_calibration(ballbot_robot())
+K = RIG.left
+MODEL = court_model()
+# No disc cull: the reference projects every line, so the two must agree exactly.
+PARAMS = ObservationParams(cull_range_m=1e3)
+
+
+def camera(pan_deg: float = 30.0, tilt_deg: float = 12.0) -> np.ndarray:
+    return T_robot_from_camera(RIG, math.radians(pan_deg), math.radians(tilt_deg), Side.LEFT)
+
+
+def reference_expected(pose, t_robot_cam, params) -> list[np.ndarray]:
+    """One particle: every court line through its camera into the image, one line at a time."""
+    t_cam_court = np.linalg.inv(T_court_from_robot(pose) @ t_robot_cam)
+    top = search_top_row(t_robot_cam, K, params)
+    out = []
+    for a, b in MODEL.segments_m:
+        ends = [t_cam_court @ np.array([p[0], p[1], 0.0, 1.0]) for p in (a, b)]
+        pixels, visible = project_camera_segments(
+            ends[0][None, :3], ends[1][None, :3], K, top_px=top
+        )
+        if not visible[0]:
+            continue
+        (u0, v0), (u1, v1) = pixels[0]
+        if math.hypot(u1 - u0, v1 - v0) >= params.min_length_px:
+            out.append(np.array([u0, v0, u1, v1]))
+    return out
+
+
+def reference_p(z, zhat, params) -> float:
+    """p(z_j = zhat_k): perpendicular and along-line distance in pixels, and angle."""
+    ex0, ey0, ex1, ey1 = zhat
+    length = math.hypot(ex1 - ex0, ey1 - ey0)
+    ux, uy = (ex1 - ex0) / length, (ey1 - ey0) / length
+    mx, my = (z[0] + z[2]) / 2 - ex0, (z[1] + z[3]) / 2 - ey0
+    perp = abs(mx * uy - my * ux)
+    s0 = (z[0] - ex0) * ux + (z[1] - ey0) * uy
+    s1 = (z[2] - ex0) * ux + (z[3] - ey0) * uy
+    gap = max(0.0, min(s0, s1) - length, -max(s0, s1))
+    diff = abs(math.atan2(z[3] - z[1], z[2] - z[0]) - math.atan2(uy, ux)) % math.pi
+    diff = min(diff, math.pi - diff)
+    return math.exp(
+        -(perp**2 + gap**2) / (2 * params.sigma_px**2) - diff**2 / (2 * params.sigma_angle_rad**2)
+    )
+
+
+def reference_weight(pose, detected, t_robot_cam, params) -> float:
+    """w1 + w2 of Fig. 5 for one particle."""
+    expected = reference_expected(pose, t_robot_cam, params)
+    w1 = 1.0
+    for z in detected:
+        w1 *= 1.0 + max((reference_p(z, e, params) for e in expected), default=0.0)
+    w2 = 1.0
+    for e in expected:
+        w2 *= max([params.miss] + [reference_p(z, e, params) for z in detected])
+    return w1 + w2
+
+
+def random_case(rng: np.random.Generator, n_particles: int, n_noise: int):
+    """Particles near the corner start, detections from a true pose plus noise and clutter."""
+    pan, tilt = rng.uniform(-40, 40), rng.uniform(8, 20)
+    t_rc = camera(pan, tilt)
+    truth = np.array(corner_start_pose()) + rng.normal(0, 1, 3) * (0.5, 0.5, 0.2)
+    seen = expected_lines(truth[None], MODEL, t_rc, K, PARAMS).segments
+    noise = rng.uniform([0, 0, 0, 0], [K.width_px, K.height_px] * 2, (n_noise, 4))
+    detected = np.vstack([seen + rng.normal(0, 3, seen.shape), noise])
+    particles = truth + rng.normal(0, 1, (n_particles, 3)) * (1.0, 1.0, 0.3)
+    return particles, detected, t_rc
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_vectorized_update_equals_the_per_particle_reference(seed):
+    rng = np.random.default_rng(seed)
+    particles, detected, t_rc = random_case(rng, 40, n_noise=seed % 3)
+    got = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS)
+    want = [reference_weight(p, detected, t_rc, PARAMS) for p in particles]
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_the_reference_and_the_update_agree_with_no_detections():
+    rng = np.random.default_rng(9)
+    particles, _, t_rc = random_case(rng, 20, 0)
+    got = line_likelihood(particles, np.zeros((0, 4)), MODEL, t_rc, K, PARAMS)
+    want = [reference_weight(p, [], t_rc, PARAMS) for p in particles]
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_the_disc_cull_changes_nothing_the_camera_can_see():
+    rng = np.random.default_rng(3)
+    particles, detected, t_rc = random_case(rng, 200, 1)
+    culled = line_likelihood(particles, detected, MODEL, t_rc, K)
+    full = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS)
+    np.testing.assert_allclose(culled, full, rtol=1e-12)
+
+
+def test_the_true_pose_outweighs_poses_a_few_decimetres_off():
+    t_rc = camera()
+    truth = np.array(corner_start_pose()) + (0.4, 0.1, 0.02)
+    detected = expected_lines(truth[None], MODEL, t_rc, K).segments
+    offsets = np.array([[0, 0, 0], [0.3, 0, 0], [0, 0.3, 0], [0, 0, math.radians(8)]])
+    w = line_likelihood(truth + offsets, detected, MODEL, t_rc, K)
+    assert w[0] > 1.5 * w[1:].max()
+
+
+def test_a_missing_expected_line_costs_only_a_little():
+    """The paper: particles expecting a line the detector missed are penalized slightly."""
+    t_rc = camera()
+    truth = np.array(corner_start_pose()) + (0.4, 0.1, 0.02)
+    detected = expected_lines(truth[None], MODEL, t_rc, K).segments
+    assert len(detected) >= 3
+    all_seen = line_likelihood(truth[None], detected, MODEL, t_rc, K)[0]
+    one_missed = line_likelihood(truth[None], detected[1:], MODEL, t_rc, K)[0]
+    nothing = line_likelihood(truth[None] + (0, 30, 0), detected[1:], MODEL, t_rc, K)[0]
+    assert nothing < one_missed < all_seen
+    assert one_missed > 0.4 * all_seen
+
+
+segments = st.lists(st.tuples(*[st.floats(-50, 400, allow_nan=False)] * 4), min_size=0, max_size=8)
+
+
+@settings(max_examples=60, deadline=None)
+@given(lines=segments, seed=st.integers(0, 2**16))
+def test_weights_stay_finite_and_normalized(lines, seed):
+    rng = np.random.default_rng(seed)
+    t_rc = camera()
+    mcl = MonteCarloLocalization(corner_particles(150, rng), MODEL, rng)
+    detected = np.array(lines, float).reshape(-1, 4)
+    for _ in range(3):
+        mcl.predict(0.1, 0.01)
+        mcl.update(detected, t_rc, K)
+        assert np.all(np.isfinite(mcl.weights)) and np.all(mcl.weights >= 0)
+        assert mcl.weights.sum() == pytest.approx(1.0)
+        assert np.all(np.isfinite(mcl.particles))
+    estimate = mcl.estimate()
+    assert estimate.pose is None or np.all(np.isfinite(estimate.pose))

@@ -1,0 +1,107 @@
+"""Localization end to end in the twin: renders, the line detector, the filter, the referee."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ballbot.cli import make_driver
+from ballbot.geometry import ballbot_robot
+from ballbot.hal.calibration import ideal_rig_calibration
+from ballbot.localization.court_model import court_model
+from ballbot.localization.observation import expected_lines
+from ballbot.localization.priors import start_zones
+from ballbot.perception.camera import Side, T_robot_from_camera
+from ballbot.scenario import StartPrior, load_scenario
+from sim.runner import run_scenario
+
+pytestmark = [pytest.mark.sim, pytest.mark.render]
+SCENARIOS = Path(__file__).parent.parent.parent / "scenarios"
+
+
+def errors(log, estimator: str = "mcl") -> tuple[np.ndarray, np.ndarray]:
+    """Position (m) and heading (rad) error at every sample."""
+    guess = log.estimates[estimator]
+    position = np.hypot(*(guess[:, :2] - log.pose[:, :2]).T)
+    heading = np.abs((guess[:, 2] - log.pose[:, 2] + math.pi) % (2 * math.pi) - math.pi)
+    return position, heading
+
+
+def lines_in_view(log, pan_deg: float, tilt_deg: float) -> np.ndarray:
+    """(N,) how many court lines the left camera sees from the true pose (the filter's view)."""
+    rig = ideal_rig_calibration(ballbot_robot())
+    t_rc = T_robot_from_camera(rig, math.radians(pan_deg), math.radians(tilt_deg), Side.LEFT)
+    seen = expected_lines(log.pose, court_model(), t_rc, rig.left)
+    return np.bincount(seen.particle, minlength=len(log.pose))
+
+
+@pytest.fixture(scope="module")
+def lap():
+    return run_scenario(load_scenario(SCENARIOS / "localize_lap.toml"), make_driver)
+
+
+def test_lap_stays_within_15_cm_and_5_degrees_while_lines_are_in_view(lap):
+    log = lap.log
+    position, heading = errors(log)
+    # The corner is in view from the start; the first second is the filter's to settle.
+    judged = (log.t_s >= 2.0) & (lines_in_view(log, 30.0, 12.0) >= 1)
+    assert judged.mean() > 0.6, "the lap should keep lines in view most of the time"
+    assert np.all(np.isfinite(position[judged]))
+    assert position[judged].max() < 0.15, f"worst {position[judged].max():.3f} m"
+    assert np.degrees(heading[judged].max()) < 5.0
+    assert lap.success, lap.metrics
+
+
+def test_odometry_alone_drifts_further_than_the_filter(lap):
+    log = lap.log
+    mcl, _ = errors(log, "mcl")
+    odometry, _ = errors(log, "odometry")
+    late = log.t_s >= 20.0
+    assert np.sqrt(np.mean(odometry[late] ** 2)) > 3 * np.sqrt(np.mean(mcl[late] ** 2))
+    assert lap.metrics["odometry_rms_position_error_m"] > 2 * lap.metrics["rms_position_error_m"]
+
+
+@pytest.mark.parametrize("zone", [0, 1], ids=["near_corner", "far_corner"])
+def test_two_zone_prior_converges_to_the_right_zone(zone):
+    """Started in either zone with particles in both, the filter picks the one it is in."""
+    scenario = load_scenario(SCENARIOS / "localize_lap.toml")
+    centre = start_zones()[zone].centre
+    # The far zone faces back along the same sideline: the court is on its right.
+    pan = 30.0 if zone == 0 else -30.0
+    steps = list(scenario.script[:2])
+    steps[0] = dataclasses.replace(steps[0], mount_rad=(math.radians(pan), math.radians(12.0)))
+    steps[1] = dataclasses.replace(steps[1], duration_s=3.0)
+    robot = dataclasses.replace(
+        scenario.robot,
+        pose=(centre[0] + 0.2, centre[1] + 0.1, centre[2] + math.radians(3.0)),
+        prior=StartPrior.ZONE,
+    )
+    scenario = dataclasses.replace(
+        scenario, robot=robot, script=tuple(steps), duration_s=4.5, metrics=(), criteria=()
+    )
+    log = run_scenario(scenario, make_driver).log
+    position, heading = errors(log)
+    assert position[-1] < 0.15 and np.degrees(heading[-1]) < 5.0
+    assert log.localized["mcl"][-1]
+
+
+def test_global_localization_converges_on_a_fixed_seed():
+    result = run_scenario(load_scenario(SCENARIOS / "localize_global.toml"), make_driver)
+    assert result.success, result.metrics
+    assert result.metrics["time_to_localize_s"] <= 20.0
+    assert result.metrics["rms_position_error_last_5s_m"] < 0.1
+
+
+def test_kidnapped_robot_recovers():
+    result = run_scenario(load_scenario(SCENARIOS / "kidnap.toml"), make_driver)
+    assert result.success, result.metrics
+    assert result.metrics["rms_position_error_before_m"] < 0.1
+    log = result.log
+    position, _ = errors(log)
+    just_after = (log.t_s > 12.05) & (log.t_s < 12.3)
+    assert np.median(position[just_after]) > 2.0  # carried 3 m: the estimate is left behind
+    assert np.median(position[log.t_s > 30.0]) < 0.15
