@@ -225,6 +225,7 @@ class Robot:
     track_m: float
     wheel_radius_m: float
     min_turning_radius_m: float
+    rear_overhang_m: float
     roller_opening_m: float
     pickup_boxes_m: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
     tube_capacity: int
@@ -237,6 +238,15 @@ class Robot:
     image_height_px: int
     diagonal_fov_rad: float
     max_camera_rate_hz: float
+
+    @property
+    def footprint_m(self) -> tuple[float, float, float]:
+        """The planner's footprint (x_rear, x_front, half_width), robot frame.
+
+        A rectangle from the deck's rear edge to the pickup's front, as wide as the body.
+        """
+        front = max(high[0] for _, high in self.pickup_boxes_m)
+        return (-self.rear_overhang_m, front, self.width_m / 2.0)
 
     @property
     def max_steering_rad(self) -> float:
@@ -284,6 +294,7 @@ def ballbot_robot() -> Robot:
         track_m=0.16,
         wheel_radius_m=0.0325,
         min_turning_radius_m=0.70,
+        rear_overhang_m=0.06,  # the deck's rear edge behind the rear axle (models/car/car.xml)
         roller_opening_m=0.24,
         # Boxes (low and high corners) around the pickup's parts: the funnel, the rollers under
         # their hood, the tube. What the cameras see of the robot itself (models/car/car.xml).

@@ -118,6 +118,30 @@ def test_car_dimensions_agree_with_the_geometry(full_scene):
     assert steering.range[1] == pytest.approx(ROBOT.max_steering_rad, abs=1e-4)
 
 
+def test_the_planners_footprint_covers_every_part_of_the_car(full_scene):
+    m = full_scene
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    chassis = m.body("car/chassis").id
+    origin, rotation = data.xpos[chassis], data.xmat[chassis].reshape(3, 3)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    points = []
+    for g in range(m.ngeom):
+        if m.body_rootid[m.geom_bodyid[g]] != m.body_rootid[chassis]:
+            continue
+        box = m.geom_aabb[g]
+        world = (
+            data.geom_xpos[g] + (corners * box[3:] + box[:3]) @ data.geom_xmat[g].reshape(3, 3).T
+        )
+        points.append((world - origin) @ rotation)
+    points = np.vstack(points)
+    rear, front, half_width = ROBOT.footprint_m
+    assert points[:, 0].min() >= rear - 1e-6 and points[:, 0].max() <= front + 1e-6
+    assert np.abs(points[:, 1]).max() <= half_width + 1e-6
+    assert points[:, 0].min() == pytest.approx(rear, abs=0.01)  # and it is not much bigger
+    assert points[:, 0].max() == pytest.approx(front, abs=0.01)
+
+
 def test_ackermann_polynomial_is_the_fit_to_the_geometry(full_scene):
     x = np.linspace(-ROBOT.max_steering_rad, ROBOT.max_steering_rad, 201)
     for equality, ideal in zip(
