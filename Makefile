@@ -24,6 +24,7 @@ bench: setup
 	$(BIN)/python benchmarks/serial_link.py --json out/bench/serial_link.json
 	$(BIN)/python benchmarks/perception.py --json out/bench/perception.json
 	$(BIN)/python benchmarks/localization.py --json out/bench/localization.json
+	$(BIN)/python benchmarks/planning.py --json out/bench/planning.json
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

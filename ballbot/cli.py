@@ -9,6 +9,9 @@
     ballbot sim snapshot FILE --out DIR               the stereo pair at t = 0, as PNG
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
+    ballbot plan --start X,Y,DEG (--goal X,Y,DEG | --ball X,Y) [--obstacle X,Y,R ...]
+                 [--mprim FILE] [--json PATH] [--png PATH]
+                                                      plan on the court (exit 1: no path)
 
 Exit status: 0 success, 1 a criterion failed, 2 bad input (a bad scenario file, a missing
 extra). The twin (``sim``) is imported only inside the sim subcommands, so the rest of the
@@ -21,10 +24,13 @@ import argparse
 import dataclasses
 import json
 import math
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ballbot.config import ConfigError
 from ballbot.mission.script import ScriptedDriver
@@ -416,7 +422,137 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument("--json", help="write detections here")
     detect.add_argument("--draw", help="write annotated images into this directory")
     detect.set_defaults(func=cmd_detect)
+
+    plan = commands.add_parser("plan", help="plan a path on the court (state lattice, A*)")
+    plan.add_argument(
+        "--start", required=True, type=_numbers(3, "X,Y,THETA_DEG"), help="X,Y,THETA_DEG"
+    )
+    plan.add_argument("--goal", type=_numbers(3, "X,Y,THETA_DEG"), help="a pose: X,Y,THETA_DEG")
+    plan.add_argument("--ball", type=_numbers(2, "X,Y"), help="or a ball to pick up: X,Y")
+    plan.add_argument(
+        "--obstacle",
+        action="append",
+        type=_numbers(3, "X,Y,R"),
+        metavar="X,Y,R",
+        help="a round obstacle (player, bag), metres; repeat for more",
+    )
+    plan.add_argument("--mprim", help="motion primitives from an SBPL .mprim file")
+    plan.add_argument("--json", help="write the path and the search statistics here")
+    plan.add_argument("--png", help="draw the court, the obstacles and the path here")
+    plan.set_defaults(func=cmd_plan)
     return parser
+
+
+def _numbers(count: int, what: str):
+    """An argparse type: ``count`` comma-separated numbers."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            values = ()
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return values
+
+    return parse
+
+
+def _plan_json(result: Any, start: Any, goal: Any) -> dict[str, Any]:
+    stats = result.stats
+    out: dict[str, Any] = {
+        "ok": result.ok,
+        "failure": None
+        if result.failure is None
+        else {"kind": result.failure.kind.value, "message": result.failure.message},
+        "start": [float(v) for v in start],
+        "goal": {"poses": goal.poses.tolist(), "tolerance_m": goal.tolerance_m},
+        "stats": {
+            "expansions": stats.expansions,
+            "generated": stats.generated,
+            "edge_checks": stats.edge_checks,
+            "swath_checks": stats.swath_checks,
+            "time_ms": round(1e3 * stats.time_s, 3),
+        },
+        "path": None,
+    }
+    if result.path is not None:
+        path = result.path
+        out["path"] = {
+            "length_m": round(path.length_m, 4),
+            "cost": round(path.cost, 4),
+            "poses": np.round(path.poses, 4).tolist(),
+            "reverse": path.reverse.tolist(),
+            "curvature": np.round(path.curvature, 5).tolist(),
+        }
+    return out
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Plan on the court; print the result; write JSON and a PNG."""
+    from ballbot.planning.costmap import Circle, CostMap  # noqa: PLC0415
+    from ballbot.planning.draw import draw_plan  # noqa: PLC0415
+    from ballbot.planning.planner import approach_ball, pose_goal  # noqa: PLC0415
+
+    if (args.goal is None) == (args.ball is None):
+        raise CliError("give exactly one of --goal X,Y,THETA_DEG and --ball X,Y")
+    costmap = CostMap()
+    for k, (x, y, r) in enumerate(args.obstacle or []):
+        if r <= 0:
+            raise CliError(f"--obstacle {x:g},{y:g},{r:g}: the radius must be positive")
+        costmap.add(f"obstacle_{k}", Circle((x, y), r))
+    planner = _planner(costmap, args.mprim)
+    start = np.array([args.start[0], args.start[1], math.radians(args.start[2])])
+    if args.goal is not None:
+        goal = pose_goal(args.goal[0], args.goal[1], math.radians(args.goal[2]))
+    else:
+        goal = approach_ball((args.ball[0], args.ball[1]))
+    result = planner.plan(start, goal)
+    report = _plan_json(result, start, goal)
+    if result.ok:
+        print(
+            f"path      {result.path.length_m:.2f} m, cost {result.path.cost:.2f}, "
+            f"{int(result.path.reverse.sum())} of {len(result.path.reverse)} steps reversing"
+        )
+    else:
+        print(f"no path   {result.failure.kind.value}: {result.failure.message}")
+    stats = report["stats"]
+    print(f"search    {stats['expansions']} expansions, {stats['time_ms']:.1f} ms")
+    if args.json:
+        _write_json(Path(args.json), report)
+        print(f"json      {args.json}")
+    if args.png:
+        _write_png(Path(args.png), draw_plan(costmap, [result.path], [start], [goal]))
+        print(f"png       {args.png}")
+    return EXIT_OK if result.ok else EXIT_FAILED
+
+
+def _planner(costmap: Any, mprim: str | None) -> Any:
+    from ballbot.planning.mprim import MprimError, load_mprim  # noqa: PLC0415
+    from ballbot.planning.planner import Planner  # noqa: PLC0415
+
+    lattice = primitives = None
+    if mprim:
+        try:
+            lattice, primitives = load_mprim(mprim)
+        except MprimError as error:
+            raise CliError(str(error)) from None
+    try:
+        return Planner(costmap, lattice, primitives)
+    except ValueError as error:
+        raise CliError(f"{mprim}: {error}") from None
+
+
+def _write_png(path: Path, image: Any) -> None:
+    import cv2  # noqa: PLC0415
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        written = cv2.imwrite(str(path), image)
+    except (OSError, cv2.error):
+        written = False
+    if not written:
+        raise CliError(f"cannot write {path}")
 
 
 def _probability(text: str) -> float:
@@ -439,9 +575,24 @@ def _seed(text: str) -> int:
     return value
 
 
+COORDINATE_OPTIONS = ("--start", "--goal", "--ball", "--obstacle")
+
+
+def _glue_negative_values(argv: Sequence[str]) -> list[str]:
+    """``--start -3,-2,0`` as ``--start=-3,-2,0`` (argparse takes -3,... for an option)."""
+    out: list[str] = []
+    for token in argv:
+        if out and out[-1] in COORDINATE_OPTIONS and re.match(r"-[\d.]", token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(_glue_negative_values(argv))
     try:
         return args.func(args)
     except CliError as error:

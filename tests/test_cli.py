@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -246,3 +247,37 @@ def test_lighting_override_reaches_the_twin(tmp_path, monkeypatch):
     path = SCENARIOS / "drive_square.toml"
     assert main(["sim", "run", str(path), "--quiet", "--lighting", "sunset"]) == 0
     assert seen == ["sunset"]
+
+
+def test_plan_writes_the_path_and_a_picture(tmp_path, capsys):
+    out_json, out_png = tmp_path / "plan.json", tmp_path / "plan.png"
+    args = ["plan", "--start", "-3,-2,0", "--ball", "3,-1", "--obstacle", "-1,-5,0.4"]
+    assert main([*args, "--json", str(out_json), "--png", str(out_png)]) == 0
+    data = json.loads(out_json.read_text())
+    assert data["ok"] and data["failure"] is None
+    assert data["path"]["length_m"] > 10 and data["stats"]["expansions"] > 0
+    assert len(data["path"]["poses"]) == len(data["path"]["reverse"]) + 1
+    image = cv2.imread(str(out_png))
+    assert image is not None and image.shape[1] > image.shape[0]
+    assert "path" in capsys.readouterr().out
+
+
+def test_plan_without_a_path_exits_1_and_says_why(capsys):
+    assert main(["plan", "--start", "-9,0,0", "--goal", "0,0,0"]) == 1
+    assert "goal_occupied" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--start", "-3,-2", "--ball", "3,-1"], "expected X,Y,THETA_DEG"),
+        (["--start", "-3,-2,0"], "exactly one of --goal"),
+        (["--start", "-3,-2,0", "--ball", "3,x"], "expected X,Y"),
+        (["--start", "-3,-2,0", "--ball", "3,1", "--obstacle", "1,1,-2"], "must be positive"),
+        (["--start", "-3,-2,0", "--ball", "3,1", "--mprim", "no/such.mprim"], "cannot read"),
+    ],
+)
+def test_bad_plan_arguments_get_one_clear_line(args, fragment, capsys):
+    with pytest.raises(SystemExit) if "expected" in fragment else contextlib.nullcontext():
+        assert main(["plan", *args]) == 2
+    assert fragment in capsys.readouterr().err

@@ -1,0 +1,1 @@
+"""Motion planning (paper §V-A): state lattice, motion primitives, cost map, search."""

@@ -1,0 +1,222 @@
+"""The cost map: where the car may be, on a fine grid over the fenced area (§V-A2).
+
+Static: the fence (everything outside the court and its run-off), the net and its posts, and
+any fixed obstacles given (benches). Dynamic: obstacles that can be added, moved and removed
+by name (players, unknown objects), as circles or polygons, inflated by a margin. The map keeps
+a distance transform of the free space (OpenCV's), so the planner checks a motion's swath
+against the grid only where the motion passes within reach of an obstacle: elsewhere the
+distance alone proves it free (the paper's up-to-50x speedup).
+
+Optionally, a soft cost keeps paths near the court lines, where the localization sees what it
+needs ("coastal navigation", §IV): a cell's ``line_cost`` rises from 0 on a line to 1 at
+``line_falloff_m`` and beyond.
+
+Cells are indexed ``[ix, iy]``; cell (i, j) is centred at ((i - cx) res, (j - cy) res), so the
+court's origin is a cell centre and every lattice point (a multiple of the lattice spacing,
+itself a multiple of ``resolution_m``) falls on one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ballbot.geometry import Court, itf_doubles_court
+
+
+@dataclass(frozen=True, slots=True)
+class Circle:
+    """A round obstacle: centre (x_m, y_m), radius_m."""
+
+    centre: tuple[float, float]
+    radius_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class Polygon:
+    """A polygonal obstacle: vertices ((x_m, y_m), ...) in order."""
+
+    vertices: tuple[tuple[float, float], ...]
+
+
+Shape = Circle | Polygon
+NET_HALF_THICKNESS_M = 0.05  # the net's cord and band, and a little margin
+
+
+class CostMap:
+    """Occupancy, distance to the nearest obstacle and the soft line cost, on one grid.
+
+    Args:
+        court: the court (ITF by default).
+        resolution_m: cell size.
+        fixed: static obstacles besides the net and the fence (benches).
+        margin_m: every obstacle is inflated by this (the localization's uncertainty).
+        line_falloff_m: distance from a line at which ``line_cost`` reaches 1.
+    """
+
+    def __init__(
+        self,
+        court: Court | None = None,
+        *,
+        resolution_m: float = 0.025,
+        fixed: tuple[Shape, ...] = (),
+        margin_m: float = 0.05,
+        line_falloff_m: float = 1.5,
+    ) -> None:
+        self.court = court or itf_doubles_court()
+        self.resolution_m = resolution_m
+        self.margin_m = margin_m
+        half_x, half_y = self.court.area_half_extent_m
+        self.half_cells = (
+            int(math.floor(half_x / resolution_m)),
+            int(math.floor(half_y / resolution_m)),
+        )
+        self.shape = (2 * self.half_cells[0] + 1, 2 * self.half_cells[1] + 1)
+        self._static = np.zeros(self.shape, dtype=bool)
+        self._static[[0, -1], :] = True  # the fence
+        self._static[:, [0, -1]] = True
+        y_post = self.court.post_y_m
+        net = Polygon(
+            (
+                (-NET_HALF_THICKNESS_M, -y_post),
+                (NET_HALF_THICKNESS_M, -y_post),
+                (NET_HALF_THICKNESS_M, y_post),
+                (-NET_HALF_THICKNESS_M, y_post),
+            )
+        )
+        posts = tuple(Circle((0.0, s * y_post), self.court.post_diameter_m / 2) for s in (-1, 1))
+        for shape in (net, *posts, *fixed):
+            self._static |= self._rasterize(shape)
+        self._dynamic: dict[str, Shape] = {}
+        self.version = 0  # bumped by every change
+        self.relaxations = 0  # bumped by changes that can make a cell free (move, remove)
+        self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
+        self.line_cost = self._line_cost(line_falloff_m)
+
+    # --- coordinates -------------------------------------------------------------------------
+
+    def to_cell(self, xy_m: np.ndarray) -> np.ndarray:
+        """Cell indices (..., 2) of points (..., 2) (may be outside the grid)."""
+        return (
+            np.rint(np.asarray(xy_m, dtype=float) / self.resolution_m).astype(np.int64)
+            + self.half_cells
+        )
+
+    def to_xy(self, cells: np.ndarray) -> np.ndarray:
+        """Centres (..., 2) of cells (..., 2)."""
+        return (np.asarray(cells) - self.half_cells) * self.resolution_m
+
+    def inside(self, xy_m: np.ndarray) -> np.ndarray:
+        """Whether points lie on the grid."""
+        cells = self.to_cell(xy_m)
+        return (
+            (cells[..., 0] >= 0)
+            & (cells[..., 0] < self.shape[0])
+            & (cells[..., 1] >= 0)
+            & (cells[..., 1] < self.shape[1])
+        )
+
+    # --- obstacles ---------------------------------------------------------------------------
+
+    def add(self, name: str, shape: Shape) -> None:
+        """Add (or replace) a named obstacle."""
+        if name in self._dynamic:
+            self.relaxations += 1
+        self._dynamic[name] = shape
+        self.version += 1
+
+    def move(self, name: str, shape: Shape) -> None:
+        """Move a named obstacle (its new shape)."""
+        if name not in self._dynamic:
+            raise KeyError(f"no obstacle named {name!r}; have {sorted(self._dynamic)}")
+        self.add(name, shape)
+
+    def remove(self, name: str) -> None:
+        """Remove a named obstacle."""
+        if self._dynamic.pop(name, None) is None:
+            raise KeyError(f"no obstacle named {name!r}; have {sorted(self._dynamic)}")
+        self.version += 1
+        self.relaxations += 1
+
+    @property
+    def obstacles(self) -> dict[str, Shape]:
+        """The named obstacles now."""
+        return dict(self._dynamic)
+
+    # --- the grids ---------------------------------------------------------------------------
+
+    @property
+    def occupied(self) -> np.ndarray:
+        """(W, H) bool: obstacle cells, inflated by the margin."""
+        return self._grids()[0]
+
+    @property
+    def distance_m(self) -> np.ndarray:
+        """(W, H) distance from each cell's centre to the nearest occupied cell."""
+        return self._grids()[1]
+
+    def occupied_at(self, xy_m: np.ndarray) -> np.ndarray:
+        """Whether points (..., 2) are in an obstacle (off the grid counts as one)."""
+        cells = self.to_cell(xy_m)
+        inside = self.inside(xy_m)
+        out = np.ones(cells.shape[:-1], dtype=bool)
+        out[inside] = self.occupied[cells[inside][:, 0], cells[inside][:, 1]]
+        return out
+
+    def clearance_at(self, xy_m: np.ndarray) -> np.ndarray:
+        """Distance (m) from points (..., 2) to the nearest obstacle (0 off the grid)."""
+        cells = self.to_cell(xy_m)
+        inside = self.inside(xy_m)
+        out = np.zeros(cells.shape[:-1])
+        out[inside] = self.distance_m[cells[inside][:, 0], cells[inside][:, 1]]
+        return out
+
+    def _grids(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._cache is None or self._cache[0] != self.version:
+            occupied = self._static.copy()
+            for shape in self._dynamic.values():
+                occupied |= self._rasterize(shape)
+            if self.margin_m > 0:
+                free = (~occupied).astype(np.uint8)
+                occupied = (
+                    cv2.distanceTransform(free, cv2.DIST_L2, 5) * self.resolution_m <= self.margin_m
+                )
+            free = (~occupied).astype(np.uint8)
+            distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+            self._cache = (self.version, occupied, distance.astype(float) * self.resolution_m)
+        return self._cache[1], self._cache[2]
+
+    def _rasterize(self, shape: Shape) -> np.ndarray:
+        """Cells whose centre lies in the shape."""
+        mask = np.zeros(self.shape[::-1], dtype=np.uint8)  # OpenCV draws rows = y
+        if isinstance(shape, Circle):
+            centre = self.to_cell(np.array(shape.centre))
+            radius = shape.radius_m / self.resolution_m
+            # Filled exactly: cells whose centres are within the radius.
+            r = int(math.ceil(radius)) + 1
+            ix, iy = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
+            inside = ix**2 + iy**2 <= radius**2
+            cells = np.column_stack([ix[inside], iy[inside]]) + centre
+            keep = (
+                (cells[:, 0] >= 0)
+                & (cells[:, 0] < self.shape[0])
+                & (cells[:, 1] >= 0)
+                & (cells[:, 1] < self.shape[1])
+            )
+            out = np.zeros(self.shape, dtype=bool)
+            out[cells[keep, 0], cells[keep, 1]] = True
+            return out
+        points = self.to_cell(np.array(shape.vertices, dtype=float))
+        cv2.fillPoly(mask, [points.astype(np.int32).reshape(-1, 1, 2)], 1)
+        return mask.T.astype(bool)
+
+    def _line_cost(self, falloff_m: float) -> np.ndarray:
+        lines = np.ones(self.shape[::-1], dtype=np.uint8)
+        for line in self.court.lines:
+            a, b = (self.to_cell(np.array(p)) for p in (line.start_m, line.end_m))
+            cv2.line(lines, tuple(int(v) for v in a), tuple(int(v) for v in b), 0, 1)
+        distance = cv2.distanceTransform(lines, cv2.DIST_L2, 5).T * self.resolution_m
+        return np.clip(distance / falloff_m, 0.0, 1.0)

@@ -1,0 +1,167 @@
+"""The lattice planner: the paper's Fig. 8 problems, collision-free paths, typed failures."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ballbot.geometry import ballbot_robot
+from ballbot.planning.costmap import Circle, CostMap
+from ballbot.planning.planner import (
+    AdaptivePlanner,
+    FailureKind,
+    Planner,
+    PlannerParams,
+    approach_ball,
+    pose_goal,
+)
+from ballbot.planning.problems import FIG8
+
+ROBOT = ballbot_robot()
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner(CostMap())
+
+
+def footprint_hits(costmap: CostMap, poses: np.ndarray) -> bool:
+    """Whether the car's rectangle at any of the poses covers an occupied cell (brute force)."""
+    rear, front, half = ROBOT.footprint_m
+    xs = np.arange(rear, front + 1e-9, costmap.resolution_m / 2)
+    ys = np.arange(-half, half + 1e-9, costmap.resolution_m / 2)
+    body = np.array([(x, y) for x in xs for y in ys])
+    for x, y, theta in poses:
+        c, s = math.cos(theta), math.sin(theta)
+        world = body @ np.array([[c, s], [-s, c]]) + (x, y)
+        if costmap.occupied_at(world).any():
+            return True
+    return False
+
+
+@pytest.mark.parametrize("name", list(FIG8))
+def test_fig8_problems_give_collision_free_drivable_paths(planner, name):
+    start, goal = FIG8[name]
+    result = planner.plan(start, goal)
+    assert result.ok, result.failure
+    path = result.path
+    assert not footprint_hits(planner.costmap, path.poses)
+    assert np.abs(path.curvature).max() <= 1.0 / ROBOT.min_turning_radius_m + 1e-9
+    # It starts at the start and ends in the goal region.
+    assert np.hypot(*(path.poses[0, :2] - start[:2])) <= planner.lattice.resolution_m
+    end = path.poses[-1]
+    assert min(np.hypot(*(end[:2] - g[:2])) for g in goal.poses) <= goal.tolerance_m + 1e-9
+    steps = np.hypot(*np.diff(path.poses[:, :2], axis=0).T)
+    assert steps.max() < 0.03  # continuous
+    assert path.arc_length_m[-1] == pytest.approx(steps.sum())
+
+
+def test_across_the_net_goes_round_a_post(planner):
+    start, goal = FIG8["c"]
+    path = planner.plan(start, goal).path
+    crossing = np.nonzero(np.diff(np.sign(path.poses[:, 0])) != 0)[0]
+    assert len(crossing) >= 1
+    y = path.poses[crossing[0], 1]
+    assert abs(y) > planner.costmap.court.post_y_m  # beyond the post, not through the net
+
+
+def test_turns_and_reversing_cost_more():
+    cm = CostMap()
+    start, goal = np.array([-9.0, -3.0, 0.0]), pose_goal(-9.0, 0.0, math.pi)
+    cheap = Planner(cm, params=PlannerParams(turn_mult=1.0, reverse_mult=1.0)).plan(start, goal)
+    dear = Planner(cm, params=PlannerParams(turn_mult=1.5, reverse_mult=3.0)).plan(start, goal)
+    assert cheap.ok and dear.ok
+    turning = lambda p: np.abs(p.curvature).astype(bool).mean()  # noqa: E731
+    assert turning(dear.path) <= turning(cheap.path)
+    assert dear.path.reverse.mean() <= cheap.path.reverse.mean()
+
+
+def test_a_new_obstacle_on_the_way_is_avoided():
+    cm = CostMap()
+    planner = Planner(cm)
+    start, goal = np.array([-10.0, -2.0, 0.0]), pose_goal(-4.0, -2.0, 0.0)
+    straight = planner.plan(start, goal)
+    assert straight.ok and np.ptp(straight.path.poses[:, 1]) < 1e-9  # straight on
+    cm.add("player", Circle((-7.0, -2.0), 0.4))
+    around = planner.plan(start, goal)
+    assert around.ok and not footprint_hits(cm, around.path.poses)
+    assert around.path.cost > straight.path.cost
+
+
+def test_every_typed_failure_is_reachable():
+    cm = CostMap()
+    planner = Planner(cm, params=PlannerParams(timeout_s=0.0))
+    far = planner.plan(np.array([-30.0, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
+    assert far.failure.kind is FailureKind.OUTSIDE_MAP and "outside" in far.failure.message
+    on_net = planner.plan(np.array([-0.2, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
+    assert on_net.failure.kind is FailureKind.START_OCCUPIED
+    cm.add("bench", Circle((-5.0, 0.0), 0.8))
+    blocked_goal = Planner(cm).plan(np.array([-9.0, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
+    assert blocked_goal.failure.kind is FailureKind.GOAL_OCCUPIED
+    cm.remove("bench")
+    slow = planner.plan(np.array([-9.0, 0.0, 0.0]), approach_ball((5.0, 1.0)))
+    assert slow.failure.kind is FailureKind.TIMED_OUT
+    # Players all round the car: it cannot get out.
+    for k in range(16):
+        a = 2 * math.pi * k / 16
+        cm.add(f"p{k}", Circle((-5.0 + 1.2 * math.cos(a), 1.2 * math.sin(a)), 0.35))
+    boxed = Planner(cm).plan(np.array([-5.2, 0.0, 0.0]), pose_goal(-9.0, 0.0, 0.0))
+    assert boxed.failure.kind is FailureKind.NO_PATH and boxed.stats.expansions > 0
+
+
+def test_the_heuristic_is_consistent_and_zero_on_the_goal(planner):
+    """h(s) <= c(s, s') + h(s') on every edge tried, for a goal across the net."""
+    rng = np.random.default_rng(1)
+    goals = planner.goal_states(FIG8["c"][1])
+    h = planner.heuristic(goals)
+    assert all(h(g) == 0 for g in goals)
+    ex, ey = planner.extent
+    checked = 0
+    for _ in range(3000):
+        s = (int(rng.integers(-ex, ex + 1)), int(rng.integers(-ey, ey + 1)), int(rng.integers(8)))
+        for nxt, _, cost in planner.successors(s):
+            assert h(s) <= cost + h(nxt) + 1e-9, (s, nxt)
+            checked += 1
+    assert checked > 10000
+
+
+def test_lazy_mt_adaptive_astar_matches_astar_as_the_ball_moves_and_a_player_steps_in():
+    cm = CostMap()
+    adaptive, scratch = AdaptivePlanner(cm), Planner(cm)
+    rng = np.random.default_rng(4)
+    pose, ball = np.array([-3.0, -2.0, 0.0]), np.array([3.0, -1.0])
+    fewer = 0
+    for step in range(7):
+        goal = approach_ball(tuple(ball))
+        mine, theirs = adaptive.plan(pose, goal), scratch.plan(pose, goal)
+        assert mine.ok and theirs.ok
+        assert mine.path.cost == pytest.approx(theirs.path.cost, abs=1e-9), step
+        assert mine.stats.expansions <= theirs.stats.expansions
+        fewer += mine.stats.expansions < theirs.stats.expansions
+        if step == 2:  # a player walks onto the path
+            x, y, _ = theirs.path.poses[len(theirs.path.poses) // 2]
+            cm.add("player", Circle((float(x), float(y)), 0.35))
+        elif step == 4:  # and off it again: costs fall, the planner starts over
+            cm.remove("player")
+        else:
+            ball = ball + rng.normal(0.0, 0.3, 2)
+        pose = mine.path.poses[min(40, len(mine.path.poses) - 1)]  # the robot drives on
+    assert fewer >= 1
+
+
+def test_coastal_cost_keeps_the_path_nearer_the_lines():
+    """With a price on being far from the lines, the path hugs them (and costs more)."""
+    cm = CostMap()
+    start, goal = np.array([-11.2, 2.1, 0.0]), pose_goal(-3.5, 2.1, 0.0)
+    plain = Planner(cm).plan(start, goal)
+    coastal = Planner(cm, params=PlannerParams(line_weight=3.0)).plan(start, goal)
+    assert plain.ok and coastal.ok
+
+    def line_cost(path) -> float:
+        cells = cm.to_cell(path.poses[:, :2])
+        return float(cm.line_cost[cells[:, 0], cells[:, 1]].mean())
+
+    assert line_cost(coastal.path) < line_cost(plain.path) - 0.1
+    assert coastal.path.length_m >= plain.path.length_m
