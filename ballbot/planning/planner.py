@@ -11,8 +11,9 @@ obstacle (the distance transform says so), and each result is cached until the m
 The heuristic is admissible and consistent: the larger of
 
 - the obstacle-free lattice cost-to-go, exact (value iteration over the primitives, once per
-  goal heading, within ``heuristic_window_m`` of the goal; 0 beyond): what Reeds-Shepp
-  distance is to a continuous car, for this lattice and these costs, and
+  goal heading, over every offset between two states of the map, or within
+  ``heuristic_window_m`` of the goal and capped to stay consistent at the window's edge): what
+  Reeds-Shepp distance is to a continuous car, for this lattice and these costs, and
 - the shortest distance in the plane around the net, the court's one big obstacle (the Smac
   planners use a 2D Dijkstra over the whole map; on a court the net is all that matters, and
   a closed form costs nothing per state).
@@ -43,27 +44,56 @@ CAP_SHARE = 0.5  # the table's consistent cap: (1 - share) around-net bound + sh
 _TABLES: dict[tuple, np.ndarray] = {}
 
 
-def _cost_to_go(moves: tuple, num_angles: int, w: int, goal_angle: int) -> np.ndarray:
-    """(2w+1, 2w+1, A) lattice cost-to-go to the centre at ``goal_angle``, by value iteration.
+def _cost_to_go(moves: tuple, num_angles: int, wx: int, wy: int, goal_angle: int) -> np.ndarray:
+    """(2wx+1, 2wy+1, A) lattice cost-to-go to the centre at ``goal_angle``, by value iteration.
 
     ``moves``: (start angle, end angle, dx, dy, cost) of every primitive. Unreachable: 0.
+    Float32 (the table is large), scaled down by 1e-5 so that its rounding never overestimates.
     """
-    size = 2 * w + 1
-    ctg = np.full((num_angles, size, size), np.inf)  # heading first: contiguous planes
-    ctg[goal_angle, w, w] = 0.0
+    sx, sy = 2 * wx + 1, 2 * wy + 1
+    ctg = np.full((num_angles, sx, sy), np.inf, dtype=np.float32)  # heading first: contiguous
+    ctg[goal_angle, wx, wy] = 0.0
     while True:
         before = ctg.copy()
         for a, b, dx, dy, cost in moves:
             # ctg[a][s] <= cost + ctg[b][s + d]
-            xs = slice(max(0, -dx), size - max(0, dx))
-            ys = slice(max(0, -dy), size - max(0, dy))
-            xd = slice(max(0, dx), size - max(0, -dx))
-            yd = slice(max(0, dy), size - max(0, -dy))
-            np.minimum(ctg[a, xs, ys], ctg[b, xd, yd] + cost, out=ctg[a, xs, ys])
+            xs = slice(max(0, -dx), sx - max(0, dx))
+            ys = slice(max(0, -dy), sy - max(0, dy))
+            xd = slice(max(0, dx), sx - max(0, -dx))
+            yd = slice(max(0, dy), sy - max(0, -dy))
+            np.minimum(ctg[a, xs, ys], ctg[b, xd, yd] + np.float32(cost), out=ctg[a, xs, ys])
         if np.array_equal(before, ctg):
             break
     ctg[~np.isfinite(ctg)] = 0.0
+    ctg *= np.float32(1.0 - 1e-5)
     return np.ascontiguousarray(ctg.transpose(1, 2, 0))
+
+
+def _mirror_symmetric(moves: tuple, n: int) -> bool:
+    """Whether the primitive set is the same reflected in x = 0 and in y = 0 (8 headings)."""
+    costs = {(a, b, dx, dy): round(c, 9) for a, b, dx, dy, c in moves}
+    flip_y = {((-a) % n, (-b) % n, dx, -dy): c for (a, b, dx, dy), c in costs.items()}
+    flip_x = {
+        ((n // 2 - a) % n, (n // 2 - b) % n, -dx, dy): c for (a, b, dx, dy), c in costs.items()
+    }
+    return flip_y == costs and flip_x == costs
+
+
+def _tables(moves: tuple, n: int, wx: int, wy: int) -> list[np.ndarray]:
+    """The cost-to-go table of every goal heading; from three by reflection when the set allows."""
+    if n != 8 or not _mirror_symmetric(moves, n):
+        return [_cost_to_go(moves, n, wx, wy, a) for a in range(n)]
+    tables: list[np.ndarray | None] = [None] * n
+    for a in (0, 1, 2):
+        tables[a] = _cost_to_go(moves, n, wx, wy, a)
+    by_y = [(-h) % n for h in range(n)]  # heading h of the mirrored table reads heading -h
+    by_x = [(n // 2 - h) % n for h in range(n)]
+    tables[4] = tables[0][::-1, :, by_x]
+    tables[3] = tables[1][::-1, :, by_x]
+    tables[7] = tables[1][:, ::-1, by_y]
+    tables[6] = tables[2][:, ::-1, by_y]
+    tables[5] = tables[3][:, ::-1, by_y]
+    return [np.ascontiguousarray(t) for t in tables]
 
 
 SQRT2_MINUS_1 = math.sqrt(2.0) - 1.0
@@ -191,14 +221,15 @@ class PlannerParams:
         reverse_mult: cost multiplier of a reversing one.
         line_weight: weight of the coastal cost (0: off).
         timeout_s: give up after this long.
-        heuristic_window_m: half size of the obstacle-free heuristic's table.
+        heuristic_window_m: half size of the obstacle-free heuristic's table; None (the
+            default): the whole map, exact everywhere.
     """
 
     turn_mult: float = 1.2
     reverse_mult: float = 2.0
     line_weight: float = 0.0
     timeout_s: float = 2.0
-    heuristic_window_m: float = 8.0
+    heuristic_window_m: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -277,8 +308,7 @@ class Planner:
         self._lattice_clearance: list[list[float]] | None = None
         self._cache_version = -1
         self._tables: dict[int, np.ndarray] = {}
-        for angle in range(self.lattice.num_angles):  # once, like the primitives
-            self._table(angle)
+        self._table(0)  # every heading's, once, like the primitives
         self._checks = [0, 0]
 
     # --- edges -------------------------------------------------------------------------------
@@ -459,26 +489,37 @@ class Planner:
 
     # --- heuristic ---------------------------------------------------------------------------
 
+    def _window(self) -> tuple[int, int, int]:
+        """(inner half width x, inner half width y, margin) of the tables, in cells.
+
+        By default the inner part covers every offset between two states of the map, so no
+        search ever leaves it; a ``heuristic_window_m`` makes it a square that size.
+        """
+        res = self.lattice.resolution_m
+        margin = int(math.ceil(HEURISTIC_MARGIN_M / res))
+        if self.params.heuristic_window_m is None:
+            return 2 * self.extent[0], 2 * self.extent[1], margin
+        w = int(math.ceil(self.params.heuristic_window_m / res))
+        return w, w, margin
+
     def _table(self, goal_angle: int) -> np.ndarray:
         """Obstacle-free cost-to-go to (0, 0, goal_angle) within the window and a margin.
 
         Paths are confined to the table; the margin (3 m, four turning circles) leaves every
         optimal path from the window room, so the window's values are exact. Shared by every
-        planner with the same lattice, primitives and costs.
+        planner with the same lattice, primitives, costs and window.
         """
         if goal_angle not in self._tables:
-            res = self.lattice.resolution_m
-            w = int(math.ceil(self.params.heuristic_window_m / res))
-            w += int(math.ceil(HEURISTIC_MARGIN_M / res))
+            wx, wy, margin = self._window()
             moves = tuple(
                 (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
                 for edges in self._edges
                 for e in edges
             )
-            key = (self.lattice, moves, w, goal_angle)
+            key = (self.lattice, moves, wx + margin, wy + margin)
             if key not in _TABLES:
-                _TABLES[key] = _cost_to_go(moves, self.lattice.num_angles, w, goal_angle)
-            self._tables[goal_angle] = _TABLES[key]
+                _TABLES[key] = _tables(moves, self.lattice.num_angles, wx + margin, wy + margin)
+            self._tables = dict(enumerate(_TABLES[key]))
         return self._tables[goal_angle]
 
     def _around_net(self, goals: list[tuple[int, int, int]]):
@@ -520,38 +561,43 @@ class Planner:
         """h(state) for a goal set: consistent and admissible (see the module docstring)."""
         around = self._around_net(goals)
         res = self.lattice.resolution_m
-        w = int(math.ceil(self.params.heuristic_window_m / res))
-        m = int(math.ceil(HEURISTIC_MARGIN_M / res))
-        # The tables' minimum over the goals, where every goal's window covers (0 elsewhere).
+        wx, wy, m = self._window()
+        ex, ey = self.extent
+        # The tables' minimum over the goals, where every goal's window covers (0 elsewhere),
+        # over the map's states.
         xs = np.array([g[0] for g in goals])
         ys = np.array([g[1] for g in goals])
-        x0, x1 = int(xs.max()) - w, int(xs.min()) + w
-        y0, y1 = int(ys.max()) - w, int(ys.min()) + w
+        x0, x1 = max(int(xs.max()) - wx, -ex), min(int(xs.min()) + wx, ex)
+        y0, y1 = max(int(ys.max()) - wy, -ey), min(int(ys.min()) + wy, ey)
         n = self.lattice.num_angles
         combined = np.full((max(0, x1 - x0 + 1), max(0, y1 - y0 + 1), n), math.inf)
         for gx, gy, ga in goals:
             table = self._table(ga)
-            ox, oy = x0 - gx + w + m, y0 - gy + w + m
+            ox, oy = x0 - gx + wx + m, y0 - gy + wy + m
             view = table[ox : ox + combined.shape[0], oy : oy + combined.shape[1]]
             np.minimum(combined, view, out=combined)
-
         nx, ny = combined.shape[:2]
+        # A table that ends inside the map would not be consistent at its edge: capped there
+        # so that it falls to the around-net bound's share no faster than an edge costs.
+        covers = x0 == -ex and x1 == ex and y0 == -ey and y1 == ey
         exit_cost = self._octile_scale * res
+        table = combined.tolist() if covers else None  # nested lists: fast to index
 
-        def h(state: tuple[int, int, int]) -> float:
+        def h_whole(state: tuple[int, int, int]) -> float:
+            near = table[state[0] - x0][state[1] - y0][state[2]]
+            return max(near, around(state[0] * res, state[1] * res))
+
+        def h_window(state: tuple[int, int, int]) -> float:
             dx, dy = state[0] - x0, state[1] - y0
             near = 0.0
             far = around(state[0] * res, state[1] * res)
             if 0 <= dx < nx and 0 <= dy < ny:
-                # Capped so that it falls to the around-net bound's share at the table's edge,
-                # no faster than an edge costs: a table that ended abruptly would not be
-                # consistent there.
                 leave = exit_cost * (min(dx, nx - 1 - dx, dy, ny - 1 - dy) + 1)
                 cap = (1.0 - CAP_SHARE) * far + CAP_SHARE * leave
                 near = min(combined[dx, dy, state[2]], cap)
             return max(near, far)
 
-        return h
+        return h_whole if covers else h_window
 
     # --- search ------------------------------------------------------------------------------
 

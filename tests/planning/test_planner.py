@@ -165,3 +165,19 @@ def test_coastal_cost_keeps_the_path_nearer_the_lines():
 
     assert line_cost(coastal.path) < line_cost(plain.path) - 0.1
     assert coastal.path.length_m >= plain.path.length_m
+
+
+def test_tables_derived_by_reflection_equal_those_computed():
+    from ballbot.planning import planner as module
+
+    edges = Planner(CostMap())._edges  # noqa: SLF001 - the primitives as the planner costs them
+    moves = tuple(
+        (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
+        for group in edges
+        for e in group
+    )
+    assert module._mirror_symmetric(moves, 8)  # noqa: SLF001
+    derived = module._tables(moves, 8, 30, 20)  # noqa: SLF001
+    for angle in (3, 4, 5, 6, 7):
+        computed = module._cost_to_go(moves, 8, 30, 20, angle)  # noqa: SLF001
+        np.testing.assert_allclose(derived[angle], computed, rtol=1e-5)
