@@ -10,9 +10,10 @@ one-time tables (primitives, obstacle-free cost-to-go) likewise (``planner_init_
   searches from a cold edge cache, and expansions;
 - ``--pairs`` seeded random start/goal poses over the court and run-off, the net in place:
   median time and expansions of A* (Lazy MT-Adaptive A*'s first search is the same search);
-- replanning, for each pair: the goal moves 0.3 m, and, separately, a player (0.35 m) steps
-  onto the middle of the path; Lazy MT-Adaptive A* replanning against A* from scratch
-  (expansion ratio, median), with the same path cost;
+- replanning from the same start, for each pair: the goal moves 0.3 m, and, separately, a
+  player (0.35 m) steps onto the middle of the path; the adaptive planner (Lazy MT-Adaptive A*
+  going on from its last search tree) against A* from scratch: expansion ratio and times
+  ([adaptive, scratch] ms), medians, with the same path cost;
 - length against the Reeds-Shepp shortest path (rsplan, length_tolerance=0: a lower bound
   without obstacles) on pairs on one side of the net, start and goal on lattice states;
 - every path checked: curvature within the car's 0.7 m, footprint clear of the map (brute
@@ -38,6 +39,7 @@ from ballbot.planning.planner import AdaptivePlanner, Goal, Planner, pose_goal
 from ballbot.planning.problems import FIG8
 
 ROBOT = ballbot_robot()
+TIMES: dict[str, list[tuple[float, float]]] = {"goal": [], "player": []}  # (adaptive, scratch)
 PAPER = {"a": (104, 0.48), "b": (179, 0.99), "c": (608, 4.4)}
 TARGETS = {
     "fig8a_ms": ("<=", 50.0),
@@ -142,6 +144,7 @@ def replan(start: np.ndarray, goal_pose: np.ndarray, kind: str, rng) -> tuple[fl
         return math.nan, True, True
     same = abs(mine.path.cost - theirs.path.cost) < 1e-6
     ratio = mine.stats.expansions / max(theirs.stats.expansions, 1)
+    TIMES[kind].append((mine.stats.time_s, theirs.stats.time_s))
     return ratio, same, feasible(own, mine.path, goal)
 
 
@@ -217,6 +220,12 @@ def main(argv: list[str] | None = None) -> int:
             "replan_goal_moved_ratio": round(statistics.median(ratios["goal"]), 3),
             "replan_player_ratio": round(statistics.median(ratios["player"]), 3),
             "replan_same_cost_as_scratch": bool(same_all),
+            **{
+                f"replan_{kind}_ms_median": [
+                    round(1e3 * statistics.median(t[i] for t in TIMES[kind]), 2) for i in (0, 1)
+                ]
+                for kind in ("goal", "player")
+            },
             "length_ratio_vs_reeds_shepp": round(statistics.median(lengths), 3),
             "length_pairs": len(lengths),
             "all_paths_feasible": bool(feasible_all),

@@ -21,8 +21,12 @@ The heuristic is admissible and consistent: the larger of
 ``AdaptivePlanner`` is Lazy MT-Adaptive A* (Koenig, Likhachev and Sun, AAMAS 2007): after each
 search the h-values of the states it expanded become g(goal) - g(s) (eq. 1); when the goal moves
 they are corrected by the h-value of the new goal (eq. 2); both lazily, when a later search
-first meets a state. Edge costs may only rise between searches (obstacles added); a removed
-or moved obstacle makes it start over.
+first meets a state. From the same start it also goes on from the last search's tree (fringe
+retrieval, as G-FRA* does on state lattices: Sun, Yeoh and Koenig, AAMAS 2010): its closed
+states' g-values are exact, so a search that wants the goal nearby finishes almost at once; when
+edges became dearer, the part of the tree that hangs on them is dropped and its rim regrown
+first. Edge costs may only rise between searches (obstacles added); a removed or moved obstacle
+makes it start over.
 """
 
 from __future__ import annotations
@@ -351,9 +355,7 @@ class Planner:
 
     def edge_cost(self, state: tuple[int, int, int], index: int) -> float:
         """Cost of primitive ``index`` of the state's heading from ``state``; inf if blocked."""
-        if self._cache_version != self.costmap.version:
-            self._edge_cache.clear()
-            self._cache_version = self.costmap.version
+        self._sync_caches()
         key = (state, index)
         cost = self._edge_cache.get(key)
         if cost is None:
@@ -411,11 +413,7 @@ class Planner:
         Cached per state until the map changes. Where the map's clearance at the state exceeds
         an edge's reach, the edge is free without looking further (the common case).
         """
-        if self._cache_version != self.costmap.version:
-            self._edge_cache.clear()
-            self._successors.clear()
-            self._lattice_clearance = None
-            self._cache_version = self.costmap.version
+        self._sync_caches()
         found = self._successors.get(state)
         if found is not None:
             return found
@@ -438,6 +436,14 @@ class Planner:
                 found.append(((nx, ny, prim.end_angle), index, cost))
         self._successors[state] = found
         return found
+
+    def _sync_caches(self) -> None:
+        """Forget every cached edge once the map has changed."""
+        if self._cache_version != self.costmap.version:
+            self._edge_cache.clear()
+            self._successors.clear()
+            self._lattice_clearance = None
+            self._cache_version = self.costmap.version
 
     def _clearance_on_lattice(self) -> list[list[float]]:
         """The map's clearance at every lattice point, as nested lists (fast to index)."""
@@ -641,21 +647,25 @@ class Planner:
         h = self.heuristic(goals)
         return self._astar(start, set(goals), t0, {}, h)
 
-    def _astar(self, start, goals, t0: float, g: dict, h, touch=None) -> PlanResult:
+    def _astar(self, start, goals, t0: float, g: dict, h, touch=None, tree=None) -> PlanResult:
         """A* (ties: the deeper state first) with g-values in ``g`` and h-values from ``h``.
 
         ``touch(state)`` runs before a state's g- or h-value is first read in this search (the
-        adaptive planner's lazy update); g-values missing from ``g`` are infinite.
+        adaptive planner's lazy update); g-values missing from ``g`` are infinite. ``tree``
+        (parent, closed, open heap) continues an earlier search from the same start: closed
+        states keep their g-values, which are exact, and a goal state among them is a
+        candidate from the outset.
         """
-        if touch is not None:
-            touch(start)
-        g[start] = 0.0
-        parent: dict = {start: None}
-        heap = [(h(start), -0.0, start)]
-        closed: set = set()
+        if tree is None:
+            tree = self._root(start, g, h, touch)
+        parent, closed, heap = tree
+        self._last_tree = (parent, closed)
+        done = min(((g[s], s) for s in goals if s in closed), default=(math.inf, None))
         expansions = generated = 0
         deadline = t0 + self.params.timeout_s
         while heap:
+            if heap[0][0] >= done[0] - 1e-12:  # nothing left open can beat a closed goal
+                break
             _, neg_g, state = heapq.heappop(heap)
             gs = -neg_g
             if state in closed or gs > g.get(state, math.inf):
@@ -671,19 +681,36 @@ class Planner:
                     f"no path within {self.params.timeout_s:g} s ({expansions} expansions)",
                 )
                 return PlanResult(None, failure, self._stats(expansions, generated, t0))
-            for nxt, index, cost in self.successors(state):
-                if touch is not None:
-                    touch(nxt)
-                ng = gs + cost
-                if ng < g.get(nxt, math.inf) - 1e-12:
-                    g[nxt] = ng
-                    parent[nxt] = (state, index)
-                    generated += 1
-                    heapq.heappush(heap, (ng + h(nxt), -ng, nxt))
+            generated += self._relax(state, gs, g, h, touch, parent, heap)
+        if done[1] is not None:
+            path = self._path(done[1], parent, done[0])
+            return PlanResult(path, None, self._stats(expansions, generated, t0))
         failure = PlanFailure(
             FailureKind.NO_PATH, f"no path: the search ran out after {expansions} expansions"
         )
         return PlanResult(None, failure, self._stats(expansions, generated, t0))
+
+    def _relax(self, state, gs: float, g: dict, h, touch, parent: dict, heap: list) -> int:
+        """Push every successor whose g-value ``state`` improves; how many were."""
+        improved = 0
+        for nxt, index, cost in self.successors(state):
+            if touch is not None:
+                touch(nxt)
+            ng = gs + cost
+            if ng < g.get(nxt, math.inf) - 1e-12:
+                g[nxt] = ng
+                parent[nxt] = (state, index)
+                improved += 1
+                heapq.heappush(heap, (ng + h(nxt), -ng, nxt))
+        return improved
+
+    @staticmethod
+    def _root(start, g: dict, h, touch) -> tuple[dict, set, list]:
+        """A new search's (parent, closed, open heap)."""
+        if touch is not None:
+            touch(start)
+        g[start] = 0.0
+        return {start: None}, set(), [(h(start), -0.0, start)]
 
     def _stats(self, expansions: int, generated: int, t0: float) -> SearchStats:
         return SearchStats(
@@ -727,7 +754,9 @@ class AdaptivePlanner(Planner):
     """Lazy MT-Adaptive A*: A* that learns from its earlier searches (see the module docstring).
 
     Call ``plan`` again as the robot moves, the goal moves or obstacles appear; every search
-    returns a path as cheap as A* from scratch would, usually after far fewer expansions.
+    returns a path as cheap as A* from scratch would. From a new start it searches afresh with
+    the learnt h-values; from the same start it also goes on from the last search's tree
+    (fringe retrieval), repaired where edges became dearer.
     """
 
     def __init__(self, *args, **kwargs) -> None:
@@ -744,6 +773,7 @@ class AdaptivePlanner(Planner):
         self._goals: frozenset | None = None
         self._user_h = None  # the last search's user-supplied heuristic
         self._relaxations = self.costmap.relaxations
+        self._tree = None  # (start, map version, parent, closed) of the last search
 
     def _initialize(self, state, user_h) -> None:
         """Koenig et al.'s InitializeState: the lazy eq. 1 and eq. 2 updates."""
@@ -761,6 +791,100 @@ class AdaptivePlanner(Planner):
         self._g[state] = math.inf
         self._search[state] = self._counter
 
+    def _refresh(self, state, user_h) -> None:
+        """``_initialize`` for a state of a reused search tree: new h-value, same g-value."""
+        seen = self._search.get(state, 0)
+        if seen == self._counter:
+            return
+        if seen:
+            h = self._h[state]
+            if self._g[state] + h < self._pathcost[seen]:
+                h = self._pathcost[seen] - self._g[state]
+            h -= self._deltah[self._counter] - self._deltah[seen]
+            self._h[state] = max(h, user_h(state))
+        else:
+            self._h[state] = user_h(state)
+        self._search[state] = self._counter
+
+    def _hanging_on_dearer_edges(self, parent: dict) -> set:
+        """The tree's states whose path from the start uses an edge that became dearer."""
+        g = self._g
+        children: dict = {}
+        invalid = set()
+        for state, link in parent.items():
+            if link is None:
+                continue
+            prev, index = link
+            children.setdefault(prev, []).append(state)
+            if self.edge_cost(prev, index) > g[state] - g[prev] + 1e-9:
+                invalid.add(state)
+        stack = list(invalid)
+        while stack:
+            for child in children.get(stack.pop(), ()):
+                if child not in invalid:
+                    invalid.add(child)
+                    stack.append(child)
+        return invalid
+
+    def _repair(self, parent: dict, closed: set, user_h) -> None:
+        """Costs rose since the tree was grown: drop what hangs on a dearer edge, regrow its rim.
+
+        A state whose path in the tree uses no edge that became dearer keeps its g-value, and
+        it is still exact (costs only rose). The others are forgotten; the rim is rebuilt from
+        the surviving closed states' edges.
+        """
+        g = self._g
+        for state in self._hanging_on_dearer_edges(parent):
+            del parent[state]
+            closed.discard(state)
+            g[state] = math.inf
+        for state in list(closed):
+            for nxt, index, cost in self.successors(state):
+                if nxt in closed:
+                    continue
+                self._refresh(nxt, user_h)  # before its g-value changes (see _reused_tree)
+                known = g[nxt] if nxt in parent else math.inf
+                if g[state] + cost < known - 1e-12:
+                    g[nxt] = g[state] + cost
+                    parent[nxt] = (state, index)
+
+    def _goal_moved_by(self, goal_set: frozenset) -> float:
+        """Eq. 2's h(s'): the largest old h-value of a new goal state (0 if the goal stayed)."""
+        if not self._counter or self._goals is None or goal_set == self._goals:
+            return 0.0
+        moved = 0.0
+        for g in goal_set:
+            self._initialize(g, self._user_h)  # h as the old goal's search saw it
+            h = self._h[g]
+            if self._g[g] + h < self._pathcost[self._counter]:
+                h = self._pathcost[self._counter] - self._g[g]  # eq. 1, stored
+                self._h[g] = h
+            moved = max(moved, h)
+        return moved
+
+    def _reused_tree(self, start, user_h) -> tuple[dict, set, list] | None:
+        """The last search's tree to go on from, when the start is the same.
+
+        Fringe retrieval (Sun, Yeoh and Koenig 2010): repaired if edges became dearer, its
+        open states re-ranked by the new h-values.
+        """
+        if self._tree is None or self._tree[0] != start:
+            return None
+        _, version, parent, closed = self._tree
+        # The h-values first: eq. 1 needs each state's g-value from the search that learnt it,
+        # which the repair may change.
+        for state in parent:
+            self._refresh(state, user_h)
+        if version != self.costmap.version:
+            self._repair(parent, closed, user_h)
+        heap = []
+        for state in parent:
+            g = self._g[state]
+            if state not in closed and g < math.inf:
+                heap.append((g + self._h[state], -g, state))
+        heapq.heapify(heap)
+        return parent, closed, heap
+
     def plan(self, start_pose: np.ndarray, goal: Goal) -> PlanResult:
         """Plan from the state nearest ``start_pose``, reusing what earlier searches learnt."""
         t0 = time.perf_counter()
@@ -772,24 +896,13 @@ class AdaptivePlanner(Planner):
             return PlanResult(None, failure, self._stats(0, 0, t0))
         user_h = self.heuristic(goals)
         goal_set = frozenset(goals)
-        if self._counter and self._goals is not None and goal_set != self._goals:
-            # The goal moved: by how much, at most, as the old h-values see it (eq. 2's h(s')).
-            moved = 0.0
-            for g in goal_set:
-                self._initialize(g, self._user_h)  # h as the old goal's search saw it
-                h = self._h[g]
-                if self._g[g] + h < self._pathcost[self._counter]:
-                    h = self._pathcost[self._counter] - self._g[g]  # eq. 1, stored
-                    self._h[g] = h
-                moved = max(moved, h)
-            correction = self._deltah[self._counter] + moved
-        else:
-            correction = self._deltah[self._counter]
+        correction = self._deltah[self._counter] + self._goal_moved_by(goal_set)
         self._counter += 1
         self._deltah.append(correction)
         self._pathcost.append(math.inf)
         self._goals = goal_set
         self._user_h = user_h
+        tree = self._reused_tree(start, user_h)
         result = self._astar(
             start,
             goal_set,
@@ -797,9 +910,11 @@ class AdaptivePlanner(Planner):
             self._g,
             self._h.__getitem__,
             touch=lambda state: self._initialize(state, user_h),
+            tree=tree,
         )
         if result.ok:
             self._pathcost[self._counter] = result.path.cost
+            self._tree = (start, self.costmap.version, *self._last_tree)
         else:
             self._reset()  # nothing to learn from a failed search
         return result

@@ -181,3 +181,31 @@ def test_tables_derived_by_reflection_equal_those_computed():
     for angle in (3, 4, 5, 6, 7):
         computed = module._cost_to_go(moves, 8, 30, 20, angle)  # noqa: SLF001
         np.testing.assert_allclose(derived[angle], computed, rtol=1e-5)
+
+
+def test_from_the_same_start_it_goes_on_from_the_last_tree_at_the_same_cost():
+    """Replanning while the robot waits: as cheap as A* from scratch, far fewer expansions.
+
+    The ball estimate jumps about and players step in.
+    """
+    cm = CostMap()
+    adaptive, scratch = AdaptivePlanner(cm), Planner(cm)
+    rng = np.random.default_rng(7)
+    start, ball = np.array([-9.0, -3.0, 0.0]), np.array([-2.0, 1.5])
+    first = adaptive.plan(start, approach_ball(tuple(ball)))
+    assert first.ok
+    mine_total = theirs_total = 0
+    for step in range(6):
+        if step % 2:
+            x, y, _ = first.path.poses[len(first.path.poses) // 2 + 15 * step]
+            cm.add(f"player{step}", Circle((float(x), float(y)), 0.35))
+        else:
+            ball = ball + rng.normal(0.0, 0.3, 2)
+        goal = approach_ball(tuple(ball))
+        mine, theirs = adaptive.plan(start, goal), scratch.plan(start, goal)
+        assert mine.ok and theirs.ok
+        assert mine.path.cost == pytest.approx(theirs.path.cost, abs=1e-9), step
+        assert not footprint_hits(cm, mine.path.poses)
+        mine_total += mine.stats.expansions
+        theirs_total += theirs.stats.expansions
+    assert mine_total < 0.5 * theirs_total
