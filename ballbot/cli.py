@@ -10,7 +10,7 @@
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
     ballbot plan --start X,Y,DEG (--goal X,Y,DEG | --ball X,Y) [--obstacle X,Y,R ...]
-                 [--mprim FILE] [--json PATH] [--png PATH]
+                 [--mprim FILE [--allow-tight-turns]] [--json PATH] [--png PATH]
                                                       plan on the court (exit 1: no path)
 
 Exit status: 0 success, 1 a criterion failed, 2 bad input (a bad scenario file, a missing
@@ -437,6 +437,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="a round obstacle (player, bag), metres; repeat for more",
     )
     plan.add_argument("--mprim", help="motion primitives from an SBPL .mprim file")
+    plan.add_argument(
+        "--allow-tight-turns",
+        action="store_true",
+        help="plan with primitives tighter than the car's 0.7 m turning radius (to compare)",
+    )
     plan.add_argument("--json", help="write the path and the search statistics here")
     plan.add_argument("--png", help="draw the court, the obstacles and the path here")
     plan.set_defaults(func=cmd_plan)
@@ -501,7 +506,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if r <= 0:
             raise CliError(f"--obstacle {x:g},{y:g},{r:g}: the radius must be positive")
         costmap.add(f"obstacle_{k}", Circle((x, y), r))
-    planner = _planner(costmap, args.mprim)
+    planner = _planner(costmap, args.mprim, args.allow_tight_turns)
     start = np.array([args.start[0], args.start[1], math.radians(args.start[2])])
     if args.goal is not None:
         goal = pose_goal(args.goal[0], args.goal[1], math.radians(args.goal[2]))
@@ -527,9 +532,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_FAILED
 
 
-def _planner(costmap: Any, mprim: str | None) -> Any:
+def _planner(costmap: Any, mprim: str | None, allow_tight_turns: bool = False) -> Any:
     from ballbot.planning.mprim import MprimError, load_mprim  # noqa: PLC0415
-    from ballbot.planning.planner import Planner  # noqa: PLC0415
+    from ballbot.planning.planner import Planner, PlannerParams  # noqa: PLC0415
 
     lattice = primitives = None
     if mprim:
@@ -538,9 +543,12 @@ def _planner(costmap: Any, mprim: str | None) -> Any:
         except MprimError as error:
             raise CliError(str(error)) from None
     try:
-        return Planner(costmap, lattice, primitives)
+        return Planner(
+            costmap, lattice, primitives, params=PlannerParams(allow_tight_turns=allow_tight_turns)
+        )
     except ValueError as error:
-        raise CliError(f"{mprim}: {error}") from None
+        message = str(error).replace("set allow_tight_turns", "add --allow-tight-turns")
+        raise CliError(f"{mprim}: {message}") from None
 
 
 def _write_png(path: Path, image: Any) -> None:

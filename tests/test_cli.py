@@ -281,3 +281,15 @@ def test_bad_plan_arguments_get_one_clear_line(args, fragment, capsys):
     with pytest.raises(SystemExit) if "expected" in fragment else contextlib.nullcontext():
         assert main(["plan", *args]) == 2
     assert fragment in capsys.readouterr().err
+
+
+def test_plan_refuses_primitives_the_car_cannot_drive(tmp_path, capsys):
+    spin = tmp_path / "spin.mprim"
+    spin.write_text(
+        "resolution_m: 0.175\nnumberofangles: 8\ntotalnumberofprimitives: 1\nprimID: 0\n"
+        "startangle_c: 0\nendpose_c: 0 0 1\nadditionalactioncostmult: 1\nintermediateposes: 2\n"
+        "0.0 0.0 0.0\n0.0 0.0 0.785398\n"
+    )
+    args = ["plan", "--start", "-3,-2,0", "--ball", "3,-1", "--mprim", str(spin)]
+    assert main(args) == 2
+    assert "--allow-tight-turns" in capsys.readouterr().err

@@ -227,6 +227,8 @@ class PlannerParams:
         timeout_s: give up after this long.
         heuristic_window_m: half size of the obstacle-free heuristic's table; None (the
             default): the whole map, exact everywhere.
+        allow_tight_turns: accept primitives the car cannot drive (turning on the spot, say:
+            SBPL's sets for a differential drive), to compare with them.
     """
 
     turn_mult: float = 1.2
@@ -234,6 +236,7 @@ class PlannerParams:
     line_weight: float = 0.0
     timeout_s: float = 2.0
     heuristic_window_m: float | None = None
+    allow_tight_turns: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -289,6 +292,15 @@ class Planner:
             )
         self._ratio = int(round(ratio))
         prims = primitives or motion_primitives(self.lattice)
+        limit = 1.0 / self.robot.min_turning_radius_m + 1e-6
+        tight = [p for p in prims if np.abs(p.curvature).max(initial=0.0) > limit]
+        if tight and not self.params.allow_tight_turns:
+            worst = tight[0]
+            raise ValueError(
+                f"{len(tight)} primitives turn tighter than the car's "
+                f"{self.robot.min_turning_radius_m} m (e.g. primID {worst.primitive_id} from angle "
+                f"{worst.start_angle}); set allow_tight_turns to plan with them anyway"
+            )
         self._edges: list[list[_Edge]] = [[] for _ in range(self.lattice.num_angles)]
         footprint = _footprint_points(self.robot, costmap.resolution_m)
         for prim in prims:
@@ -302,11 +314,13 @@ class Planner:
         self._circumradius = math.hypot(0.5 * (front - rear), half_width) + costmap.resolution_m
         # The largest k with k * (octile length of the curve) <= cost for every edge: then
         # k * octile distance, even around the net, never overestimates (and is consistent).
-        self._octile_scale = min(
-            e.cost / sum(_octile(dx, dy) for dx, dy in np.diff(e.primitive.poses[:, :2], axis=0))
+        # (A turn on the spot goes nowhere and bounds nothing.)
+        travel = [
+            (e.cost, sum(_octile(dx, dy) for dx, dy in np.diff(e.primitive.poses[:, :2], axis=0)))
             for edges in self._edges
             for e in edges
-        )
+        ]
+        self._octile_scale = min((c / d for c, d in travel if d > 1e-9), default=0.0)
         self._edge_cache: dict[tuple[tuple[int, int, int], int], float] = {}
         self._successors: dict[tuple[int, int, int], list] = {}
         self._lattice_clearance: list[list[float]] | None = None

@@ -209,3 +209,23 @@ def test_from_the_same_start_it_goes_on_from_the_last_tree_at_the_same_cost():
         mine_total += mine.stats.expansions
         theirs_total += theirs.stats.expansions
     assert mine_total < 0.5 * theirs_total
+
+
+def test_primitives_the_car_cannot_drive_are_refused():
+    from ballbot.planning.mprim import parse_mprim
+
+    spin = """resolution_m: 0.175
+numberofangles: 8
+totalnumberofprimitives: 1
+primID: 0
+startangle_c: 0
+endpose_c: 0 0 1
+additionalactioncostmult: 1
+intermediateposes: 2
+0.0 0.0 0.0
+0.0 0.0 0.785398
+"""
+    lattice, prims = parse_mprim(spin)
+    with pytest.raises(ValueError, match="tighter than the car"):
+        Planner(CostMap(), lattice, prims)
+    Planner(CostMap(), lattice, prims, params=PlannerParams(allow_tight_turns=True))
