@@ -416,9 +416,6 @@ class Planner:
             cm.distance_m[edge.centres[0] + ox, edge.centres[1] + oy].min() > self._circumradius
         )
 
-    def _on_grid(self, cell: np.ndarray) -> bool:
-        return 0 <= cell[0] < self.costmap.shape[0] and 0 <= cell[1] < self.costmap.shape[1]
-
     def successors(
         self, state: tuple[int, int, int]
     ) -> list[tuple[tuple[int, int, int], int, float]]:
