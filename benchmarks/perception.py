@@ -64,23 +64,6 @@ def on_ball(centre, box, pad=2) -> bool:
     return x - pad <= centre[0] <= x + w + pad and y - pad <= centre[1] <= y + h + pad
 
 
-def line_found(label, segments) -> bool:
-    g0, g1 = np.array(label.segment_px[:2]), np.array(label.segment_px[2:])
-    length = float(np.linalg.norm(g1 - g0))
-    d = (g1 - g0) / length
-    n = np.array([-d[1], d[0]])
-    for s in segments:
-        diff = abs(math.atan2(s[3] - s[1], s[2] - s[0]) - math.atan2(d[1], d[0])) % math.pi
-        if min(diff, math.pi - diff) > math.radians(8):
-            continue
-        if max(abs((s[:2] - g0) @ n), abs((s[2:] - g0) @ n)) > label.half_width_px + 3:
-            continue
-        t = sorted([(s[:2] - g0) @ d, (s[2:] - g0) @ d])
-        if min(t[1], length) - max(t[0], 0.0) >= 0.3 * length:
-            return True
-    return False
-
-
 class Context:
     """Per-frame camera-model inputs, cached per tilt (the self mask only changes with it)."""
 
@@ -136,7 +119,7 @@ def preset_frames(lighting: Lighting, frames: int, seed: int) -> dict:
         line_ms.append(time.perf_counter() - start)
         for label in frame.lines_left:
             line_total += 1
-            line_hits += line_found(label, segments)
+            line_hits += label.found_in(segments)
         if ball.occluded:
             continue
         b = next(i for i, (lo, hi) in enumerate(BINS_M) if ball.distance_m < hi or i == 7)

@@ -77,6 +77,26 @@ class LineLabel:
     segment_px: tuple[float, float, float, float]
     half_width_px: float
 
+    def found_in(self, segments: np.ndarray) -> bool:
+        """Whether a detected segment (u0, v0, u1, v1) lies on the stripe, along it.
+
+        Within 8 deg of its direction and 3 px of its edge, over at least 30% of its length.
+        """
+        g0, g1 = np.array(self.segment_px[:2]), np.array(self.segment_px[2:])
+        length = float(np.linalg.norm(g1 - g0))
+        d = (g1 - g0) / length
+        n = np.array([-d[1], d[0]])
+        for s in segments:
+            diff = abs(math.atan2(s[3] - s[1], s[2] - s[0]) - math.atan2(d[1], d[0])) % math.pi
+            if min(diff, math.pi - diff) > math.radians(8):
+                continue
+            if max(abs((s[:2] - g0) @ n), abs((s[2:] - g0) @ n)) > self.half_width_px + 3:
+                continue
+            t = sorted([(s[:2] - g0) @ d, (s[2:] - g0) @ d])
+            if min(t[1], length) - max(t[0], 0.0) >= 0.3 * length:
+                return True
+        return False
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class LabelledFrame:

@@ -113,24 +113,6 @@ def camera_of(frame: LabelledFrame, side: Side) -> np.ndarray:
     return frame.T_court_from_left if side is Side.LEFT else frame.T_court_from_right
 
 
-def line_found(label: LineLabel, segments: np.ndarray) -> bool:
-    """A detected segment lies on the painted stripe, along it, over 30% of its length."""
-    g0, g1 = np.array(label.segment_px[:2]), np.array(label.segment_px[2:])
-    length = float(np.linalg.norm(g1 - g0))
-    d = (g1 - g0) / length
-    n = np.array([-d[1], d[0]])
-    for s in segments:
-        diff = abs(math.atan2(s[3] - s[1], s[2] - s[0]) - math.atan2(d[1], d[0])) % math.pi
-        if min(diff, math.pi - diff) > math.radians(8):
-            continue
-        if max(abs((s[:2] - g0) @ n), abs((s[2:] - g0) @ n)) > label.half_width_px + 3:
-            continue
-        t = sorted([(s[:2] - g0) @ d, (s[2:] - g0) @ d])
-        if min(t[1], length) - max(t[0], 0.0) >= 0.3 * length:
-            return True
-    return False
-
-
 def detect_lines(frame: LabelledFrame) -> np.ndarray:
     return detect_court_lines(
         frame.left,
@@ -145,7 +127,7 @@ def test_line_detector_finds_90_percent_of_visible_segments_within_3_m(generator
         segments = detect_lines(frame)
         for label in frame.lines_left:
             total += 1
-            found += line_found(label, segments)
+            found += label.found_in(segments)
     assert total >= 30
     assert found / total >= 0.90
 
