@@ -22,7 +22,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
-import json  # noqa: E402
 import math  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
@@ -32,6 +31,7 @@ from multiprocessing import get_context  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from report import print_table, write_json  # noqa: E402
 
 from ballbot.geometry import ballbot_robot  # noqa: E402
 from ballbot.hal.calibration import ideal_rig_calibration  # noqa: E402
@@ -110,17 +110,6 @@ def update_times(counts: tuple[int, ...], repeats: int, seed: int) -> dict[str, 
     return out
 
 
-def finite(value):
-    """``value`` with every NaN or infinity made None (strict JSON)."""
-    if isinstance(value, dict):
-        return {k: finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [finite(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run, print the table, write JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -187,20 +176,13 @@ def main(argv: list[str] | None = None) -> int:
         "cpus": os.cpu_count(),
         "runs": metrics,
     }
-    print(f"{'key':<32} {'value':>10} {'target':>10}")
-    for key, value in results.items():
-        if isinstance(value, dict):
-            continue
-        op, target = TARGETS.get(key, ("", ""))
-        print(f"{key:<32} {value!s:>10} {op + str(target):>10}")
+    print_table(results, TARGETS)
     keys = list(results["by_preset"][Lighting.MIDDAY.value])
     print("\nby preset:".ljust(10) + "".join(f"{p.value:>11}" for p in Lighting))
     for key in keys:
         row = "".join(f"{results['by_preset'][p.value][key]:>11}" for p in Lighting)
         print(f"  {key:<30}{row}")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(finite(results), indent=2) + "\n")
-    print(f"wrote {args.json}")
+    write_json(args.json, results)
     return 0
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from report import print_table, write_json
 
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.perception.ball_detector import CameraSizeModel, detect_balls
@@ -281,21 +282,14 @@ def main(argv: list[str] | None = None) -> int:
         "tracker_sequences_per_preset": sequences,
         "cpus": os.cpu_count(),
     }
-    print(f"{'key':<26} {'value':>10} {'target':>10}")
-    for key, value in results.items():
-        if isinstance(value, dict):
-            continue
-        op, target = TARGETS.get(key, ("", ""))
-        print(f"{key:<26} {value!s:>10} {op + str(target):>10}")
+    print_table(results, TARGETS)
     print("\nrecall by distance (m):", "  ".join(f"{lo:g}-{hi:g}" for lo, hi in BINS_M))
     for preset, rows in table.items():
         for name, row in rows.items():
             print(f"  {preset:<9} {name:<10} " + "  ".join(f"{v:6.2f}" for v in row))
         counts = results["balls_per_bin"][preset]
         print(f"  {preset:<9} {'balls':<10} " + "  ".join(f"{n:6d}" for n in counts))
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {args.json}")
+    write_json(args.json, results)
     return 0
 
 

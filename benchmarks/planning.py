@@ -23,7 +23,6 @@ one-time tables (primitives, obstacle-free cost-to-go) likewise (``planner_init_
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -32,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from report import print_table, write_json
 
 from ballbot.geometry import ballbot_robot
 from ballbot.planning.costmap import Circle, CostMap
@@ -233,15 +233,8 @@ def main(argv: list[str] | None = None) -> int:
             "cpus": os.cpu_count(),
         }
     )
-    print(f"{'key':<34} {'value':>10} {'target':>10}")
-    for key, value in results.items():
-        if isinstance(value, dict):
-            continue
-        op, target = TARGETS.get(key, ("", ""))
-        print(f"{key:<34} {value!s:>10} {op + str(target):>10}")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {args.json}")
+    print_table(results, TARGETS)
+    write_json(args.json, results)
     return 0
 
 

@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -25,6 +24,7 @@ import tty
 from pathlib import Path
 
 import numpy as np
+from report import write_json
 
 from ballbot.hal import protocol
 from ballbot.hal.messages import DriveCommand, Odometry
@@ -181,9 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'key':<30} {'value':>12}")
     for key, value in results.items():
         print(f"{key:<30} {value:>12}")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {args.json}")
+    write_json(args.json, results)
     return 0
 
 

@@ -12,7 +12,6 @@ machine (issue 2): physics >= 40x real time, physics + stereo at 15 Hz >= 2x.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import sys
@@ -20,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from report import write_json
 
 from ballbot.hal.messages import DriveCommand, Odometry, StereoFrame
 from ballbot.scenario import parse_scenario
@@ -134,9 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         target = TARGETS.get(key)
         mark = "" if target is None else (" ok" if value >= target else " MISSED")
         print(f"{key:<16} {what:<28} {value:>8.2f} {'' if target is None else target:>8}{mark}")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {args.json}")
+    write_json(args.json, results)
     return 0
 
 
