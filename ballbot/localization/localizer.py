@@ -197,7 +197,8 @@ class Localizer:
         )
         self.filter.update(segments, camera, intrinsics)
         self.updates += 1
-        self._publish(frame, segments, camera, calibration)
+        if not isinstance(self.telemetry, NullTelemetry):  # drawing the modes' lines costs
+            self._publish(frame, segments, camera, calibration)
 
     def _due(self, frame: StereoFrame, distance_m: float, turn_rad: float) -> bool:
         """Whether this frame updates the filter (see ``UpdatePolicy``)."""
