@@ -10,8 +10,8 @@
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
     ballbot plan --start X,Y,DEG (--goal X,Y,DEG | --ball X,Y) [--obstacle X,Y,R ...]
-                 [--mprim FILE [--allow-tight-turns]] [--json PATH] [--png PATH]
-                                                      plan on the court (exit 1: no path)
+                 [--headings 8|16 | --mprim FILE [--allow-tight-turns]] [--json PATH]
+                 [--png PATH]                         plan on the court (exit 1: no path)
 
 Exit status: 0 success, 1 a criterion failed, 2 bad input (a bad scenario file, a missing
 extra). The twin (``sim``) is imported only inside the sim subcommands, so the rest of the
@@ -436,6 +436,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X,Y,R",
         help="a round obstacle (player, bag), metres; repeat for more",
     )
+    plan.add_argument(
+        "--headings",
+        type=int,
+        choices=(8, 16),
+        default=None,
+        help="lattice headings (default 8; 16 takes ~15 s and ~250 MB to set up)",
+    )
     plan.add_argument("--mprim", help="motion primitives from an SBPL .mprim file")
     plan.add_argument(
         "--allow-tight-turns",
@@ -506,12 +513,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if r <= 0:
             raise CliError(f"--obstacle {x:g},{y:g},{r:g}: the radius must be positive")
         costmap.add(f"obstacle_{k}", Circle((x, y), r))
-    planner = _planner(costmap, args.mprim, args.allow_tight_turns)
+    if args.mprim and args.headings:
+        raise CliError("--headings and --mprim: the primitive file sets the headings")
+    planner = _planner(costmap, args.mprim, args.allow_tight_turns, args.headings or 8)
     start = np.array([args.start[0], args.start[1], math.radians(args.start[2])])
     if args.goal is not None:
         goal = pose_goal(args.goal[0], args.goal[1], math.radians(args.goal[2]))
     else:
-        goal = approach_ball((args.ball[0], args.ball[1]))
+        goal = approach_ball((args.ball[0], args.ball[1]), lattice=planner.lattice)
     result = planner.plan(start, goal)
     report = _plan_json(result, start, goal)
     if result.ok:
@@ -532,11 +541,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_FAILED
 
 
-def _planner(costmap: Any, mprim: str | None, allow_tight_turns: bool = False) -> Any:
+def _planner(
+    costmap: Any, mprim: str | None, allow_tight_turns: bool = False, headings: int = 8
+) -> Any:
     from ballbot.planning.mprim import MprimError, load_mprim  # noqa: PLC0415
     from ballbot.planning.planner import Planner, PlannerParams  # noqa: PLC0415
+    from ballbot.planning.primitives import Lattice  # noqa: PLC0415
 
-    lattice = primitives = None
+    lattice, primitives = Lattice(num_angles=headings), None
     if mprim:
         try:
             lattice, primitives = load_mprim(mprim)

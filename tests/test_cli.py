@@ -275,6 +275,10 @@ def test_plan_without_a_path_exits_1_and_says_why(capsys):
         (["--start", "-3,-2,0", "--ball", "3,x"], "expected X,Y"),
         (["--start", "-3,-2,0", "--ball", "3,1", "--obstacle", "1,1,-2"], "must be positive"),
         (["--start", "-3,-2,0", "--ball", "3,1", "--mprim", "no/such.mprim"], "cannot read"),
+        (
+            ["--start", "-3,-2,0", "--ball", "3,1", "--headings", "16", "--mprim", "a.mprim"],
+            "the primitive file sets the headings",
+        ),
     ],
 )
 def test_bad_plan_arguments_get_one_clear_line(args, fragment, capsys):

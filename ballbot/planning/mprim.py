@@ -15,9 +15,11 @@ sibling)::
     ...
 
 ``endpose_c`` is the end cell and angle index; intermediate poses are x_m, y_m, theta_rad
-from the origin. What the format does not hold is derived on reading: a primitive reverses
-when it moves against its heading, and its curvature is the heading change over the signed
-distance between poses. Numbers are written in Python's shortest round-trip form, so reading a
+from the origin. What the format does not hold is derived on reading: the heading of each
+angle index (from the first pose of the primitives that start there: SBPL's 16 headings are
+evenly spaced, ours and Nav2's point at lattice points), whether a primitive reverses (it
+moves against its heading), and its curvature (the heading change over the signed distance
+between poses). Numbers are written in Python's shortest round-trip form, so reading a
 written file gives back exactly what was written.
 """
 
@@ -28,7 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ballbot.planning.primitives import Lattice, Primitive, wrap
+from ballbot.planning.primitives import (
+    Lattice,
+    Primitive,
+    grid_headings,
+    uniform_headings,
+    wrap,
+)
 
 
 class MprimError(ValueError):
@@ -89,6 +97,10 @@ class _Lines:
         n = self._lines[min(self._at, len(self._lines) - 1)][0] if self._lines else 0
         return MprimError(f"{self._source}:{n}: {message}")
 
+    def error_before(self, message: str) -> MprimError:
+        """An error in the line just read."""
+        return MprimError(f"{self._source}:{self._lines[self._at - 1][0]}: {message}")
+
     def field(self, key: str) -> str:
         if self._at >= len(self._lines):
             raise self.error(f"ended early: expected '{key}:'")
@@ -128,6 +140,37 @@ class _Lines:
             raise self.error("unexpected text after the last primitive")
 
 
+def _headings(angles: int, raw: list, source: str) -> tuple[float, ...]:
+    """The heading of each angle index, as the file's primitives start out.
+
+    Every primitive of a start angle must start at the same heading. A known set
+    (grid-aligned or evenly spaced) that they fit is taken exactly (files round the poses);
+    else the file's, which must then give every angle.
+    """
+    seen: dict[int, tuple[float, int]] = {}
+    for pid, start, _, _, _, poses in raw:
+        heading = float(poses[0, 2])
+        if start in seen and abs(wrap(heading - seen[start][0])) > 1e-6:
+            raise MprimError(
+                f"{source}: primitive {pid} of angle {start} starts at heading {heading:.6f}, "
+                f"primitive {seen[start][1]} at {seen[start][0]:.6f}"
+            )
+        seen.setdefault(start, (heading, pid))
+    known = [uniform_headings(angles)]
+    if angles in (8, 16):
+        known.insert(0, grid_headings(angles))
+    for candidate in known:
+        if all(abs(wrap(candidate[a] - h)) <= 1e-6 for a, (h, _) in seen.items()):
+            return candidate
+    missing = sorted(set(range(angles)) - set(seen))
+    if missing:
+        raise MprimError(
+            f"{source}: no primitive starts at angle(s) {missing}, and the others' headings "
+            "are neither evenly spaced nor grid-aligned: the missing headings are unknown"
+        )
+    return tuple(seen[a][0] for a in range(angles))
+
+
 def parse_mprim(text: str, source: str = "<mprim>") -> tuple[Lattice, tuple[Primitive, ...]]:
     """The lattice and primitives of a .mprim text.
 
@@ -138,37 +181,53 @@ def parse_mprim(text: str, source: str = "<mprim>") -> tuple[Lattice, tuple[Prim
     try:
         resolution = float(lines.field("resolution_m"))
     except ValueError as error:
-        raise lines.error(f"resolution_m must be a number ({error})") from None
+        raise lines.error_before(f"resolution_m must be a number ({error})") from None
     (angles,) = lines.integers("numberofangles", 1)
-    try:
-        lattice = Lattice(resolution_m=resolution, num_angles=angles)
-    except ValueError as error:
-        raise lines.error(str(error)) from None
+    if angles < 4:
+        raise lines.error_before(f"numberofangles must be at least 4, got {angles}")
     (total,) = lines.integers("totalnumberofprimitives", 1)
-    prims = []
+    raw = []
     for _ in range(total):
         (pid,) = lines.integers("primID", 1)
         (start,) = lines.integers("startangle_c", 1)
+        if not 0 <= start < angles:
+            raise lines.error_before(f"primitive {pid}: bad start angle {start} of {angles}")
         dx, dy, end = lines.integers("endpose_c", 3)
         (mult,) = lines.integers("additionalactioncostmult", 1)
         (count,) = lines.integers("intermediateposes", 1)
-        if not 0 <= start < angles or count < 2:
-            raise lines.error(f"primitive {pid}: bad start angle {start} or {count} poses")
-        poses = np.array([lines.floats(3) for _ in range(count)])
+        if count < 2:
+            raise lines.error_before(f"primitive {pid}: {count} poses (at least 2)")
+        raw.append(
+            (
+                pid,
+                start,
+                (dx, dy),
+                end % angles,
+                mult,
+                np.array([lines.floats(3) for _ in range(count)]),
+            )
+        )
+    lines.done()
+    headings = _headings(angles, raw, source)
+    try:
+        lattice = Lattice(resolution_m=resolution, num_angles=angles, headings_rad=headings)
+    except ValueError as error:
+        raise MprimError(f"{source}: {error}") from None
+    prims = []
+    for pid, start, end_cell, end, mult, poses in raw:
         reverse, curvature = derived_motion(poses)
         prims.append(
             Primitive(
                 primitive_id=pid,
                 start_angle=start,
-                end_cell=(dx, dy),
-                end_angle=end % angles,
+                end_cell=end_cell,
+                end_angle=end,
                 cost_mult=mult,
                 poses=poses,
                 reverse=reverse,
                 curvature=curvature,
             )
         )
-    lines.done()
     return lattice, tuple(prims)
 
 

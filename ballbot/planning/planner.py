@@ -46,6 +46,35 @@ from ballbot.planning.primitives import Lattice, Primitive, motion_primitives, w
 HEURISTIC_MARGIN_M = 3.0
 CAP_SHARE = 0.5  # the table's consistent cap: (1 - share) around-net bound + share exit cost
 _TABLES: dict[tuple, np.ndarray] = {}
+_CROSSINGS: dict[tuple, dict] = {}
+# The bound where no path leads to the goal: more than any path costs, and finite, so that
+# the adaptive planner's differences of h-values stay defined.
+NO_WAY = 1e9
+
+
+def _bellman(ctg: np.ndarray, moves: tuple, spans: list[tuple[int, int]] | None = None) -> None:
+    """Bellman updates ``ctg[..., a, s] <= cost + ctg[..., b, s + d]`` until none changes.
+
+    ``ctg``: (..., A, sx, sy), in place (leading axes: independent tables). ``spans[i]``: the
+    source columns [lo, hi) where move i may be taken (None: everywhere). Moves off the array
+    are never taken.
+    """
+    sx, sy = ctg.shape[-2:]
+    while True:
+        before = ctg.copy()
+        for i, (a, b, dx, dy, cost) in enumerate(moves):
+            lo, hi = (0, sx) if spans is None else spans[i]
+            lo, hi = max(lo, -dx, 0), min(hi, sx - max(0, dx))
+            if lo >= hi:
+                continue
+            ys = slice(max(0, -dy), sy - max(0, dy))
+            yd = slice(max(0, dy), sy - max(0, -dy))
+            target = ctg[..., a, lo:hi, ys]
+            np.minimum(
+                target, ctg[..., b, lo + dx : hi + dx, yd] + ctg.dtype.type(cost), out=target
+            )
+        if np.array_equal(before, ctg):
+            return
 
 
 def _cost_to_go(moves: tuple, num_angles: int, wx: int, wy: int, goal_angle: int) -> np.ndarray:
@@ -54,49 +83,204 @@ def _cost_to_go(moves: tuple, num_angles: int, wx: int, wy: int, goal_angle: int
     ``moves``: (start angle, end angle, dx, dy, cost) of every primitive. Unreachable: 0.
     Float32 (the table is large), scaled down by 1e-5 so that its rounding never overestimates.
     """
-    sx, sy = 2 * wx + 1, 2 * wy + 1
-    ctg = np.full((num_angles, sx, sy), np.inf, dtype=np.float32)  # heading first: contiguous
-    ctg[goal_angle, wx, wy] = 0.0
-    while True:
-        before = ctg.copy()
-        for a, b, dx, dy, cost in moves:
-            # ctg[a][s] <= cost + ctg[b][s + d]
-            xs = slice(max(0, -dx), sx - max(0, dx))
-            ys = slice(max(0, -dy), sy - max(0, dy))
-            xd = slice(max(0, dx), sx - max(0, -dx))
-            yd = slice(max(0, dy), sy - max(0, -dy))
-            np.minimum(ctg[a, xs, ys], ctg[b, xd, yd] + np.float32(cost), out=ctg[a, xs, ys])
-        if np.array_equal(before, ctg):
-            break
+    ctg = np.full((num_angles, 2 * wx + 1, 2 * wy + 1), np.inf, dtype=np.float32)
+    ctg[goal_angle, wx, wy] = 0.0  # heading first: contiguous
+    _bellman(ctg, moves)
     ctg[~np.isfinite(ctg)] = 0.0
     ctg *= np.float32(1.0 - 1e-5)
     return np.ascontiguousarray(ctg.transpose(1, 2, 0))
 
 
-def _mirror_symmetric(moves: tuple, n: int) -> bool:
-    """Whether the primitive set is the same reflected in x = 0 and in y = 0 (8 headings)."""
-    costs = {(a, b, dx, dy): round(c, 9) for a, b, dx, dy, c in moves}
-    flip_y = {((-a) % n, (-b) % n, dx, -dy): c for (a, b, dx, dy), c in costs.items()}
+@dataclass(frozen=True, slots=True)
+class _Crossing:
+    """The net's bound for one side, one gate and one heading (see ``_crossing_tables``).
+
+    Attributes:
+        to_gate: (2ex+1, 2ey+1, A) the obstacle-free cost from a state on the start side to the
+            end of a first edge that passes the net's line beyond the gate and ends at the
+            heading (inf: none).
+        ends: (ix, iy, angle) arrays: the end states of such edges.
+    """
+
+    to_gate: np.ndarray
+    ends: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+    def reflected(self, by_x: bool, extent: tuple[int, int], mirror: list[int]) -> _Crossing:
+        """The same in x = 0 (``by_x``) or y = 0 mirrored; ``mirror[h]``: heading h's image."""
+        xs, ys, angles = self.ends
+        flip = (
+            (slice(None, None, -1), slice(None)) if by_x else (slice(None), slice(None, None, -1))
+        )
+        table = np.ascontiguousarray(self.to_gate[flip][:, :, mirror])
+        mirrored = np.asarray(mirror)[angles]
+        ends = (-xs, ys, mirrored) if by_x else (xs, -ys, mirrored)
+        return _Crossing(table, ends)
+
+
+def _crossing_tables(
+    moves: tuple,
+    shapes: tuple,
+    headings: tuple[float, ...],
+    extent: tuple[int, int],
+    res: float,
+    y_end: float,
+) -> dict[tuple[int, int, int], _Crossing]:
+    """The cost to pass the net, for each (side, gate, heading).
+
+    Side +1: states with x < 0 and a goal at x >= 0 (-1: mirrored); gate +1: the net's line
+    crossed at y >= y_end (-1: at y <= -y_end); heading: that of the crossing edge's end.
+
+    A path from the start side to the goal side has a first edge that touches x = 0 (every edge
+    before it stays on the start side); the car's rear axle meets x = 0 where that edge first
+    touches it, beyond one of the gates (nearer the middle it would be in the net). So the
+    path costs at least ``to_gate`` of its start plus the least cost-to-go from one of
+    ``ends``, for one of the (gate, heading) pairs: a bound that knows the car's heading,
+    unlike a distance around the post. Obstacles but the net are left out. Consistent: along
+    an edge on the start side ``to_gate`` falls by at most the edge's cost, and an edge that
+    passes a gate ends in its ``ends``. ``shapes``: the primitives' (x, y) poses.
+
+    Computed for side +1 by value iteration over the map; the other side by reflection in x = 0
+    and the other gate by reflection in y = 0 when the primitive set is mirror-symmetric.
+    """
+    n = len(headings)
+    symmetric = _mirror_symmetric(moves, headings, shapes)
+    out = {}
+    for side in (1,) if symmetric else (1, -1):
+        for gate in (1,) if symmetric else (1, -1):
+            for b, crossing in _through_gate(moves, shapes, n, extent, res, side, gate * y_end):
+                out[side, gate, b] = crossing
+    if symmetric:
+        by_y, by_x = _mirrors(n)
+        for (_, _, b), crossing in list(out.items()):
+            out[1, -1, by_y[b]] = crossing.reflected(False, extent, by_y)
+        for (_, gate, b), crossing in list(out.items()):
+            out[-1, gate, by_x[b]] = crossing.reflected(True, extent, by_x)
+    return out
+
+
+def _through_gate(
+    moves: tuple,
+    shapes: tuple,
+    n: int,
+    extent: tuple[int, int],
+    res: float,
+    side: int,
+    gate_y: float,
+) -> list[tuple[int, _Crossing]]:
+    """``_crossing_tables`` for one side and one gate (``gate_y``: its signed end), per heading."""
+    ex, ey = extent
+    xs_cells = np.arange(-ex, ex + 1)
+    iy = np.arange(-ey, ey + 1)
+    spans: list[tuple[int, int]] = []  # per move, the start columns where it stays on this side
+    base = np.full((n, n, 2 * ex + 1, 2 * ey + 1), np.inf, dtype=np.float32)  # end heading first
+    ends: list[list[np.ndarray]] = [[] for _ in range(n)]
+    for (a, b, dx, dy, cost), poses in zip(moves, shapes, strict=True):
+        wx = side * (xs_cells[:, None] * res + poses[None, :, 0])  # (start x, sample)
+        touches = wx >= -1e-9
+        stays = np.flatnonzero(~touches.any(axis=1))  # a run of columns: x is monotone in them
+        spans.append((int(stays.min()), int(stays.max()) + 1) if stays.size else (0, 0))
+        first = touches.argmax(axis=1)
+        for row in np.flatnonzero(touches.any(axis=1) & (first > 0)):
+            if abs(xs_cells[row] + dx) > ex:
+                continue
+            k = first[row]
+            t = -wx[row, k - 1] / (wx[row, k] - wx[row, k - 1])
+            y_cross = iy * res + poses[k - 1, 1] + t * (poses[k, 1] - poses[k - 1, 1])
+            through = (np.abs(iy + dy) <= ey) & (
+                math.copysign(1.0, gate_y) * y_cross >= abs(gate_y)
+            )
+            cells = np.flatnonzero(through)
+            base[b, a, row, cells] = np.minimum(base[b, a, row, cells], np.float32(cost))
+            ends[b].append(
+                np.column_stack(
+                    [
+                        np.full(cells.size, xs_cells[row] + dx),
+                        iy[cells] + dy,
+                        np.full(cells.size, b),
+                    ]
+                )
+            )
+    reached = [b for b in range(n) if ends[b]]
+    tables = base[reached]
+    _bellman(tables, moves, spans)
+    tables *= np.float32(1.0 - 1e-5)  # float32 rounding never overestimates
+    out = []
+    for table, b in zip(tables, reached, strict=True):
+        found = np.unique(np.vstack(ends[b]), axis=0)
+        crossing = _Crossing(
+            np.ascontiguousarray(table.transpose(1, 2, 0)),
+            (found[:, 0], found[:, 1], found[:, 2]),
+        )
+        out.append((b, crossing))
+    return out
+
+
+def _mirrors(n: int) -> tuple[list[int], list[int]]:
+    """The heading indices' images in y = 0 and in x = 0 (for a symmetric heading set)."""
+    return [(-h) % n for h in range(n)], [(n // 2 - h) % n for h in range(n)]
+
+
+def _mirror_symmetric(moves: tuple, headings: tuple[float, ...], shapes: tuple = ()) -> bool:
+    """Whether the primitive set is the same reflected in x = 0 and in y = 0.
+
+    The headings must be (the image of heading h in y = 0 is heading -h, in x = 0 heading
+    n/2 - h), and so the moves (and the ``shapes``, their (x, y) poses, when given).
+    """
+    n = len(headings)
+    if n % 4:
+        return False
+    by_y, by_x = _mirrors(n)
+    for h in range(n):
+        if abs(wrap(headings[by_y[h]] + headings[h])) > 1e-9:
+            return False
+        if abs(wrap(headings[by_x[h]] - math.pi + headings[h])) > 1e-9:
+            return False
+    shapes = shapes or ((None,) * len(moves))
+
+    def key(points) -> tuple:
+        return () if points is None else tuple(np.round(points, 9).ravel().tolist())
+
+    def flipped(points, axis: int):
+        if points is None:
+            return None
+        return points * np.where(np.arange(2) == axis, -1.0, 1.0) + 0.0
+
+    moves_and_shapes = list(zip(moves, shapes, strict=True))
+    costs = {(a, b, dx, dy, key(p)): round(c, 9) for (a, b, dx, dy, c), p in moves_and_shapes}
+    flip_y = {
+        (by_y[a], by_y[b], dx, -dy, key(flipped(p, 1))): round(c, 9)
+        for (a, b, dx, dy, c), p in moves_and_shapes
+    }
     flip_x = {
-        ((n // 2 - a) % n, (n // 2 - b) % n, -dx, dy): c for (a, b, dx, dy), c in costs.items()
+        (by_x[a], by_x[b], -dx, dy, key(flipped(p, 0))): round(c, 9)
+        for (a, b, dx, dy, c), p in moves_and_shapes
     }
     return flip_y == costs and flip_x == costs
 
 
-def _tables(moves: tuple, n: int, wx: int, wy: int) -> list[np.ndarray]:
-    """The cost-to-go table of every goal heading; from three by reflection when the set allows."""
-    if n != 8 or not _mirror_symmetric(moves, n):
+def _tables(moves: tuple, headings: tuple[float, ...], wx: int, wy: int) -> list[np.ndarray]:
+    """The cost-to-go table of every goal heading.
+
+    For a mirror-symmetric set, those of the first quadrant's headings are computed and the
+    rest reflected (3 of 8, 5 of 16).
+    """
+    n = len(headings)
+    if not _mirror_symmetric(moves, headings):
         return [_cost_to_go(moves, n, wx, wy, a) for a in range(n)]
+    by_y, by_x = _mirrors(n)  # heading h of a mirrored table reads heading by_*[h]
     tables: list[np.ndarray | None] = [None] * n
-    for a in (0, 1, 2):
+    first = range(n // 4 + 1)
+    for a in first:
         tables[a] = _cost_to_go(moves, n, wx, wy, a)
-    by_y = [(-h) % n for h in range(n)]  # heading h of the mirrored table reads heading -h
-    by_x = [(n // 2 - h) % n for h in range(n)]
-    tables[4] = tables[0][::-1, :, by_x]
-    tables[3] = tables[1][::-1, :, by_x]
-    tables[7] = tables[1][:, ::-1, by_y]
-    tables[6] = tables[2][:, ::-1, by_y]
-    tables[5] = tables[3][:, ::-1, by_y]
+    for a in first:
+        images = (
+            (by_y[a], lambda t: t[:, ::-1, by_y]),
+            (by_x[a], lambda t: t[::-1, :, by_x]),
+            (by_y[by_x[a]], lambda t: t[::-1, ::-1][:, :, by_x][:, :, by_y]),
+        )
+        for b, reflect in images:
+            if tables[b] is None:
+                tables[b] = reflect(tables[a])
     return [np.ascontiguousarray(t) for t in tables]
 
 
@@ -149,17 +333,18 @@ def pose_goal(x_m: float, y_m: float, theta_rad: float, tolerance_m: float = 0.1
 
 
 def approach_ball(
-    ball_xy_m: tuple[float, float], robot: Robot | None = None, num_angles: int = 8
+    ball_xy_m: tuple[float, float], robot: Robot | None = None, lattice: Lattice | None = None
 ) -> Goal:
-    """Stop with the ball between the rollers, from any of the lattice headings."""
+    """Stop with the ball between the rollers, from any of the lattice's headings."""
     robot = robot or ballbot_robot()
+    lattice = lattice or Lattice()
     ahead = robot.footprint_m[1] - robot.roller_opening_m / 4  # the ball just inside the funnel
-    headings = 2 * math.pi * np.arange(num_angles) / num_angles
+    headings = np.array(lattice.headings_rad)
     poses = np.column_stack(
         [
             ball_xy_m[0] - ahead * np.cos(headings),
             ball_xy_m[1] - ahead * np.sin(headings),
-            [wrap(h) for h in headings],
+            headings,
         ]
     )
     return Goal(poses=poses, tolerance_m=0.1)
@@ -327,6 +512,7 @@ class Planner:
         self._cache_version = -1
         self._tables: dict[int, np.ndarray] = {}
         self._table(0)  # every heading's, once, like the primitives
+        self._crossings()
         self._checks = [0, 0]
 
     # --- edges -------------------------------------------------------------------------------
@@ -535,9 +721,50 @@ class Planner:
             )
             key = (self.lattice, moves, wx + margin, wy + margin)
             if key not in _TABLES:
-                _TABLES[key] = _tables(moves, self.lattice.num_angles, wx + margin, wy + margin)
+                _TABLES[key] = _tables(moves, self.lattice.headings_rad, wx + margin, wy + margin)
             self._tables = dict(enumerate(_TABLES[key]))
         return self._tables[goal_angle]
+
+    def _gate_y(self) -> float:
+        """How near the middle the rear axle can cross the net's line (m).
+
+        Beyond a post, as far as the footprint's nearest edge is from the axle, beyond the map's
+        margin (less the grid's rounding).
+        """
+        court = self.costmap.court
+        return (
+            court.post_y_m
+            + court.post_diameter_m / 2
+            + self.costmap.margin_m
+            + min(-self.robot.footprint_m[0], self.robot.footprint_m[2])
+            - 1.5 * self.costmap.resolution_m
+        )
+
+    def _crossings(self) -> dict[tuple[int, int], _Crossing]:
+        """The net-crossing tables (``_crossing_tables``), shared like the cost-to-go tables."""
+        moves = tuple(
+            (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
+            for edges in self._edges
+            for e in edges
+        )
+        shapes = tuple(e.primitive.poses[:, :2] for edges in self._edges for e in edges)
+        key = (
+            self.lattice,
+            moves,
+            tuple(s.tobytes() for s in shapes),
+            self.extent,
+            round(self._gate_y(), 9),
+        )
+        if key not in _CROSSINGS:
+            _CROSSINGS[key] = _crossing_tables(
+                moves,
+                shapes,
+                self.lattice.headings_rad,
+                self.extent,
+                self.lattice.resolution_m,
+                self._gate_y(),
+            )
+        return _CROSSINGS[key]
 
     def _around_net(self, goals: list[tuple[int, int, int]]):
         """A lower bound on the cost from a point to the goal set, around the net.
@@ -549,16 +776,7 @@ class Planner:
         anywhere if the straight line already passes outside the net. Measured to the goal
         set's centre, less its radius. Players are left out, which only lowers it.
         """
-        # The rear axle comes no nearer the post than the footprint's nearest edge, beyond the
-        # map's margin (less the grid's rounding).
-        court = self.costmap.court
-        y_end = (
-            court.post_y_m
-            + court.post_diameter_m / 2
-            + self.costmap.margin_m
-            + min(-self.robot.footprint_m[0], self.robot.footprint_m[2])
-            - 1.5 * self.costmap.resolution_m
-        )
+        y_end = self._gate_y()
         points = np.array([self.pose_of(g)[:2] for g in goals])
         cx, cy = points.mean(axis=0)
         radius = max(_octile(px - cx, py - cy) for px, py in points)
@@ -574,8 +792,14 @@ class Planner:
 
         return bound
 
-    def heuristic(self, goals: list[tuple[int, int, int]]):
-        """h(state) for a goal set: consistent and admissible (see the module docstring)."""
+    def heuristic(
+        self, goals: list[tuple[int, int, int]], start: tuple[int, int, int] | None = None
+    ):
+        """h(state) for a goal set: consistent and admissible (see the module docstring).
+
+        The bound through the net's gates is built only when ``start`` (if given) is on the
+        other side of the net from the goal: a search on one side seldom needs it.
+        """
         around = self._around_net(goals)
         res = self.lattice.resolution_m
         wx, wy, m = self._window()
@@ -598,11 +822,6 @@ class Planner:
         # so that it falls to the around-net bound's share no faster than an edge costs.
         covers = x0 == -ex and x1 == ex and y0 == -ey and y1 == ey
         exit_cost = self._octile_scale * res
-        table = combined.tolist() if covers else None  # nested lists: fast to index
-
-        def h_whole(state: tuple[int, int, int]) -> float:
-            near = table[state[0] - x0][state[1] - y0][state[2]]
-            return max(near, around(state[0] * res, state[1] * res))
 
         def h_window(state: tuple[int, int, int]) -> float:
             dx, dy = state[0] - x0, state[1] - y0
@@ -614,7 +833,57 @@ class Planner:
                 near = min(combined[dx, dy, state[2]], cap)
             return max(near, far)
 
-        return h_whole if covers else h_window
+        through = self._through_gates(goals, start, combined if covers else None, h_window)
+        if not covers:
+            if through is None:
+                return h_window
+            return lambda state: max(
+                h_window(state), through[state[0] + ex][state[1] + ey][state[2]]
+            )
+        if through is not None:
+            np.maximum(combined, through, out=combined)
+        table = combined.tolist()  # nested lists: fast to index
+
+        def h_whole(state: tuple[int, int, int]) -> float:
+            near = table[state[0] - x0][state[1] - y0][state[2]]
+            return max(near, around(state[0] * res, state[1] * res))
+
+        return h_whole
+
+    def _through_gates(self, goals: list, start, table: np.ndarray | None, h):
+        """The net-crossing bound over the map's states, for a goal set on one side of the net.
+
+        min over the gates of (cost to pass the gate + the least cost-to-go from the gate's
+        ends), from ``table`` (the cost-to-go over the map) or else from ``h``; 0 on the goal's
+        side, ``NO_WAY`` where no gate can be reached. None when the goal set straddles x = 0 or
+        ``start`` is on its side.
+        """
+        if all(g[0] >= 0 for g in goals):
+            side = 1
+        elif all(g[0] <= 0 for g in goals):
+            side = -1
+        else:
+            return None
+        if start is not None and start[0] * side >= 0:
+            return None
+        ex, ey = self.extent
+        bound = np.zeros((2 * ex + 1, 2 * ey + 1, self.lattice.num_angles))
+        start_side = slice(0, ex) if side == 1 else slice(ex + 1, None)
+        part = np.full_like(bound[start_side], np.inf)
+        for (from_side, _, _), crossing in self._crossings().items():
+            if from_side != side:
+                continue
+            xs, ys, angles = crossing.ends
+            if table is not None:
+                beyond = float(table[xs + ex, ys + ey, angles].min())
+            else:
+                beyond = min(
+                    h(end) for end in zip(xs.tolist(), ys.tolist(), angles.tolist(), strict=True)
+                )
+            np.minimum(part, crossing.to_gate[start_side] + beyond, out=part)
+        part[np.isinf(part)] = NO_WAY
+        bound[start_side] = part
+        return bound if table is not None else bound.tolist()
 
     # --- search ------------------------------------------------------------------------------
 
@@ -655,7 +924,7 @@ class Planner:
         start, goals, failure = self._check_ends(start_pose, goal)
         if failure is not None:
             return PlanResult(None, failure, self._stats(0, 0, t0))
-        h = self.heuristic(goals)
+        h = self.heuristic(goals, start)
         return self._astar(start, set(goals), t0, {}, h)
 
     def _astar(self, start, goals, t0: float, g: dict, h, touch=None, tree=None) -> PlanResult:
@@ -905,7 +1174,7 @@ class AdaptivePlanner(Planner):
         start, goals, failure = self._check_ends(start_pose, goal)
         if failure is not None:
             return PlanResult(None, failure, self._stats(0, 0, t0))
-        user_h = self.heuristic(goals)
+        user_h = self.heuristic(goals, start)
         goal_set = frozenset(goals)
         correction = self._deltah[self._counter] + self._goal_moved_by(goal_set)
         self._counter += 1

@@ -1,16 +1,17 @@
 """State lattice and motion primitives for a car that cannot turn tighter than 0.7 m (§V-A1).
 
 The lattice: a grid of ``resolution_m`` cells over the court and run-off, and ``num_angles``
-headings (8: every 45 degrees). A motion primitive is a short, drivable curve from the origin
-at one of the headings to a lattice point at a lattice heading; the planner translates it to
-every lattice point. Primitives are computed once:
+headings (8: every 45 degrees; 16 as an option, pointing at lattice points as Nav2's lattice
+generator makes them, so 22.5 deg apart only on average). A motion primitive is a short,
+drivable curve from the origin at one of the headings to a lattice point at a lattice heading;
+the planner translates it to every lattice point. Primitives are computed once:
 
-- straight: one cell along the heading (a diagonal heading: one cell on each axis), and a long
-  one of ``long_cells`` cells;
-- turns: to each neighbouring heading, a straight line, an arc and a straight line (Nav2's
-  lattice generator does the same), ending on the nearest lattice point from which the
-  arc's radius is at least the car's minimum (the largest radius that fits is used: the
-  gentlest turn that ends there);
+- straight: one step along the heading (the shortest lattice vector that way: (1, 0), (1, 1),
+  (2, 1) ...), and a long one of ``long_cells`` cells along the heading's major axis;
+- turns: to each neighbouring heading (16 headings: and to the next but one, 37 to 45 deg), a
+  straight line, an arc and a straight line (Nav2's lattice generator does the same), ending on
+  the nearest lattice point from which the arc's radius is at least the car's minimum (the
+  largest radius that fits is used: the gentlest turn that ends there);
 - reverse: each of the above driven backwards.
 
 Each primitive carries intermediate poses every ~2 cm and its segments' curvature, so the
@@ -32,33 +33,82 @@ def wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+_GRID_STEPS = {
+    8: ((1, 0), (1, 1)),
+    16: ((1, 0), (2, 1), (1, 1), (1, 2)),
+}  # the first octant's (quadrant's) lattice directions; the rest by symmetry
+
+
+def grid_headings(num_angles: int) -> tuple[float, ...]:
+    """Headings that point at lattice points, counterclockwise from 0.
+
+    8: every 45 deg. 16: those of (1, 0), (2, 1), (1, 1), (1, 2), (0, 1) and so on round (as
+    Nav2's lattice generator makes them): evenly spaced 22.5 deg headings would point between
+    lattice points, so no straight motion could end on one.
+    """
+    if num_angles not in _GRID_STEPS:
+        raise ValueError(
+            f"{num_angles} headings: grid-aligned sets have 8 or 16 (give headings_rad "
+            "for another set)"
+        )
+    quadrant = [math.atan2(dy, dx) for dx, dy in _GRID_STEPS[num_angles]]
+    return tuple(wrap(q + k * math.pi / 2) for k in range(4) for q in quadrant)
+
+
+def uniform_headings(num_angles: int) -> tuple[float, ...]:
+    """Evenly spaced headings (SBPL's sets)."""
+    return tuple(wrap(2.0 * math.pi * k / num_angles) for k in range(num_angles))
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Lattice:
     """The discretization.
 
     Attributes:
         resolution_m: cell size (the paper: 0.175 m, about 40% of the car's length).
-        num_angles: headings, evenly spaced (8).
+        num_angles: headings (8, or 16 as an option).
+        headings_rad: the heading of each angle index, counterclockwise from 0; None (the
+            default): ``grid_headings``, which point at lattice points.
     """
 
     resolution_m: float = 0.175
     num_angles: int = 8
+    headings_rad: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not self.resolution_m > 0:
             raise ValueError(f"resolution_m must be positive, got {self.resolution_m}")
-        if self.num_angles != 8:
+        if self.headings_rad is None:
+            object.__setattr__(self, "headings_rad", grid_headings(self.num_angles))
+        headings = tuple(float(wrap(h)) for h in self.headings_rad)
+        object.__setattr__(self, "headings_rad", headings)
+        if len(headings) != self.num_angles or self.num_angles < 4:
             raise ValueError(
-                f"{self.num_angles} headings: only 8 are exact on a square grid (every 45 deg)"
+                f"{len(headings)} headings given for {self.num_angles} angles (at least 4)"
             )
+        around = [h % (2.0 * math.pi) for h in headings]
+        if abs(headings[0]) > 1e-9 or any(b <= a for a, b in zip(around, around[1:], strict=False)):
+            raise ValueError("headings_rad must start at 0 and increase counterclockwise")
 
     def angle(self, index: int) -> float:
         """Heading (rad) of an angle index, in [-pi, pi)."""
-        return wrap(2.0 * math.pi * (index % self.num_angles) / self.num_angles)
+        return self.headings_rad[index % self.num_angles]
 
     def angle_index(self, theta_rad: float) -> int:
         """The nearest angle index."""
-        return int(round(theta_rad / (2.0 * math.pi) * self.num_angles)) % self.num_angles
+        gaps = [abs(wrap(theta_rad - h)) for h in self.headings_rad]
+        return int(np.argmin(gaps))
+
+    def step(self, index: int) -> tuple[int, int] | None:
+        """The shortest lattice vector along a heading (None: none within 4 cells)."""
+        theta = self.angle(index)
+        best = None
+        for dx in range(-4, 5):
+            for dy in range(-4, 5):
+                along = (dx, dy) != (0, 0) and abs(wrap(math.atan2(dy, dx) - theta)) < 1e-9
+                if along and (best is None or math.hypot(dx, dy) < math.hypot(*best)):
+                    best = (dx, dy)
+        return best
 
     def cell(self, xy_m: tuple[float, float]) -> tuple[int, int]:
         """The nearest lattice point."""
@@ -176,12 +226,15 @@ class PrimitiveSpec:
         long_cells: cells of the long straight (0: none).
         search_cells: how far to look for a turn's end point.
         reverse: include the reverse primitives.
+        turn_steps: how many headings a turn turns through, each way; None: 1 (45 deg) for
+            8 headings, 1 and 2 for 16 (so every 8-heading primitive is among them).
     """
 
     min_radius_m: float = 0.70
     long_cells: int = 4
     search_cells: int = 12
     reverse: bool = True
+    turn_steps: tuple[int, ...] | None = None
 
 
 def _turn_end(
@@ -203,20 +256,27 @@ def _turn_end(
 
 
 def _straight_cells(lattice: Lattice, angle: int, cells: int) -> tuple[int, int]:
-    theta = lattice.angle(angle)
-    return (int(round(math.cos(theta))) * cells, int(round(math.sin(theta))) * cells)
+    """A straight's end: ``cells`` cells along the heading's major axis (at least one step)."""
+    step = lattice.step(angle)
+    if step is None:
+        raise ValueError(
+            f"heading {angle} ({math.degrees(lattice.angle(angle)):.2f} deg) points at no "
+            "lattice point: straight primitives need grid-aligned headings"
+        )
+    steps = max(1, cells // max(abs(step[0]), abs(step[1])))
+    return (step[0] * steps, step[1] * steps)
 
 
 def _forward(lattice: Lattice, start: int, spec: PrimitiveSpec) -> list[tuple]:
     """(end_cell, end_angle, poses, curvature) of the forward primitives of one start angle."""
     out = []
     lengths = [1] + ([spec.long_cells] if spec.long_cells > 1 else [])
-    for cells in lengths:
-        end_cell = _straight_cells(lattice, start, cells)
+    for end_cell in dict.fromkeys(_straight_cells(lattice, start, cells) for cells in lengths):
         end_m = np.array(end_cell, dtype=float) * lattice.resolution_m
         poses, curvature = curve_to(end_m, lattice.angle(start), lattice.angle(start), 0.0)
         out.append((end_cell, start, poses, curvature))
-    for step in (1, -1):
+    turns = spec.turn_steps or ((1,) if lattice.num_angles <= 8 else (1, 2))
+    for step in [s * k for k in turns for s in (1, -1)]:
         end = (start + step) % lattice.num_angles
         found = _turn_end(lattice, start, end, spec)
         if found is None:

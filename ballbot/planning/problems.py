@@ -12,9 +12,16 @@ import math
 import numpy as np
 
 from ballbot.planning.planner import Goal, approach_ball, pose_goal
+from ballbot.planning.primitives import Lattice
 
-FIG8: dict[str, tuple[np.ndarray, Goal]] = {
-    "a": (np.array([-9.0, -3.0, 0.0]), approach_ball((-6.0, -2.5))),
-    "b": (np.array([-6.0, -2.0, 0.0]), pose_goal(-10.0, 2.0, math.pi / 2)),
-    "c": (np.array([-3.0, -2.0, 0.0]), approach_ball((3.0, -1.0))),
-}
+
+def fig8_problems(lattice: Lattice | None = None) -> dict[str, tuple[np.ndarray, Goal]]:
+    """The three problems as (start pose, goal); a ball approached from the lattice's headings."""
+    return {
+        "a": (np.array([-9.0, -3.0, 0.0]), approach_ball((-6.0, -2.5), lattice=lattice)),
+        "b": (np.array([-6.0, -2.0, 0.0]), pose_goal(-10.0, 2.0, math.pi / 2)),
+        "c": (np.array([-3.0, -2.0, 0.0]), approach_ball((3.0, -1.0), lattice=lattice)),
+    }
+
+
+FIG8 = fig8_problems()

@@ -17,7 +17,8 @@ from ballbot.planning.planner import (
     approach_ball,
     pose_goal,
 )
-from ballbot.planning.problems import FIG8
+from ballbot.planning.primitives import Lattice
+from ballbot.planning.problems import FIG8, fig8_problems
 
 ROBOT = ballbot_robot()
 
@@ -167,20 +168,108 @@ def test_coastal_cost_keeps_the_path_nearer_the_lines():
     assert coastal.path.length_m >= plain.path.length_m
 
 
-def test_tables_derived_by_reflection_equal_those_computed():
+@pytest.mark.parametrize("num_angles", [8, 16])
+def test_tables_derived_by_reflection_equal_those_computed(num_angles):
     from ballbot.planning import planner as module
 
-    edges = Planner(CostMap())._edges  # noqa: SLF001 - the primitives as the planner costs them
+    lattice = Lattice(num_angles=num_angles)
+    edges = Planner(CostMap(), lattice, params=PlannerParams(heuristic_window_m=1.0))._edges  # noqa: SLF001
     moves = tuple(
         (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
         for group in edges
         for e in group
     )
-    assert module._mirror_symmetric(moves, 8)  # noqa: SLF001
-    derived = module._tables(moves, 8, 30, 20)  # noqa: SLF001
-    for angle in (3, 4, 5, 6, 7):
-        computed = module._cost_to_go(moves, 8, 30, 20, angle)  # noqa: SLF001
+    assert module._mirror_symmetric(moves, lattice.headings_rad)  # noqa: SLF001
+    derived = module._tables(moves, lattice.headings_rad, 30, 20)  # noqa: SLF001
+    for angle in range(num_angles // 4 + 1, num_angles):
+        computed = module._cost_to_go(moves, num_angles, 30, 20, angle)  # noqa: SLF001
         np.testing.assert_allclose(derived[angle], computed, rtol=1e-5)
+
+
+def test_crossing_tables_derived_by_reflection_equal_those_computed(planner):
+    from ballbot.planning import planner as module
+
+    edges = [e for group in planner._edges for e in group]  # noqa: SLF001
+    moves = tuple(
+        (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
+        for e in edges
+    )
+    shapes = tuple(e.primitive.poses[:, :2] for e in edges)
+    gate_y = planner._gate_y()  # noqa: SLF001
+    derived = planner._crossings()  # noqa: SLF001
+    assert len(derived) == 32  # 2 sides x 2 gates x 8 headings
+    computed = module._through_gate(  # noqa: SLF001
+        moves, shapes, 8, planner.extent, planner.lattice.resolution_m, -1, -gate_y
+    )
+    assert len(computed) == 8
+    for heading, crossing in computed:
+        mine = derived[-1, -1, heading]
+        np.testing.assert_allclose(mine.to_gate, crossing.to_gate, rtol=1e-12)
+        as_set = {tuple(e) for e in np.column_stack(crossing.ends)}
+        assert {tuple(e) for e in np.column_stack(mine.ends)} == as_set
+
+
+def uniform_cost(planner: Planner, start, goals: set) -> float:
+    """Dijkstra over the lattice (no heuristic): the true cost to the goal set."""
+    import heapq
+
+    dist, heap = {start: 0.0}, [(0.0, start)]
+    while heap:
+        d, state = heapq.heappop(heap)
+        if state in goals:
+            return d
+        if d > dist[state]:
+            continue
+        for nxt, _, cost in planner.successors(state):
+            if d + cost < dist.get(nxt, math.inf):
+                dist[nxt] = d + cost
+                heapq.heappush(heap, (d + cost, nxt))
+    return math.inf
+
+
+def test_the_bound_through_the_net_is_admissible_and_consistent_near_the_net(planner):
+    """Across the net the heuristic knows the heading.
+
+    Never above the true cost, consistent on every edge near the net and its posts, and well
+    above the octile distance round the post.
+    """
+    _, ball = FIG8["c"]
+    goals = planner.goal_states(ball)
+    rng = np.random.default_rng(3)
+    h = planner.heuristic(goals)
+    checked = 0
+    for _ in range(2000):
+        s = (int(rng.integers(-25, 1)), int(rng.integers(-50, 51)), int(rng.integers(8)))
+        for nxt, _, cost in planner.successors(s):
+            assert h(s) <= cost + h(nxt) + 1e-9, (s, nxt)
+            checked += 1
+    assert checked > 10000
+    for pose in ([-3.0, -2.0, 0.0], [-1.0, 4.0, math.pi / 2], [-6.0, 6.5, math.pi]):
+        start = planner.state_of(np.array(pose))
+        true_cost = uniform_cost(planner, start, set(goals))
+        assert h(start) <= true_cost + 1e-9
+        assert h(start) >= 0.9 * true_cost, (pose, h(start), true_cost)  # octile: 0.76
+        found = planner.plan(np.array(pose), ball)
+        assert found.path.cost == pytest.approx(true_cost, abs=1e-9)
+
+
+def test_lazy_mt_adaptive_astar_matches_astar_for_a_ball_across_the_net():
+    cm = CostMap()
+    adaptive, scratch = AdaptivePlanner(cm), Planner(cm)
+    rng = np.random.default_rng(11)
+    start, ball = np.array([-3.0, -2.0, 0.0]), np.array([3.0, -1.0])
+    for step in range(5):
+        if step == 2:
+            cm.add("player", Circle((0.4, -6.7), 0.35))  # in the gap the path took
+        if step == 4:
+            start = np.array([-2.0, -5.0, -math.pi / 2])
+        goal = approach_ball(tuple(ball))
+        mine, theirs = adaptive.plan(start, goal), scratch.plan(start, goal)
+        assert mine.ok and theirs.ok
+        assert mine.path.cost == pytest.approx(theirs.path.cost, abs=1e-9), step
+        ball = ball + rng.normal(0.0, 0.4, 2)
+        if step == 2:
+            ball = np.array([-4.0, 3.0])  # now on the robot's side
 
 
 def test_from_the_same_start_it_goes_on_from_the_last_tree_at_the_same_cost():
@@ -209,6 +298,20 @@ def test_from_the_same_start_it_goes_on_from_the_last_tree_at_the_same_cost():
         mine_total += mine.stats.expansions
         theirs_total += theirs.stats.expansions
     assert mine_total < 0.5 * theirs_total
+
+
+def test_sixteen_headings_plan_the_fig8_problems_with_shorter_turns():
+    """The option: drivable, collision-free paths, as cheap as the 8-heading ones or cheaper."""
+    sixteen = Planner(
+        CostMap(), Lattice(num_angles=16), params=PlannerParams(heuristic_window_m=6.0)
+    )
+    eight = Planner(CostMap(), params=PlannerParams(heuristic_window_m=6.0))
+    for name, (start, goal) in fig8_problems(sixteen.lattice).items():
+        found = sixteen.plan(start, goal)
+        assert found.ok, name
+        assert np.abs(found.path.curvature).max() <= 1.0 / ROBOT.min_turning_radius_m + 1e-9
+        assert not footprint_hits(sixteen.costmap, found.path.poses[::2])
+        assert found.path.cost <= eight.plan(*FIG8[name]).path.cost + 1e-9, name
 
 
 def test_primitives_the_car_cannot_drive_are_refused():
