@@ -139,6 +139,7 @@ def replan(start: np.ndarray, goal_pose: np.ndarray, kind: str, rng) -> tuple[fl
     else:  # a player steps onto the middle of the path
         x, y, _ = base.path.poses[len(base.path.poses) // 2]
         own.add("player", Circle((float(x), float(y)), 0.35))
+        own.distance_m  # noqa: B018 - the map's update is measured apart (map_update_ms)
     mine, theirs = adaptive.plan(start, goal), scratch.plan(start, goal)
     if not (mine.ok and theirs.ok):
         return math.nan, True, True

@@ -46,6 +46,10 @@ Shape = Circle | Polygon
 NET_HALF_THICKNESS_M = 0.05  # the net's cord and band, and a little margin
 
 
+def _union(a: tuple, b: tuple) -> tuple[float, float, float, float]:
+    return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
 class CostMap:
     """Occupancy, distance to the nearest obstacle and the soft line cost, on one grid.
 
@@ -93,6 +97,7 @@ class CostMap:
         self._dynamic: dict[str, Shape] = {}
         self.version = 0  # bumped by every change
         self.relaxations = 0  # bumped by changes that can make a cell free (move, remove)
+        self._changes: list[tuple[float, float, float, float]] = []  # the box of each version
         self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
         self.line_cost = self._line_cost(line_falloff_m)
 
@@ -123,10 +128,12 @@ class CostMap:
 
     def add(self, name: str, shape: Shape) -> None:
         """Add (or replace) a named obstacle."""
+        box = self._bounds(shape)
         if name in self._dynamic:
             self.relaxations += 1
+            box = _union(box, self._bounds(self._dynamic[name]))
         self._dynamic[name] = shape
-        self.version += 1
+        self._changed(box)
 
     def move(self, name: str, shape: Shape) -> None:
         """Move a named obstacle (its new shape)."""
@@ -136,10 +143,39 @@ class CostMap:
 
     def remove(self, name: str) -> None:
         """Remove a named obstacle."""
-        if self._dynamic.pop(name, None) is None:
+        shape = self._dynamic.pop(name, None)
+        if shape is None:
             raise KeyError(f"no obstacle named {name!r}; have {sorted(self._dynamic)}")
-        self.version += 1
         self.relaxations += 1
+        self._changed(self._bounds(shape))
+
+    def changed_since(self, version: int) -> tuple[float, float, float, float] | None:
+        """The box (x0, y0, x1, y1, metres) outside which nothing changed after ``version``.
+
+        Inflation included: no cell outside it changed occupancy. None if nothing changed.
+        """
+        if not 0 <= version <= self.version:
+            raise ValueError(f"version {version} is not one of this map's (0 to {self.version})")
+        boxes = self._changes[version:]
+        if not boxes:
+            return None
+        out = boxes[0]
+        for box in boxes[1:]:
+            out = _union(out, box)
+        return out
+
+    def _changed(self, box: tuple[float, float, float, float]) -> None:
+        self._changes.append(box)
+        self.version += 1
+
+    def _bounds(self, shape: Shape) -> tuple[float, float, float, float]:
+        """A shape's box, grown by the inflation and a cell's rounding."""
+        grow = self.margin_m + self.resolution_m
+        if isinstance(shape, Circle):
+            (x, y), r = shape.centre, shape.radius_m + grow
+            return (x - r, y - r, x + r, y + r)
+        xs, ys = zip(*shape.vertices, strict=True)
+        return (min(xs) - grow, min(ys) - grow, max(xs) + grow, max(ys) + grow)
 
     @property
     def obstacles(self) -> dict[str, Shape]:

@@ -506,6 +506,15 @@ class Planner:
             for e in edges
         ]
         self._octile_scale = min((c / d for c, d in travel if d > 1e-9), default=0.0)
+        self._max_reach = max(e.reach_m for edges in self._edges for e in edges)
+        # Per end heading: (start heading, primitive index, dx, dy) of the edges that end there.
+        self._predecessors: list[list[tuple[int, int, int, int]]] = [
+            [] for _ in range(self.lattice.num_angles)
+        ]
+        for angle, edges in enumerate(self._edges):
+            for index, e in enumerate(edges):
+                dx, dy = e.primitive.end_cell
+                self._predecessors[e.primitive.end_angle].append((angle, index, dx, dy))
         self._edge_cache: dict[tuple[tuple[int, int, int], int], float] = {}
         self._successors: dict[tuple[int, int, int], list] = {}
         self._lattice_clearance: list[list[float]] | None = None
@@ -554,12 +563,26 @@ class Planner:
         )
 
     def edge_cost(self, state: tuple[int, int, int], index: int) -> float:
-        """Cost of primitive ``index`` of the state's heading from ``state``; inf if blocked."""
+        """Cost of primitive ``index`` of the state's heading from ``state``.
+
+        inf if it is blocked or leaves the lattice.
+        """
         self._sync_caches()
         key = (state, index)
         cost = self._edge_cache.get(key)
         if cost is None:
-            cost = self._compute_edge_cost(state, self._edges[state[2]][index])
+            edge = self._edges[state[2]][index]
+            found = self._successors.get(state)
+            end_x, end_y = (
+                state[0] + edge.primitive.end_cell[0],
+                state[1] + edge.primitive.end_cell[1],
+            )
+            if abs(end_x) > self.extent[0] or abs(end_y) > self.extent[1]:
+                cost = math.inf
+            elif found is not None:  # its free edges, already costed
+                cost = next((c for _, i, c in found if i == index), math.inf)
+            else:
+                cost = self._compute_edge_cost(state, edge)
             self._edge_cache[key] = cost
         return cost
 
@@ -635,12 +658,37 @@ class Planner:
         return found
 
     def _sync_caches(self) -> None:
-        """Forget every cached edge once the map has changed."""
-        if self._cache_version != self.costmap.version:
+        """Forget the cached edges the map's changes may touch (all of them after a reset).
+
+        An edge's cost depends only on the cells its swath covers, within ``reach_m`` of its
+        start: the edges of states that far from everything that changed keep theirs.
+        """
+        cm = self.costmap
+        if self._cache_version == cm.version:
+            return
+        if self._cache_version < 0:
             self._edge_cache.clear()
             self._successors.clear()
-            self._lattice_clearance = None
-            self._cache_version = self.costmap.version
+        else:
+            near = self._near_change(self._cache_version)
+            self._successors = {k: v for k, v in self._successors.items() if not near(k)}
+            self._edge_cache = {k: v for k, v in self._edge_cache.items() if not near(k[0])}
+        self._lattice_clearance = None
+        self._cache_version = cm.version
+
+    def _near_change(self, since: int):
+        """near(state): whether its edges' costs may have changed after version ``since``.
+
+        True when the map changed within an edge's reach of the state.
+        """
+        box = self.costmap.changed_since(since)
+        if box is None:
+            return lambda state: False
+        res = self.lattice.resolution_m
+        reach = self._max_reach + res
+        x0, y0 = (box[0] - reach) / res, (box[1] - reach) / res
+        x1, y1 = (box[2] + reach) / res, (box[3] + reach) / res
+        return lambda state: x0 <= state[0] <= x1 and y0 <= state[1] <= y1
 
     def _clearance_on_lattice(self) -> list[list[float]]:
         """The map's clearance at every lattice point, as nested lists (fast to index)."""
@@ -766,8 +814,8 @@ class Planner:
             )
         return _CROSSINGS[key]
 
-    def _around_net(self, goals: list[tuple[int, int, int]]):
-        """A lower bound on the cost from a point to the goal set, around the net.
+    def _around_net(self, goals: list[tuple[int, int, int]]) -> np.ndarray:
+        """A lower bound on the cost to the goal set around the net, at every lattice point.
 
         Octile distance (8-direction lattice motion) times ``_octile_scale`` bounds every
         edge's cost, so it bounds any path's. The net (with its posts, as far as the rear axle
@@ -775,22 +823,32 @@ class Planner:
         one of its ends, and octile distance is a norm, so the cheapest crossing is the end, or
         anywhere if the straight line already passes outside the net. Measured to the goal
         set's centre, less its radius. Players are left out, which only lowers it.
+
+        Returns:
+            (2ex+1, 2ey+1): the bound at lattice point (ix, iy) at [ix + ex, iy + ey].
         """
         y_end = self._gate_y()
         points = np.array([self.pose_of(g)[:2] for g in goals])
         cx, cy = points.mean(axis=0)
         radius = max(_octile(px - cx, py - cy) for px, py in points)
-        scale = self._octile_scale
+        ex, ey = self.extent
+        res = self.lattice.resolution_m
+        x, y = np.meshgrid(
+            np.arange(-ex, ex + 1) * res, np.arange(-ey, ey + 1) * res, indexing="ij"
+        )
 
-        def bound(x: float, y: float) -> float:
-            d = _octile(x - cx, y - cy)
-            if (x > 0) != (cx > 0) and x != cx:
-                crossing = y + x / (x - cx) * (cy - y)
-                if abs(crossing) < y_end:
-                    d = min(_octile(x, y - e) + _octile(cx, cy - e) for e in (y_end, -y_end))
-            return scale * max(0.0, d - radius)
+        def octile(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+            ax, ay = np.abs(dx), np.abs(dy)
+            return np.maximum(ax, ay) + SQRT2_MINUS_1 * np.minimum(ax, ay)
 
-        return bound
+        d = octile(x - cx, y - cy)
+        across = ((x > 0) != (cx > 0)) & (x != cx)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crossing = y + x / (x - cx) * (cy - y)
+        blocked = across & (np.abs(crossing) < y_end)
+        round_post = np.minimum(*(octile(x, y - e) + _octile(cx, cy - e) for e in (y_end, -y_end)))
+        d = np.where(blocked, round_post, d)
+        return self._octile_scale * np.maximum(0.0, d - radius)
 
     def heuristic(
         self, goals: list[tuple[int, int, int]], start: tuple[int, int, int] | None = None
@@ -800,7 +858,7 @@ class Planner:
         The bound through the net's gates is built only when ``start`` (if given) is on the
         other side of the net from the goal: a search on one side seldom needs it.
         """
-        around = self._around_net(goals)
+        far = self._around_net(goals)
         res = self.lattice.resolution_m
         wx, wy, m = self._window()
         ex, ey = self.extent
@@ -818,37 +876,41 @@ class Planner:
             view = table[ox : ox + combined.shape[0], oy : oy + combined.shape[1]]
             np.minimum(combined, view, out=combined)
         nx, ny = combined.shape[:2]
+        covers = x0 == -ex and x1 == ex and y0 == -ey and y1 == ey
+        if covers:
+            np.maximum(combined, far[:, :, None], out=combined)
+            through = self._through_gates(goals, start, combined, None)
+            if through is not None:
+                np.maximum(combined, through, out=combined)
+            value = combined.item  # a Python float, without copying the table into lists
+
+            def h_whole(state: tuple[int, int, int]) -> float:
+                return value(state[0] + ex, state[1] + ey, state[2])
+
+            return h_whole
+
         # A table that ends inside the map would not be consistent at its edge: capped there
         # so that it falls to the around-net bound's share no faster than an edge costs.
-        covers = x0 == -ex and x1 == ex and y0 == -ey and y1 == ey
         exit_cost = self._octile_scale * res
+        far_value, near_value = far.item, combined.item
 
         def h_window(state: tuple[int, int, int]) -> float:
             dx, dy = state[0] - x0, state[1] - y0
             near = 0.0
-            far = around(state[0] * res, state[1] * res)
+            bound = far_value(state[0] + ex, state[1] + ey)
             if 0 <= dx < nx and 0 <= dy < ny:
                 leave = exit_cost * (min(dx, nx - 1 - dx, dy, ny - 1 - dy) + 1)
-                cap = (1.0 - CAP_SHARE) * far + CAP_SHARE * leave
-                near = min(combined[dx, dy, state[2]], cap)
-            return max(near, far)
+                cap = (1.0 - CAP_SHARE) * bound + CAP_SHARE * leave
+                near = min(near_value(dx, dy, state[2]), cap)
+            return max(near, bound)
 
-        through = self._through_gates(goals, start, combined if covers else None, h_window)
-        if not covers:
-            if through is None:
-                return h_window
-            return lambda state: max(
-                h_window(state), through[state[0] + ex][state[1] + ey][state[2]]
-            )
-        if through is not None:
-            np.maximum(combined, through, out=combined)
-        table = combined.tolist()  # nested lists: fast to index
-
-        def h_whole(state: tuple[int, int, int]) -> float:
-            near = table[state[0] - x0][state[1] - y0][state[2]]
-            return max(near, around(state[0] * res, state[1] * res))
-
-        return h_whole
+        through = self._through_gates(goals, start, None, h_window)
+        if through is None:
+            return h_window
+        through_value = through.item
+        return lambda state: max(
+            h_window(state), through_value(state[0] + ex, state[1] + ey, state[2])
+        )
 
     def _through_gates(self, goals: list, start, table: np.ndarray | None, h):
         """The net-crossing bound over the map's states, for a goal set on one side of the net.
@@ -883,7 +945,7 @@ class Planner:
             np.minimum(part, crossing.to_gate[start_side] + beyond, out=part)
         part[np.isinf(part)] = NO_WAY
         bound[start_side] = part
-        return bound if table is not None else bound.tolist()
+        return bound
 
     # --- search ------------------------------------------------------------------------------
 
@@ -1086,8 +1148,12 @@ class AdaptivePlanner(Planner):
             self._h[state] = user_h(state)
         self._search[state] = self._counter
 
-    def _hanging_on_dearer_edges(self, parent: dict) -> set:
-        """The tree's states whose path from the start uses an edge that became dearer."""
+    def _hanging_on_dearer_edges(self, parent: dict, near) -> set:
+        """The tree's states whose path from the start uses an edge that became dearer.
+
+        ``near(state)``: whether the map changed within an edge's reach of it (elsewhere no
+        edge's cost can have changed).
+        """
         g = self._g
         children: dict = {}
         invalid = set()
@@ -1096,7 +1162,7 @@ class AdaptivePlanner(Planner):
                 continue
             prev, index = link
             children.setdefault(prev, []).append(state)
-            if self.edge_cost(prev, index) > g[state] - g[prev] + 1e-9:
+            if near(prev) and self.edge_cost(prev, index) > g[state] - g[prev] + 1e-9:
                 invalid.add(state)
         stack = list(invalid)
         while stack:
@@ -1106,27 +1172,33 @@ class AdaptivePlanner(Planner):
                     stack.append(child)
         return invalid
 
-    def _repair(self, parent: dict, closed: set, user_h) -> None:
-        """Costs rose since the tree was grown: drop what hangs on a dearer edge, regrow its rim.
+    def _repair(self, parent: dict, closed: set, since: int) -> None:
+        """Costs rose since the tree was grown (at map version ``since``): mend it.
 
-        A state whose path in the tree uses no edge that became dearer keeps its g-value, and
-        it is still exact (costs only rose). The others are forgotten; the rim is rebuilt from
-        the surviving closed states' edges.
+        What hangs on an edge that became dearer is dropped and hung again where it can be. A
+        state whose path in the tree uses no edge that became dearer keeps its g-value, and it
+        is still exact (costs only rose). The others are forgotten, then linked again to their
+        best surviving closed predecessor (found by the primitives run backwards), if any: the
+        new rim. The surviving open states keep their links, which no lower cost can beat now.
         """
         g = self._g
-        for state in self._hanging_on_dearer_edges(parent):
+        near = self._near_change(since)
+        dropped = self._hanging_on_dearer_edges(parent, near)
+        for state in dropped:
             del parent[state]
             closed.discard(state)
             g[state] = math.inf
-        for state in list(closed):
-            for nxt, index, cost in self.successors(state):
-                if nxt in closed:
-                    continue
-                self._refresh(nxt, user_h)  # before its g-value changes (see _reused_tree)
-                known = g[nxt] if nxt in parent else math.inf
-                if g[state] + cost < known - 1e-12:
-                    g[nxt] = g[state] + cost
-                    parent[nxt] = (state, index)
+        for state in dropped:
+            best, link = math.inf, None
+            for angle, index, dx, dy in self._predecessors[state[2]]:
+                prev = (state[0] - dx, state[1] - dy, angle)
+                if prev in closed and g[prev] < best:
+                    cost = g[prev] + self.edge_cost(prev, index)
+                    if cost < best - 1e-12:
+                        best, link = cost, (prev, index)
+            if link is not None:
+                g[state] = best
+                parent[state] = link
 
     def _goal_moved_by(self, goal_set: frozenset) -> float:
         """Eq. 2's h(s'): the largest old h-value of a new goal state (0 if the goal stayed)."""
@@ -1156,7 +1228,7 @@ class AdaptivePlanner(Planner):
         for state in parent:
             self._refresh(state, user_h)
         if version != self.costmap.version:
-            self._repair(parent, closed, user_h)
+            self._repair(parent, closed, version)
         heap = []
         for state in parent:
             g = self._g[state]

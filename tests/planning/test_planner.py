@@ -91,6 +91,50 @@ def test_a_new_obstacle_on_the_way_is_avoided():
     assert around.path.cost > straight.path.cost
 
 
+def test_a_warm_planner_agrees_with_a_fresh_one_as_obstacles_come_move_and_go():
+    """The edges cached before a change are kept only where the change cannot reach them."""
+    cm = CostMap()
+    warm = Planner(cm)
+    rng = np.random.default_rng(5)
+    start, goal = np.array([-10.0, -2.0, 0.0]), pose_goal(-3.0, 1.0, math.pi / 2)
+    for step in range(8):
+        found = warm.plan(start, goal)
+        fresh = Planner(cm).plan(start, goal)
+        assert found.ok == fresh.ok, step
+        if found.ok:
+            assert found.path.cost == pytest.approx(fresh.path.cost, abs=1e-9), step
+            assert not footprint_hits(cm, found.path.poses[::3])
+            x, y, _ = found.path.poses[len(found.path.poses) // 2]
+        names = sorted(cm.obstacles)
+        if names and rng.random() < 0.3:
+            cm.remove(names[0])
+        elif names and rng.random() < 0.5:
+            cm.move(names[-1], Circle((float(x), float(y)), 0.35))
+        else:
+            cm.add(f"player{step}", Circle((float(x), float(y)), 0.35))
+    assert len(warm._successors) > 100  # noqa: SLF001 - it did keep edges across the changes
+
+
+def test_the_map_says_where_it_changed():
+    cm = CostMap()
+    v0 = cm.version
+    cm.add("a", Circle((1.0, 2.0), 0.5))
+    cm.move("a", Circle((3.0, 2.0), 0.5))
+    x0, y0, x1, y1 = cm.changed_since(v0)
+    assert x0 < 0.5 and x1 > 3.5 and y0 < 1.5 and y1 > 2.5  # the old and the new place
+    assert x0 > 0.3 and x1 < 3.7  # and not much more
+    assert cm.changed_since(cm.version) is None
+    with pytest.raises(ValueError, match="not one of this map's"):
+        cm.changed_since(cm.version + 1)
+    occupied = cm.occupied.copy()
+    cm.remove("a")
+    x0, y0, x1, y1 = cm.changed_since(cm.version - 1)
+    ix, iy = np.nonzero(occupied != cm.occupied)
+    xy = cm.to_xy(np.column_stack([ix, iy]))
+    assert xy[:, 0].min() >= x0 and xy[:, 0].max() <= x1
+    assert xy[:, 1].min() >= y0 and xy[:, 1].max() <= y1
+
+
 def test_every_typed_failure_is_reachable():
     cm = CostMap()
     planner = Planner(cm, params=PlannerParams(timeout_s=0.0))
