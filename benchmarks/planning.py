@@ -17,7 +17,10 @@ one-time tables (primitives, obstacle-free cost-to-go) likewise (``planner_init_
 - length against the Reeds-Shepp shortest path (rsplan, length_tolerance=0: a lower bound
   without obstacles) on pairs on one side of the net, start and goal on lattice states;
 - every path checked: curvature within the car's 0.7 m, footprint clear of the map (brute
-  force, finer than the planner's swaths), ends in the goal region.
+  force, finer than the planner's swaths), ends in the goal region;
+- the 16-heading option (not with ``--quick``): its one-time set-up, the Fig. 8 cases (time,
+  expansions, path cost against the 8-heading path's) and the length against Reeds-Shepp on
+  the same one-side pairs, under ``sixteen_headings``.
 """
 
 from __future__ import annotations
@@ -36,10 +39,12 @@ from report import print_table, write_json
 from ballbot.geometry import ballbot_robot
 from ballbot.planning.costmap import Circle, CostMap
 from ballbot.planning.planner import AdaptivePlanner, Goal, Planner, pose_goal
-from ballbot.planning.problems import FIG8
+from ballbot.planning.primitives import Lattice
+from ballbot.planning.problems import FIG8, fig8_problems
 
 ROBOT = ballbot_robot()
 TIMES: dict[str, list[tuple[float, float]]] = {"goal": [], "player": []}  # (adaptive, scratch)
+COSTS: dict[str, float] = {}  # the 8-heading Fig. 8 paths' costs
 PAPER = {"a": (104, 0.48), "b": (179, 0.99), "c": (608, 4.4)}
 TARGETS = {
     "fig8a_ms": ("<=", 50.0),
@@ -121,8 +126,39 @@ def fig8(planner: Planner, repeats: int, results: dict) -> bool:
         results[f"fig8{name}_ms"] = round(1e3 * statistics.median(times), 2)
         results[f"fig8{name}_expansions"] = result.stats.expansions
         results[f"fig8{name}_length_m"] = round(result.path.length_m, 3)
+        COSTS[name] = result.path.cost
         print(f"fig8 {name}: {results[f'fig8{name}_ms']} ms", file=sys.stderr, flush=True)
     return ok
+
+
+def sixteen_headings(costmap: CostMap, repeats: int, one_side: list, eight: dict) -> dict:
+    """The 16-heading option on the Fig. 8 cases and the one-side pairs."""
+    clock = time.perf_counter()
+    planner = Planner(costmap, Lattice(num_angles=16))
+    out: dict = {"planner_init_s": round(time.perf_counter() - clock, 3)}
+    feasible_all = True
+    for name, (start, goal) in fig8_problems(planner.lattice).items():
+        times, result = [], None
+        for _ in range(repeats):
+            cold(planner)
+            result = planner.plan(start, goal)
+            times.append(result.stats.time_s)
+        assert result is not None and result.ok, (name, result.failure)
+        feasible_all &= feasible(costmap, result.path, goal)
+        out[f"fig8{name}_ms"] = round(1e3 * statistics.median(times), 2)
+        out[f"fig8{name}_expansions"] = result.stats.expansions
+        out[f"fig8{name}_cost_over_8_headings"] = round(result.path.cost / eight[name], 3)
+    lengths = []
+    for start, goal_pose in one_side:
+        goal = pose_goal(*goal_pose)
+        result = planner.plan(start, goal)
+        if result.ok:
+            feasible_all &= feasible(costmap, result.path, goal)
+            lengths.append(result.path.length_m / reeds_shepp_length(start, goal_pose))
+    out["length_ratio_vs_reeds_shepp"] = round(statistics.median(lengths), 3)
+    out["all_paths_feasible"] = bool(feasible_all)
+    print("16 headings done", file=sys.stderr, flush=True)
+    return out
 
 
 def replan(start: np.ndarray, goal_pose: np.ndarray, kind: str, rng) -> tuple[float, bool, bool]:
@@ -188,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
 
     pairs = random_pairs(planner, n_pairs, rng)
     times, expansions, lengths, failures, same_all = [], [], [], 0, True
+    one_side_pairs = []
     ratios: dict[str, list[float]] = {"goal": [], "player": []}
     for k, (start, goal_pose) in enumerate(pairs):
         goal = pose_goal(*goal_pose)
@@ -202,6 +239,7 @@ def main(argv: list[str] | None = None) -> int:
         one_side = min(abs(start[0]), abs(goal_pose[0])) > 0.5 and start[0] * goal_pose[0] > 0
         if one_side:
             lengths.append(first.path.length_m / reeds_shepp_length(start, goal_pose))
+            one_side_pairs.append((start, goal_pose))
         for kind, found in ratios.items():
             ratio, same, ok = replan(start, goal_pose, kind, rng)
             if math.isfinite(ratio):
@@ -234,6 +272,8 @@ def main(argv: list[str] | None = None) -> int:
             "cpus": os.cpu_count(),
         }
     )
+    if not args.quick:
+        results["sixteen_headings"] = sixteen_headings(costmap, repeats, one_side_pairs, COSTS)
     print_table(results, TARGETS)
     write_json(args.json, results)
     return 0

@@ -9,12 +9,20 @@ from typing import Any
 
 
 def print_table(results: dict[str, Any], targets: dict[str, tuple[str, Any]]) -> None:
-    """One line per scalar result: key, value and target (``(op, value)``) where there is one."""
-    width = max((len(k) for k, v in results.items() if not isinstance(v, dict)), default=3) + 2
-    print(f"{'key':<{width}} {'value':>10} {'target':>10}")
+    """One line per scalar result: key, value and target (``(op, value)``) where there is one.
+
+    A section (a dict of scalars) prints as ``section.key`` lines; deeper ones are left to the
+    JSON.
+    """
+    rows = []
     for key, value in results.items():
-        if isinstance(value, dict):
-            continue
+        if not isinstance(value, dict):
+            rows.append((key, value))
+        else:
+            rows += [(f"{key}.{k}", v) for k, v in value.items() if not isinstance(v, dict)]
+    width = max((len(k) for k, _ in rows), default=3) + 2
+    print(f"{'key':<{width}} {'value':>10} {'target':>10}")
+    for key, value in rows:
         op, target = targets.get(key, ("", ""))
         print(f"{key:<{width}} {value!s:>10} {op + str(target):>10}")
 
