@@ -441,7 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         choices=(8, 16),
         default=None,
-        help="lattice headings (default 8; 16 takes ~15 s and ~250 MB to set up)",
+        help="lattice headings (default 8; 16 takes ~20 s and ~200 MB to set up)",
     )
     plan.add_argument("--mprim", help="motion primitives from an SBPL .mprim file")
     plan.add_argument(

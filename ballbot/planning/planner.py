@@ -105,7 +105,7 @@ class _Crossing:
     to_gate: np.ndarray
     ends: tuple[np.ndarray, np.ndarray, np.ndarray]
 
-    def reflected(self, by_x: bool, extent: tuple[int, int], mirror: list[int]) -> _Crossing:
+    def reflected(self, by_x: bool, mirror: list[int]) -> _Crossing:
         """The same in x = 0 (``by_x``) or y = 0 mirrored; ``mirror[h]``: heading h's image."""
         xs, ys, angles = self.ends
         flip = (
@@ -152,9 +152,9 @@ def _crossing_tables(
     if symmetric:
         by_y, by_x = _mirrors(n)
         for (_, _, b), crossing in list(out.items()):
-            out[1, -1, by_y[b]] = crossing.reflected(False, extent, by_y)
+            out[1, -1, by_y[b]] = crossing.reflected(False, by_y)
         for (_, gate, b), crossing in list(out.items()):
-            out[-1, gate, by_x[b]] = crossing.reflected(True, extent, by_x)
+            out[-1, gate, by_x[b]] = crossing.reflected(True, by_x)
     return out
 
 
