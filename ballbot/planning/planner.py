@@ -177,7 +177,7 @@ def _through_gate(
     for (a, b, dx, dy, cost), poses in zip(moves, shapes, strict=True):
         wx = side * (xs_cells[:, None] * res + poses[None, :, 0])  # (start x, sample)
         touches = wx >= -1e-9
-        stays = np.flatnonzero(~touches.any(axis=1))  # a run of columns: x is monotone in them
+        stays = np.flatnonzero(~touches.any(axis=1))  # one run: the samples shift with the start
         spans.append((int(stays.min()), int(stays.max()) + 1) if stays.size else (0, 0))
         first = touches.argmax(axis=1)
         for row in np.flatnonzero(touches.any(axis=1) & (first > 0)):
