@@ -36,7 +36,7 @@ def wrap(angle: float) -> float:
 _GRID_STEPS = {
     8: ((1, 0), (1, 1)),
     16: ((1, 0), (2, 1), (1, 1), (1, 2)),
-}  # the first octant's (quadrant's) lattice directions; the rest by symmetry
+}  # the lattice directions from 0 up to 90 deg (not included); the rest by quarter turns
 
 
 def grid_headings(num_angles: int) -> tuple[float, ...]:

@@ -345,7 +345,11 @@ def test_from_the_same_start_it_goes_on_from_the_last_tree_at_the_same_cost():
 
 
 def test_sixteen_headings_plan_the_fig8_problems_with_shorter_turns():
-    """The option: drivable, collision-free paths, as cheap as the 8-heading ones or cheaper."""
+    """The 16-heading option.
+
+    Drivable, collision-free paths, as cheap as the 8-heading ones or cheaper; Lazy
+    MT-Adaptive A* on it as cheap as A*.
+    """
     sixteen = Planner(
         CostMap(), Lattice(num_angles=16), params=PlannerParams(heuristic_window_m=6.0)
     )
@@ -356,6 +360,19 @@ def test_sixteen_headings_plan_the_fig8_problems_with_shorter_turns():
         assert np.abs(found.path.curvature).max() <= 1.0 / ROBOT.min_turning_radius_m + 1e-9
         assert not footprint_hits(sixteen.costmap, found.path.poses[::2])
         assert found.path.cost <= eight.plan(*FIG8[name]).path.cost + 1e-9, name
+    cm = CostMap()
+    params = PlannerParams(heuristic_window_m=6.0)
+    adaptive = AdaptivePlanner(cm, sixteen.lattice, params=params)
+    scratch = Planner(cm, sixteen.lattice, params=params)
+    start, ball = np.array([-9.0, -3.0, 0.0]), np.array([-5.0, -1.0])
+    for step in range(4):
+        if step == 2:
+            cm.add("player", Circle((-7.0, -2.0), 0.35))
+        goal = approach_ball(tuple(ball), lattice=sixteen.lattice)
+        mine, theirs = adaptive.plan(start, goal), scratch.plan(start, goal)
+        assert mine.ok and theirs.ok
+        assert mine.path.cost == pytest.approx(theirs.path.cost, abs=1e-9), step
+        ball = ball + (0.2, 0.25)
 
 
 def test_primitives_the_car_cannot_drive_are_refused():
