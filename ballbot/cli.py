@@ -10,8 +10,8 @@
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
     ballbot plan --start X,Y,DEG (--goal X,Y,DEG | --ball X,Y) [--obstacle X,Y,R ...]
-                 [--headings 8|16 | --mprim FILE [--allow-tight-turns]] [--json PATH]
-                 [--png PATH]                         plan on the court (exit 1: no path)
+                 [--headings 8|16 | --mprim FILE [--allow-tight-turns]] [--tables DIR]
+                 [--json PATH] [--png PATH]           plan on the court (exit 1: no path)
 
 Exit status: 0 success, 1 a criterion failed, 2 bad input (a bad scenario file, a missing
 extra). The twin (``sim``) is imported only inside the sim subcommands, so the rest of the
@@ -24,6 +24,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import re
 import sys
 from collections.abc import Callable, Sequence
@@ -38,6 +39,7 @@ from ballbot.scenario import Lighting, Scenario, load_scenario
 from ballbot.telemetry import Telemetry
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+DEFAULT_TABLES = Path("~/.cache/ballbot/planner")  # ballbot plan's one-time tables
 
 
 def make_driver(scenario: Scenario, rng: Any, telemetry: Telemetry | None = None) -> Any:
@@ -445,6 +447,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plan.add_argument("--mprim", help="motion primitives from an SBPL .mprim file")
     plan.add_argument(
+        "--tables",
+        metavar="DIR",
+        help="keep the planner's one-time tables here, to read them back next time (default: "
+        "$BALLBOT_TABLES, else ~/.cache/ballbot/planner; 'none': do not keep them)",
+    )
+    plan.add_argument(
         "--allow-tight-turns",
         action="store_true",
         help="plan with primitives tighter than the car's 0.7 m turning radius (to compare)",
@@ -515,7 +523,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         costmap.add(f"obstacle_{k}", Circle((x, y), r))
     if args.mprim and args.headings:
         raise CliError("--headings and --mprim: the primitive file sets the headings")
-    planner = _planner(costmap, args.mprim, args.allow_tight_turns, args.headings or 8)
+    planner = _planner(
+        costmap, args.mprim, args.allow_tight_turns, args.headings or 8, _table_store(args.tables)
+    )
     start = np.array([args.start[0], args.start[1], math.radians(args.start[2])])
     if args.goal is not None:
         goal = pose_goal(args.goal[0], args.goal[1], math.radians(args.goal[2]))
@@ -541,8 +551,20 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_FAILED
 
 
+def _table_store(folder: str | None) -> Any:
+    """Where ``ballbot plan`` keeps the planner's tables (None: nowhere)."""
+    from ballbot.table_files import TableFiles  # noqa: PLC0415
+
+    folder = folder or os.environ.get("BALLBOT_TABLES") or str(DEFAULT_TABLES)
+    return None if folder == "none" else TableFiles(Path(folder).expanduser())
+
+
 def _planner(
-    costmap: Any, mprim: str | None, allow_tight_turns: bool = False, headings: int = 8
+    costmap: Any,
+    mprim: str | None,
+    allow_tight_turns: bool = False,
+    headings: int = 8,
+    table_store: Any = None,
 ) -> Any:
     from ballbot.planning.mprim import MprimError, load_mprim  # noqa: PLC0415
     from ballbot.planning.planner import Planner, PlannerParams  # noqa: PLC0415
@@ -556,7 +578,11 @@ def _planner(
             raise CliError(str(error)) from None
     try:
         return Planner(
-            costmap, lattice, primitives, params=PlannerParams(allow_tight_turns=allow_tight_turns)
+            costmap,
+            lattice,
+            primitives,
+            params=PlannerParams(allow_tight_turns=allow_tight_turns),
+            table_store=table_store,
         )
     except ValueError as error:
         message = str(error).replace("set allow_tight_turns", "add --allow-tight-turns")

@@ -23,6 +23,14 @@ except ModuleNotFoundError:
     collect_ignore_glob = ["sim/*", "models/*"]
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _planner_tables_kept_in_a_temporary_folder(tmp_path_factory):
+    """``ballbot plan`` keeps its tables under the home folder by default; not the tests'."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("BALLBOT_TABLES", str(tmp_path_factory.mktemp("planner-tables")))
+        yield
+
+
 def pytest_collection_modifyitems(config, items):
     """Skip tests marked ``sim`` when the twin's extra is not installed."""
     if HAVE_TWIN:

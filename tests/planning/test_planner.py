@@ -214,7 +214,7 @@ def test_coastal_cost_keeps_the_path_nearer_the_lines():
 
 @pytest.mark.parametrize("num_angles", [8, 16])
 def test_tables_derived_by_reflection_equal_those_computed(num_angles):
-    from ballbot.planning import planner as module
+    from ballbot.planning import tables as module
 
     lattice = Lattice(num_angles=num_angles)
     edges = Planner(CostMap(), lattice, params=PlannerParams(heuristic_window_m=1.0))._edges  # noqa: SLF001
@@ -224,14 +224,14 @@ def test_tables_derived_by_reflection_equal_those_computed(num_angles):
         for e in group
     )
     assert module._mirror_symmetric(moves, lattice.headings_rad)  # noqa: SLF001
-    derived = module._tables(moves, lattice.headings_rad, 30, 20)  # noqa: SLF001
+    derived = module.cost_to_go_tables(moves, lattice.headings_rad, 30, 20)
     for angle in range(num_angles // 4 + 1, num_angles):
         computed = module._cost_to_go(moves, num_angles, 30, 20, angle)  # noqa: SLF001
         np.testing.assert_allclose(derived[angle], computed, rtol=1e-5)
 
 
 def test_crossing_tables_derived_by_reflection_equal_those_computed(planner):
-    from ballbot.planning import planner as module
+    from ballbot.planning import tables as module
 
     edges = [e for group in planner._edges for e in group]  # noqa: SLF001
     moves = tuple(
