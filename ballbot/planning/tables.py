@@ -1,4 +1,4 @@
-"""The heuristic's tables, computed once per primitive set and map (and kept on disk if asked).
+"""The heuristic's tables, computed once per primitive set and map (and kept, if asked).
 
 - ``cost_to_go_tables``: the obstacle-free lattice cost-to-go to the origin at each goal
   heading, over a window (value iteration over the primitives);
@@ -244,10 +244,13 @@ def _stored_through_gate(args: tuple, store: TableStore | None) -> list[tuple[in
 
     def valid(arrays: dict[str, np.ndarray]) -> bool:
         tables = [name for name in arrays if name.startswith("to_gate_")]
+        ends = [arrays.get(name.replace("to_gate_", "ends_")) for name in tables]
         return bool(tables) and all(
             arrays[name].shape == shape
-            and arrays.get(name.replace("to_gate_", "ends_"), np.zeros((0, 0))).shape[1:] == (3,)
-            for name in tables
+            and end is not None
+            and end.shape[1:] == (3,)
+            and end.dtype.kind in "iu"  # indices
+            for name, end in zip(tables, ends, strict=True)
         )
 
     found = store.get("net-crossing", key, compute, valid)
