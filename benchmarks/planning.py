@@ -112,22 +112,28 @@ def reeds_shepp_length(start: np.ndarray, goal: np.ndarray) -> float:
     )
 
 
+def timed_plan(planner: Planner, start: np.ndarray, goal: Goal, repeats: int):
+    """(median ms of ``repeats`` cold searches, the last result); the search must succeed."""
+    times, result = [], None
+    for _ in range(repeats):
+        cold(planner)
+        result = planner.plan(start, goal)
+        times.append(result.stats.time_s)
+    assert result is not None and result.ok, result.failure
+    return round(1e3 * statistics.median(times), 2), result
+
+
 def fig8(planner: Planner, repeats: int, results: dict) -> bool:
     """The three Fig. 8 cases into ``results``; whether every path was feasible."""
     ok = True
     for name, (start, goal) in FIG8.items():
-        times, result = [], None
-        for _ in range(repeats):
-            cold(planner)
-            result = planner.plan(start, goal)
-            times.append(result.stats.time_s)
-        assert result is not None and result.ok, (name, result.failure)
+        ms, result = timed_plan(planner, start, goal, repeats)
         ok &= feasible(planner.costmap, result.path, goal)
-        results[f"fig8{name}_ms"] = round(1e3 * statistics.median(times), 2)
+        results[f"fig8{name}_ms"] = ms
         results[f"fig8{name}_expansions"] = result.stats.expansions
         results[f"fig8{name}_length_m"] = round(result.path.length_m, 3)
         COSTS[name] = result.path.cost
-        print(f"fig8 {name}: {results[f'fig8{name}_ms']} ms", file=sys.stderr, flush=True)
+        print(f"fig8 {name}: {ms} ms", file=sys.stderr, flush=True)
     return ok
 
 
@@ -138,14 +144,9 @@ def sixteen_headings(costmap: CostMap, repeats: int, one_side: list, eight: dict
     out: dict = {"planner_init_s": round(time.perf_counter() - clock, 3)}
     feasible_all = True
     for name, (start, goal) in fig8_problems(planner.lattice).items():
-        times, result = [], None
-        for _ in range(repeats):
-            cold(planner)
-            result = planner.plan(start, goal)
-            times.append(result.stats.time_s)
-        assert result is not None and result.ok, (name, result.failure)
+        ms, result = timed_plan(planner, start, goal, repeats)
         feasible_all &= feasible(costmap, result.path, goal)
-        out[f"fig8{name}_ms"] = round(1e3 * statistics.median(times), 2)
+        out[f"fig8{name}_ms"] = ms
         out[f"fig8{name}_expansions"] = result.stats.expansions
         out[f"fig8{name}_cost_over_8_headings"] = round(result.path.cost / eight[name], 3)
     lengths = []
@@ -155,7 +156,7 @@ def sixteen_headings(costmap: CostMap, repeats: int, one_side: list, eight: dict
         if result.ok:
             feasible_all &= feasible(costmap, result.path, goal)
             lengths.append(result.path.length_m / reeds_shepp_length(start, goal_pose))
-    out["length_ratio_vs_reeds_shepp"] = round(statistics.median(lengths), 3)
+    out["length_ratio_vs_reeds_shepp"] = round(statistics.median(lengths), 3) if lengths else None
     out["all_paths_feasible"] = bool(feasible_all)
     print("16 headings done", file=sys.stderr, flush=True)
     return out
@@ -265,7 +266,9 @@ def main(argv: list[str] | None = None) -> int:
                 ]
                 for kind in ("goal", "player")
             },
-            "length_ratio_vs_reeds_shepp": round(statistics.median(lengths), 3),
+            "length_ratio_vs_reeds_shepp": round(statistics.median(lengths), 3)
+            if lengths
+            else None,  # no pair on one side of the net (a small --pairs)
             "length_pairs": len(lengths),
             "all_paths_feasible": bool(feasible_all),
             "paper": {f"fig8{k}": {"expansions": e, "seconds": s} for k, (e, s) in PAPER.items()},
