@@ -278,6 +278,12 @@ class Planner:
         ]
         self._octile_scale = min((c / d for c, d in travel if d > 1e-9), default=0.0)
         self._max_reach = max(e.reach_m for edges in self._edges for e in edges)
+        # (start angle, end angle, dx, dy, cost) of every edge: what the tables are made of.
+        self._moves = tuple(
+            (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
+            for edges in self._edges
+            for e in edges
+        )
         # Per end heading: (start heading, primitive index, dx, dy) of the edges that end there.
         self._predecessors: list[list[tuple[int, int, int, int]]] = [
             [] for _ in range(self.lattice.num_angles)
@@ -292,7 +298,7 @@ class Planner:
         self._cache_version = -1
         self._tables: dict[int, np.ndarray] = {}
         self._table(0)  # every heading's, once, like the primitives
-        self._crossings()
+        self._net = self._crossings()  # once: every search across the net reads them
         self._checks = [0, 0]
 
     # --- edges -------------------------------------------------------------------------------
@@ -533,15 +539,14 @@ class Planner:
         """
         if goal_angle not in self._tables:
             wx, wy, margin = self._window()
-            moves = tuple(
-                (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
-                for edges in self._edges
-                for e in edges
-            )
-            key = (self.lattice, moves, wx + margin, wy + margin)
+            key = (self.lattice, self._moves, wx + margin, wy + margin)
             if key not in _TABLES:
                 _TABLES[key] = cost_to_go_tables(
-                    moves, self.lattice.headings_rad, wx + margin, wy + margin, self.table_store
+                    self._moves,
+                    self.lattice.headings_rad,
+                    wx + margin,
+                    wy + margin,
+                    self.table_store,
                 )
             self._tables = dict(enumerate(_TABLES[key]))
         return self._tables[goal_angle]
@@ -563,27 +568,23 @@ class Planner:
 
     def _crossings(self) -> dict[tuple[int, int, int], Crossing]:
         """The net-crossing tables (``crossing_tables``), shared like the cost-to-go tables."""
-        moves = tuple(
-            (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
-            for edges in self._edges
-            for e in edges
-        )
         shapes = tuple(e.primitive.poses[:, :2] for edges in self._edges for e in edges)
+        gate_y = self._gate_y()
         key = (
             self.lattice,
-            moves,
+            self._moves,
             tuple(s.tobytes() for s in shapes),
             self.extent,
-            round(self._gate_y(), 9),
+            round(gate_y, 9),
         )
         if key not in _CROSSINGS:
             _CROSSINGS[key] = crossing_tables(
-                moves,
+                self._moves,
                 shapes,
                 self.lattice.headings_rad,
                 self.extent,
                 self.lattice.resolution_m,
-                self._gate_y(),
+                gate_y,
                 self.table_store,
             )
         return _CROSSINGS[key]
@@ -706,7 +707,7 @@ class Planner:
         bound = np.zeros((2 * ex + 1, 2 * ey + 1, self.lattice.num_angles))
         start_side = slice(0, ex) if side == 1 else slice(ex + 1, None)
         part = np.full_like(bound[start_side], np.inf)
-        for (from_side, _, _), crossing in self._crossings().items():
+        for (from_side, _, _), crossing in self._net.items():
             if from_side != side:
                 continue
             xs, ys, angles = crossing.ends
