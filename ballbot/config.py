@@ -23,6 +23,28 @@ class ConfigError(ValueError):
     """A configuration file is missing, unreadable or invalid; the message says where and why."""
 
 
+class SettingError(ValueError):
+    """A setting that cannot work as given: which setting, what is wrong, how to fix it.
+
+    Raised at set-up, never in the control loop. The front end that made the setting may say
+    the fix in its own terms (a command-line flag for ``key``) and fall back on ``hint``.
+
+    Args:
+        problem: what is wrong, in words.
+        key: the setting (a scenario key such as ``link.corruption``, a parameter's name).
+        hint: how to fix it, for a caller of the Python API.
+    """
+
+    def __init__(self, problem: str, *, key: str, hint: str | None = None) -> None:
+        super().__init__(problem, key, hint)
+        self.problem = problem
+        self.key = key
+        self.hint = hint
+
+    def __str__(self) -> str:
+        return self.problem if self.hint is None else f"{self.problem}; {self.hint}"
+
+
 class Table:
     """A TOML table being read: each value is taken once, by name, with its type and range.
 
@@ -34,6 +56,7 @@ class Table:
         self._data = data
         self._prefix = prefix
         self._read: set[str] = set()
+        self._optional: set[str] = set()  # asked about with has(): allowed, if not read
 
     def key(self, name: str) -> str:
         """Return the dotted key of ``name`` in this table, for messages."""
@@ -161,7 +184,8 @@ class Table:
         return tuple((float(p[0]), float(p[1])) for p in value)
 
     def has(self, name: str) -> bool:
-        """Return whether the table sets ``name`` (without reading it)."""
+        """Return whether the table sets ``name`` (without reading it; it is an allowed key)."""
+        self._optional.add(name)
         return name in self._data
 
     def strings(self, name: str, default: Any = _MISSING) -> tuple[str, ...]:
@@ -196,7 +220,7 @@ class Table:
         """Raise ConfigError for the first key that was never read (a typo or an unknown key)."""
         for name in self._data:
             if name not in self._read:
-                allowed = sorted(self._read)
+                allowed = sorted(self._read | self._optional)
                 raise self.error(
                     name, f"unknown key; allowed: {', '.join(allowed)}{_suggest(name, allowed)}"
                 )

@@ -38,11 +38,15 @@ from report import print_table, write_json
 
 from ballbot.geometry import ballbot_robot
 from ballbot.planning.costmap import Circle, CostMap
-from ballbot.planning.planner import AdaptivePlanner, Goal, Planner, pose_goal
+from ballbot.planning.goals import Goal, pose_goal
+from ballbot.planning.mt_adaptive_astar import AdaptivePlanner
+from ballbot.planning.planner import Planner
 from ballbot.planning.primitives import Lattice
 from ballbot.planning.problems import FIG8, fig8_problems
+from ballbot.planning.tables import MemoryTables
 
 ROBOT = ballbot_robot()
+TABLES = MemoryTables()  # the heuristic's tables, computed once, shared by every planner
 TIMES: dict[str, list[tuple[float, float]]] = {"goal": [], "player": []}  # (adaptive, scratch)
 COSTS: dict[str, float] = {}  # the 8-heading Fig. 8 paths' costs
 PAPER = {"a": (104, 0.48), "b": (179, 0.99), "c": (608, 4.4)}
@@ -82,7 +86,7 @@ def feasible(costmap: CostMap, path, goal: Goal) -> bool:
 
 def cold(planner: Planner) -> None:
     """Forget the cached edges (not the map): the next search checks every edge anew."""
-    planner._cache_version = -1  # noqa: SLF001 - the benchmark measures a cold search
+    planner.graph.forget_edges()
 
 
 def random_pairs(planner: Planner, count: int, rng: np.random.Generator):
@@ -93,10 +97,10 @@ def random_pairs(planner: Planner, count: int, rng: np.random.Generator):
         poses = rng.uniform(
             [-half_x + 1, -half_y + 1, -math.pi], [half_x - 1, half_y - 1, math.pi], (2, 3)
         )
-        states = [planner.state_of(p) for p in poses]
-        if not all(planner.state_free(s) for s in states):
+        states = [planner.graph.state_of(p) for p in poses]
+        if not all(planner.graph.state_free(s) for s in states):
             continue
-        start, goal = (planner.pose_of(s) for s in states)
+        start, goal = (planner.graph.pose_of(s) for s in states)
         if np.hypot(*(start[:2] - goal[:2])) >= 3.0:
             pairs.append((start, goal))
     return pairs
@@ -140,7 +144,7 @@ def fig8(planner: Planner, repeats: int, results: dict) -> bool:
 def sixteen_headings(costmap: CostMap, repeats: int, one_side: list, eight: dict) -> dict:
     """The 16-heading option on the Fig. 8 cases and the one-side pairs."""
     clock = time.perf_counter()
-    planner = Planner(costmap, Lattice(num_angles=16))
+    planner = Planner(costmap, Lattice(num_angles=16), tables=TABLES)
     out: dict = {"planner_init_s": round(time.perf_counter() - clock, 3)}
     feasible_all = True
     for name, (start, goal) in fig8_problems(planner.lattice).items():
@@ -165,7 +169,7 @@ def sixteen_headings(costmap: CostMap, repeats: int, one_side: list, eight: dict
 def replan(start: np.ndarray, goal_pose: np.ndarray, kind: str, rng) -> tuple[float, bool, bool]:
     """(MT-Adaptive / scratch expansions, same cost, feasible) after the change ``kind``."""
     own = CostMap()
-    adaptive, scratch = AdaptivePlanner(own), Planner(own)
+    adaptive, scratch = AdaptivePlanner(own, tables=TABLES), Planner(own, tables=TABLES)
     goal = pose_goal(*goal_pose)
     base = adaptive.plan(start, goal)
     if not base.ok:
@@ -205,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     costmap.distance_m  # noqa: B018 - build the map's grids before the clock
     map_ms = 1e3 * (time.perf_counter() - clock)
     clock = time.perf_counter()
-    planner = Planner(costmap)
+    planner = Planner(costmap, tables=TABLES)
     results: dict = {
         "planner_init_s": round(time.perf_counter() - clock, 3),
         "map_update_ms": round(map_ms, 1),

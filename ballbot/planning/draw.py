@@ -8,7 +8,8 @@ import cv2
 import numpy as np
 
 from ballbot.planning.costmap import Circle, CostMap, Polygon
-from ballbot.planning.planner import Goal, Path
+from ballbot.planning.goals import Goal
+from ballbot.planning.results import Path
 
 PX_PER_M = 30
 COURT_BGR, RUNOFF_BGR, LINE_BGR = (70, 110, 60), (60, 90, 120), (235, 235, 235)

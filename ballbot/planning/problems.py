@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ballbot.planning.planner import Goal, approach_ball, pose_goal
+from ballbot.planning.goals import Goal, approach_ball, pose_goal
 from ballbot.planning.primitives import Lattice
 
 

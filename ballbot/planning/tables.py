@@ -7,7 +7,8 @@
 
 Both take the first quadrant's part and reflect it when the primitive set is mirror-symmetric.
 They take seconds (20 s for 16 headings); a ``TableStore``, passed in, can keep what was
-computed, keyed by everything the tables depend on (and ``FORMAT``), so that a later process
+computed, keyed by everything the tables depend on (and ``FORMAT``): ``MemoryTables`` for the
+planners of one process, ``ballbot.table_files.TableFiles`` so that a later process
 (``ballbot plan``, the robot at boot) reads them instead. This module does no I/O itself.
 """
 
@@ -46,6 +47,35 @@ class TableStore(Protocol):
         ...
 
 
+class MemoryTables:
+    """A ``TableStore`` in memory: the planners of one process, given the same one, share it.
+
+    Nothing is shared by default: a planner given no store computes its own tables.
+    """
+
+    def __init__(self) -> None:
+        self._kept: dict[tuple[str, tuple], dict[str, np.ndarray]] = {}
+
+    def get(
+        self,
+        kind: str,
+        key: tuple,
+        compute: Callable[[], dict[str, np.ndarray]],
+        valid: Callable[[dict[str, np.ndarray]], bool],
+    ) -> dict[str, np.ndarray]:
+        """The arrays kept for (``kind``, ``key``), computed the first time."""
+        found = self._kept.get((kind, key))
+        if found is None or not valid(found):
+            found = compute()
+            for array in found.values():
+                array.setflags(write=False)  # shared: no planner may change another's tables
+            self._kept[kind, key] = found
+        return found
+
+    def __len__(self) -> int:
+        return len(self._kept)
+
+
 def _bellman(ctg: np.ndarray, moves: tuple, spans: list[tuple[int, int]] | None = None) -> None:
     """Bellman updates ``ctg[..., a, s] <= cost + ctg[..., b, s + d]`` until none changes.
 
@@ -71,7 +101,7 @@ def _bellman(ctg: np.ndarray, moves: tuple, spans: list[tuple[int, int]] | None 
             return
 
 
-def _cost_to_go(moves: tuple, num_angles: int, wx: int, wy: int, goal_angle: int) -> np.ndarray:
+def cost_to_go(moves: tuple, num_angles: int, wx: int, wy: int, goal_angle: int) -> np.ndarray:
     """(2wx+1, 2wy+1, A) lattice cost-to-go to the centre at ``goal_angle``, by value iteration.
 
     ``moves``: (start angle, end angle, dx, dy, cost) of every primitive. Unreachable: 0.
@@ -87,7 +117,7 @@ def _cost_to_go(moves: tuple, num_angles: int, wx: int, wy: int, goal_angle: int
 
 @dataclass(frozen=True, slots=True)
 class Crossing:
-    """The net's bound for one side, one gate and one heading (see ``_crossing_tables``).
+    """The net's bound for one side, one gate and one heading (see ``crossing_tables``).
 
     Attributes:
         to_gate: (2ex+1, 2ey+1, A) the obstacle-free cost from a state on the start side to the
@@ -138,7 +168,7 @@ def crossing_tables(
     and the other gate by reflection in y = 0 when the primitive set is mirror-symmetric.
     """
     n = len(headings)
-    symmetric = _mirror_symmetric(moves, headings, shapes)
+    symmetric = mirror_symmetric(moves, headings, shapes)
     out = {}
     for side in (1,) if symmetric else (1, -1):
         for gate in (1,) if symmetric else (1, -1):
@@ -154,7 +184,7 @@ def crossing_tables(
     return out
 
 
-def _through_gate(
+def through_gate(
     moves: tuple,
     shapes: tuple,
     n: int,
@@ -163,7 +193,7 @@ def _through_gate(
     side: int,
     gate_y: float,
 ) -> list[tuple[int, Crossing]]:
-    """``_crossing_tables`` for one side and one gate (``gate_y``: its signed end), per heading."""
+    """``crossing_tables`` for one side and one gate (``gate_y``: its signed end), per heading."""
     ex, ey = extent
     xs_cells = np.arange(-ex, ex + 1)
     iy = np.arange(-ey, ey + 1)
@@ -215,12 +245,12 @@ def _stored_cost_to_go(
     moves: tuple, n: int, wx: int, wy: int, goal_angle: int, store: TableStore | None
 ) -> np.ndarray:
     if store is None:
-        return _cost_to_go(moves, n, wx, wy, goal_angle)
+        return cost_to_go(moves, n, wx, wy, goal_angle)
     shape = (2 * wx + 1, 2 * wy + 1, n)
     found = store.get(
         "cost-to-go",
         (FORMAT, moves, n, wx, wy, goal_angle),
-        lambda: {"table": _cost_to_go(moves, n, wx, wy, goal_angle)},
+        lambda: {"table": cost_to_go(moves, n, wx, wy, goal_angle)},
         lambda arrays: "table" in arrays and arrays["table"].shape == shape,
     )
     return found["table"]
@@ -228,13 +258,13 @@ def _stored_cost_to_go(
 
 def _stored_through_gate(args: tuple, store: TableStore | None) -> list[tuple[int, Crossing]]:
     if store is None:
-        return _through_gate(*args)
+        return through_gate(*args)
     moves, shapes, *rest = args
     key = (FORMAT, moves, tuple(s.tobytes() for s in shapes), *rest)
 
     def compute() -> dict[str, np.ndarray]:
         arrays = {}
-        for b, crossing in _through_gate(*args):
+        for b, crossing in through_gate(*args):
             arrays[f"to_gate_{b}"] = crossing.to_gate
             arrays[f"ends_{b}"] = np.column_stack(crossing.ends)
         return arrays
@@ -269,7 +299,7 @@ def _mirrors(n: int) -> tuple[list[int], list[int]]:
     return [(-h) % n for h in range(n)], [(n // 2 - h) % n for h in range(n)]
 
 
-def _mirror_symmetric(moves: tuple, headings: tuple[float, ...], shapes: tuple = ()) -> bool:
+def mirror_symmetric(moves: tuple, headings: tuple[float, ...], shapes: tuple = ()) -> bool:
     """Whether the primitive set is the same reflected in x = 0 and in y = 0.
 
     The headings must be (the image of heading h in y = 0 is heading -h, in x = 0 heading
@@ -316,7 +346,7 @@ def cost_to_go_tables(
     rest reflected (3 of 8, 5 of 16).
     """
     n = len(headings)
-    if not _mirror_symmetric(moves, headings):
+    if not mirror_symmetric(moves, headings):
         return [_stored_cost_to_go(moves, n, wx, wy, a, store) for a in range(n)]
     by_y, by_x = _mirrors(n)  # heading h of a mirrored table reads heading by_*[h]
     tables: list[np.ndarray | None] = [None] * n

@@ -7,25 +7,27 @@ import math
 import numpy as np
 import pytest
 
+from ballbot.config import SettingError
 from ballbot.geometry import ballbot_robot
+from ballbot.planning import tables as module
 from ballbot.planning.costmap import Circle, CostMap
-from ballbot.planning.planner import (
-    AdaptivePlanner,
-    FailureKind,
-    Planner,
-    PlannerParams,
-    approach_ball,
-    pose_goal,
-)
+from ballbot.planning.goals import approach_ball, pose_goal
+from ballbot.planning.lattice_graph import LatticeGraph
+from ballbot.planning.mt_adaptive_astar import AdaptivePlanner
+from ballbot.planning.params import PlannerParams
+from ballbot.planning.planner import Planner
 from ballbot.planning.primitives import Lattice
 from ballbot.planning.problems import FIG8, fig8_problems
+from ballbot.planning.results import FailureKind
+from ballbot.planning.tables import MemoryTables
 
 ROBOT = ballbot_robot()
+TABLES = MemoryTables()  # the heuristic's tables, computed once for this module's planners
 
 
 @pytest.fixture(scope="module")
 def planner():
-    return Planner(CostMap())
+    return Planner(CostMap(), tables=TABLES)
 
 
 def footprint_hits(costmap: CostMap, poses: np.ndarray) -> bool:
@@ -71,8 +73,12 @@ def test_across_the_net_goes_round_a_post(planner):
 def test_turns_and_reversing_cost_more():
     cm = CostMap()
     start, goal = np.array([-9.0, -3.0, 0.0]), pose_goal(-9.0, 0.0, math.pi)
-    cheap = Planner(cm, params=PlannerParams(turn_mult=1.0, reverse_mult=1.0)).plan(start, goal)
-    dear = Planner(cm, params=PlannerParams(turn_mult=1.5, reverse_mult=3.0)).plan(start, goal)
+    cheap = Planner(cm, tables=TABLES, params=PlannerParams(turn_mult=1.0, reverse_mult=1.0)).plan(
+        start, goal
+    )
+    dear = Planner(cm, tables=TABLES, params=PlannerParams(turn_mult=1.5, reverse_mult=3.0)).plan(
+        start, goal
+    )
     assert cheap.ok and dear.ok
     turning = lambda p: np.abs(p.curvature).astype(bool).mean()  # noqa: E731
     assert turning(dear.path) <= turning(cheap.path)
@@ -81,7 +87,7 @@ def test_turns_and_reversing_cost_more():
 
 def test_a_new_obstacle_on_the_way_is_avoided():
     cm = CostMap()
-    planner = Planner(cm)
+    planner = Planner(cm, tables=TABLES)
     start, goal = np.array([-10.0, -2.0, 0.0]), pose_goal(-4.0, -2.0, 0.0)
     straight = planner.plan(start, goal)
     assert straight.ok and np.ptp(straight.path.poses[:, 1]) < 1e-9  # straight on
@@ -94,12 +100,12 @@ def test_a_new_obstacle_on_the_way_is_avoided():
 def test_a_warm_planner_agrees_with_a_fresh_one_as_obstacles_come_move_and_go():
     """The edges cached before a change are kept only where the change cannot reach them."""
     cm = CostMap()
-    warm = Planner(cm)
+    warm = Planner(cm, tables=TABLES)
     rng = np.random.default_rng(5)
     start, goal = np.array([-10.0, -2.0, 0.0]), pose_goal(-3.0, 1.0, math.pi / 2)
     for step in range(8):
         found = warm.plan(start, goal)
-        fresh = Planner(cm).plan(start, goal)
+        fresh = Planner(cm, tables=TABLES).plan(start, goal)
         assert found.ok == fresh.ok, step
         if found.ok:
             assert found.path.cost == pytest.approx(fresh.path.cost, abs=1e-9), step
@@ -112,7 +118,7 @@ def test_a_warm_planner_agrees_with_a_fresh_one_as_obstacles_come_move_and_go():
             cm.move(names[-1], Circle((float(x), float(y)), 0.35))
         else:
             cm.add(f"player{step}", Circle((float(x), float(y)), 0.35))
-    assert len(warm._successors) > 100  # noqa: SLF001 - it did keep edges across the changes
+    assert warm.graph.cached_states > 100  # it did keep edges across the changes
 
 
 def test_the_map_says_where_it_changed():
@@ -137,13 +143,15 @@ def test_the_map_says_where_it_changed():
 
 def test_every_typed_failure_is_reachable():
     cm = CostMap()
-    planner = Planner(cm, params=PlannerParams(timeout_s=0.0))
+    planner = Planner(cm, tables=TABLES, params=PlannerParams(timeout_s=0.0))
     far = planner.plan(np.array([-30.0, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
     assert far.failure.kind is FailureKind.OUTSIDE_MAP and "outside" in far.failure.message
     on_net = planner.plan(np.array([-0.2, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
     assert on_net.failure.kind is FailureKind.START_OCCUPIED
     cm.add("bench", Circle((-5.0, 0.0), 0.8))
-    blocked_goal = Planner(cm).plan(np.array([-9.0, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
+    blocked_goal = Planner(cm, tables=TABLES).plan(
+        np.array([-9.0, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0)
+    )
     assert blocked_goal.failure.kind is FailureKind.GOAL_OCCUPIED
     cm.remove("bench")
     slow = planner.plan(np.array([-9.0, 0.0, 0.0]), approach_ball((5.0, 1.0)))
@@ -152,21 +160,22 @@ def test_every_typed_failure_is_reachable():
     for k in range(16):
         a = 2 * math.pi * k / 16
         cm.add(f"p{k}", Circle((-5.0 + 1.2 * math.cos(a), 1.2 * math.sin(a)), 0.35))
-    boxed = Planner(cm).plan(np.array([-5.2, 0.0, 0.0]), pose_goal(-9.0, 0.0, 0.0))
+    boxed = Planner(cm, tables=TABLES).plan(np.array([-5.2, 0.0, 0.0]), pose_goal(-9.0, 0.0, 0.0))
     assert boxed.failure.kind is FailureKind.NO_PATH and boxed.stats.expansions > 0
 
 
 def test_the_heuristic_is_consistent_and_zero_on_the_goal(planner):
     """h(s) <= c(s, s') + h(s') on every edge tried, for a goal across the net."""
     rng = np.random.default_rng(1)
-    goals = planner.goal_states(FIG8["c"][1])
-    h = planner.heuristic(goals)
+    graph = planner.graph
+    goals = graph.goal_states(FIG8["c"][1])
+    h = planner.heuristic.for_goals(goals)
     assert all(h(g) == 0 for g in goals)
-    ex, ey = planner.extent
+    ex, ey = graph.extent
     checked = 0
     for _ in range(3000):
         s = (int(rng.integers(-ex, ex + 1)), int(rng.integers(-ey, ey + 1)), int(rng.integers(8)))
-        for nxt, _, cost in planner.successors(s):
+        for nxt, _, cost in graph.successors(s):
             assert h(s) <= cost + h(nxt) + 1e-9, (s, nxt)
             checked += 1
     assert checked > 10000
@@ -174,7 +183,7 @@ def test_the_heuristic_is_consistent_and_zero_on_the_goal(planner):
 
 def test_lazy_mt_adaptive_astar_matches_astar_as_the_ball_moves_and_a_player_steps_in():
     cm = CostMap()
-    adaptive, scratch = AdaptivePlanner(cm), Planner(cm)
+    adaptive, scratch = AdaptivePlanner(cm, tables=TABLES), Planner(cm, tables=TABLES)
     rng = np.random.default_rng(4)
     pose, ball = np.array([-3.0, -2.0, 0.0]), np.array([3.0, -1.0])
     fewer = 0
@@ -200,8 +209,10 @@ def test_coastal_cost_keeps_the_path_nearer_the_lines():
     """With a price on being far from the lines, the path hugs them (and costs more)."""
     cm = CostMap()
     start, goal = np.array([-11.2, 2.1, 0.0]), pose_goal(-3.5, 2.1, 0.0)
-    plain = Planner(cm).plan(start, goal)
-    coastal = Planner(cm, params=PlannerParams(line_weight=3.0)).plan(start, goal)
+    plain = Planner(cm, tables=TABLES).plan(start, goal)
+    # ~10k expansions: a generous deadline, so that a loaded machine changes nothing here
+    params = PlannerParams(line_weight=3.0, timeout_s=60.0)
+    coastal = Planner(cm, tables=TABLES, params=params).plan(start, goal)
     assert plain.ok and coastal.ok
 
     def line_cost(path) -> float:
@@ -214,36 +225,27 @@ def test_coastal_cost_keeps_the_path_nearer_the_lines():
 
 @pytest.mark.parametrize("num_angles", [8, 16])
 def test_tables_derived_by_reflection_equal_those_computed(num_angles):
-    from ballbot.planning import tables as module
-
     lattice = Lattice(num_angles=num_angles)
-    edges = Planner(CostMap(), lattice, params=PlannerParams(heuristic_window_m=1.0))._edges  # noqa: SLF001
-    moves = tuple(
-        (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
-        for group in edges
-        for e in group
-    )
-    assert module._mirror_symmetric(moves, lattice.headings_rad)  # noqa: SLF001
+    moves = LatticeGraph(CostMap(), lattice).moves
+    assert module.mirror_symmetric(moves, lattice.headings_rad)
     derived = module.cost_to_go_tables(moves, lattice.headings_rad, 30, 20)
     for angle in range(num_angles // 4 + 1, num_angles):
-        computed = module._cost_to_go(moves, num_angles, 30, 20, angle)  # noqa: SLF001
+        computed = module.cost_to_go(moves, num_angles, 30, 20, angle)
         np.testing.assert_allclose(derived[angle], computed, rtol=1e-5)
 
 
 def test_crossing_tables_derived_by_reflection_equal_those_computed(planner):
-    from ballbot.planning import tables as module
-
-    edges = [e for group in planner._edges for e in group]  # noqa: SLF001
-    moves = tuple(
-        (e.primitive.start_angle, e.primitive.end_angle, *e.primitive.end_cell, e.cost)
-        for e in edges
-    )
-    shapes = tuple(e.primitive.poses[:, :2] for e in edges)
-    gate_y = planner._gate_y()  # noqa: SLF001
-    derived = planner._crossings()  # noqa: SLF001
+    graph, heuristic = planner.graph, planner.heuristic
+    derived = heuristic.crossings
     assert len(derived) == 32  # 2 sides x 2 gates x 8 headings
-    computed = module._through_gate(  # noqa: SLF001
-        moves, shapes, 8, planner.extent, planner.lattice.resolution_m, -1, -gate_y
+    computed = module.through_gate(
+        graph.moves,
+        graph.shapes,
+        8,
+        graph.extent,
+        graph.lattice.resolution_m,
+        -1,
+        -heuristic.gate_y,
     )
     assert len(computed) == 8
     for heading, crossing in computed:
@@ -253,7 +255,7 @@ def test_crossing_tables_derived_by_reflection_equal_those_computed(planner):
         assert {tuple(e) for e in np.column_stack(mine.ends)} == as_set
 
 
-def uniform_cost(planner: Planner, start, goals: set) -> float:
+def uniform_cost(graph: LatticeGraph, start, goals: set) -> float:
     """Dijkstra over the lattice (no heuristic): the true cost to the goal set."""
     import heapq
 
@@ -264,7 +266,7 @@ def uniform_cost(planner: Planner, start, goals: set) -> float:
             return d
         if d > dist[state]:
             continue
-        for nxt, _, cost in planner.successors(state):
+        for nxt, _, cost in graph.successors(state):
             if d + cost < dist.get(nxt, math.inf):
                 dist[nxt] = d + cost
                 heapq.heappush(heap, (d + cost, nxt))
@@ -278,19 +280,20 @@ def test_the_bound_through_the_net_is_admissible_and_consistent_near_the_net(pla
     above the octile distance round the post.
     """
     _, ball = FIG8["c"]
-    goals = planner.goal_states(ball)
+    graph = planner.graph
+    goals = graph.goal_states(ball)
     rng = np.random.default_rng(3)
-    h = planner.heuristic(goals)
+    h = planner.heuristic.for_goals(goals)
     checked = 0
     for _ in range(2000):
         s = (int(rng.integers(-25, 1)), int(rng.integers(-50, 51)), int(rng.integers(8)))
-        for nxt, _, cost in planner.successors(s):
+        for nxt, _, cost in graph.successors(s):
             assert h(s) <= cost + h(nxt) + 1e-9, (s, nxt)
             checked += 1
     assert checked > 10000
     for pose in ([-3.0, -2.0, 0.0], [-1.0, 4.0, math.pi / 2], [-6.0, 6.5, math.pi]):
-        start = planner.state_of(np.array(pose))
-        true_cost = uniform_cost(planner, start, set(goals))
+        start = graph.state_of(np.array(pose))
+        true_cost = uniform_cost(graph, start, set(goals))
         assert h(start) <= true_cost + 1e-9
         assert h(start) >= 0.9 * true_cost, (pose, h(start), true_cost)  # octile: 0.76
         found = planner.plan(np.array(pose), ball)
@@ -299,7 +302,7 @@ def test_the_bound_through_the_net_is_admissible_and_consistent_near_the_net(pla
 
 def test_lazy_mt_adaptive_astar_matches_astar_for_a_ball_across_the_net():
     cm = CostMap()
-    adaptive, scratch = AdaptivePlanner(cm), Planner(cm)
+    adaptive, scratch = AdaptivePlanner(cm, tables=TABLES), Planner(cm, tables=TABLES)
     rng = np.random.default_rng(11)
     start, ball = np.array([-3.0, -2.0, 0.0]), np.array([3.0, -1.0])
     for step in range(5):
@@ -322,7 +325,7 @@ def test_from_the_same_start_it_goes_on_from_the_last_tree_at_the_same_cost():
     The ball estimate jumps about and players step in.
     """
     cm = CostMap()
-    adaptive, scratch = AdaptivePlanner(cm), Planner(cm)
+    adaptive, scratch = AdaptivePlanner(cm, tables=TABLES), Planner(cm, tables=TABLES)
     rng = np.random.default_rng(7)
     start, ball = np.array([-9.0, -3.0, 0.0]), np.array([-2.0, 1.5])
     first = adaptive.plan(start, approach_ball(tuple(ball)))
@@ -353,7 +356,7 @@ def test_sixteen_headings_plan_the_fig8_problems_with_shorter_turns():
     sixteen = Planner(
         CostMap(), Lattice(num_angles=16), params=PlannerParams(heuristic_window_m=6.0)
     )
-    eight = Planner(CostMap(), params=PlannerParams(heuristic_window_m=6.0))
+    eight = Planner(CostMap(), tables=TABLES, params=PlannerParams(heuristic_window_m=6.0))
     for name, (start, goal) in fig8_problems(sixteen.lattice).items():
         found = sixteen.plan(start, goal)
         assert found.ok, name
@@ -362,8 +365,8 @@ def test_sixteen_headings_plan_the_fig8_problems_with_shorter_turns():
         assert found.path.cost <= eight.plan(*FIG8[name]).path.cost + 1e-9, name
     cm = CostMap()
     params = PlannerParams(heuristic_window_m=6.0)
-    adaptive = AdaptivePlanner(cm, sixteen.lattice, params=params)
-    scratch = Planner(cm, sixteen.lattice, params=params)
+    adaptive = AdaptivePlanner(cm, sixteen.lattice, params=params, tables=TABLES)
+    scratch = Planner(cm, sixteen.lattice, params=params, tables=TABLES)
     start, ball = np.array([-9.0, -3.0, 0.0]), np.array([-5.0, -1.0])
     for step in range(4):
         if step == 2:
@@ -390,6 +393,23 @@ intermediateposes: 2
 0.0 0.0 0.785398
 """
     lattice, prims = parse_mprim(spin)
-    with pytest.raises(ValueError, match="tighter than the car"):
-        Planner(CostMap(), lattice, prims)
-    Planner(CostMap(), lattice, prims, params=PlannerParams(allow_tight_turns=True))
+    with pytest.raises(SettingError, match="tighter than the car") as refused:
+        LatticeGraph(CostMap(), lattice, prims)
+    assert refused.value.key == "allow_tight_turns"
+    LatticeGraph(CostMap(), lattice, prims, params=PlannerParams(allow_tight_turns=True))
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"timeout_s": -1.0},
+        {"turn_mult": 0.0},
+        {"reverse_mult": float("nan")},
+        {"line_weight": -0.5},
+        {"heuristic_window_m": 0.0},
+    ],
+    ids=lambda d: next(iter(d)),
+)
+def test_params_a_search_cannot_use_are_refused(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        PlannerParams(**bad)

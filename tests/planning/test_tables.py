@@ -5,47 +5,57 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ballbot.planning import planner as planner_module
 from ballbot.planning import tables
 from ballbot.planning.costmap import CostMap
-from ballbot.planning.planner import Planner, PlannerParams
+from ballbot.planning.params import PlannerParams
+from ballbot.planning.planner import Planner
 from ballbot.planning.problems import FIG8
+from ballbot.planning.tables import MemoryTables
 from ballbot.table_files import TableFiles
 
 PARAMS = PlannerParams(heuristic_window_m=1.0)  # small cost-to-go tables: a quick set-up
 
 
-def fresh_process(monkeypatch) -> None:
-    """Forget the tables this process computed, as a new process would not have them."""
-    monkeypatch.setattr(planner_module, "_TABLES", {})
-    monkeypatch.setattr(planner_module, "_CROSSINGS", {})
+def no_computing(*args, **kwargs):
+    raise AssertionError("computed instead of read")
 
 
 def test_a_second_planner_reads_the_tables_instead_of_computing_them(tmp_path, monkeypatch):
-    fresh_process(monkeypatch)
     store = TableFiles(tmp_path / "tables")
-    first = Planner(CostMap(), params=PARAMS, table_store=store)
+    first = Planner(CostMap(), params=PARAMS, tables=store)
     files = sorted(p.name for p in store.folder.iterdir())
     assert len(files) == 3 + 1  # 3 goal headings' cost-to-go, one side and gate of the net
     assert not [name for name in files if name.endswith(".part")]
     start, goal = FIG8["c"]
     expected = first.plan(start, goal)
 
-    fresh_process(monkeypatch)
-
-    def no_computing(*args, **kwargs):
-        raise AssertionError("computed instead of read")
-
-    monkeypatch.setattr(tables, "_cost_to_go", no_computing)
-    monkeypatch.setattr(tables, "_through_gate", no_computing)
-    second = Planner(CostMap(), params=PARAMS, table_store=store)
+    monkeypatch.setattr(tables, "cost_to_go", no_computing)  # as a new process, which must read
+    monkeypatch.setattr(tables, "through_gate", no_computing)
+    second = Planner(CostMap(), params=PARAMS, tables=store)
     again = second.plan(start, goal)
     assert again.path.cost == expected.path.cost
     assert again.stats.expansions == expected.stats.expansions
-    goals = second.goal_states(goal)
-    h1, h2 = first.heuristic(goals), second.heuristic(goals)
+    goals = second.graph.goal_states(goal)
+    h1, h2 = first.heuristic.for_goals(goals), second.heuristic.for_goals(goals)
     for state in [(-17, -11, 0), (-40, 30, 3), (5, -2, 7), (0, 45, 2)]:
         assert h1(state) == h2(state)
+
+
+def test_planners_given_one_memory_store_compute_the_tables_once(monkeypatch):
+    store = MemoryTables()
+    first = Planner(CostMap(), params=PARAMS, tables=store)
+    kept = len(store)
+    assert kept == 3 + 1  # as in files: 3 goal headings' cost-to-go, one side and gate
+    monkeypatch.setattr(tables, "cost_to_go", no_computing)
+    monkeypatch.setattr(tables, "through_gate", no_computing)
+    second = Planner(CostMap(), params=PARAMS, tables=store)
+    assert len(store) == kept
+    start, goal = FIG8["a"]
+    assert second.plan(start, goal).path.cost == first.plan(start, goal).path.cost
+    with pytest.raises(AssertionError, match="computed instead of read"):
+        Planner(CostMap(), params=PARAMS)  # no store: nothing is shared behind its back
+    with pytest.raises(ValueError, match="read-only"):
+        second.heuristic.tables[0][0, 0, 0] = 0.0  # shared: no planner may change another's
 
 
 def test_other_primitives_or_costs_get_other_files(tmp_path):
