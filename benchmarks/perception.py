@@ -27,9 +27,10 @@ import numpy as np
 from report import print_table, write_json
 
 from ballbot.geometry import ballbot_robot, regulation_ball
+from ballbot.hal.rig_frames import Side
 from ballbot.perception.ball_detector import CameraSizeModel, detect_balls
 from ballbot.perception.ball_tracker import BallTracker
-from ballbot.perception.camera import Side, horizon_row
+from ballbot.perception.camera import horizon_row
 from ballbot.perception.color_threshold import detect_ball_by_threshold
 from ballbot.perception.court_lines import detect_court_lines
 from ballbot.perception.frame_detector import detect_image

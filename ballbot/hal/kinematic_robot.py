@@ -21,8 +21,8 @@ from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.hal.calibration import RigCalibration, ideal_rig_calibration
 from ballbot.hal.flat_court_camera import FlatCourtCamera
 from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, StereoFrame
+from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.hal.robot import CommandLimits, command_limits
-from ballbot.perception.camera import Side, T_court_from_camera
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

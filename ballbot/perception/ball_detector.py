@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import cv2
 import numpy as np
@@ -148,6 +148,15 @@ class BallDetection:
     area_px: int
     rho: float
     delta: float
+
+    def to_json(self) -> dict[str, Any]:
+        """Box, score, centre and radius, rounded for a report."""
+        return {
+            "box_xywh": list(self.box_xywh),
+            "score": round(self.score, 4),
+            "centre_px": [round(c, 2) for c in self.centre_px],
+            "radius_px": round(self.radius_px, 2),
+        }
 
 
 @dataclass(slots=True)

@@ -9,12 +9,14 @@ from 1.5 px to 6% of the image width in radius.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
 
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.hal.calibration import RigCalibration
+from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.ball_detector import (
     BallDetection,
     BallDetectorParams,
@@ -23,7 +25,7 @@ from ballbot.perception.ball_detector import (
     PixelSizeModel,
     detect_balls,
 )
-from ballbot.perception.camera import Side, T_court_from_camera, horizon_row
+from ballbot.perception.camera import horizon_row
 from ballbot.perception.court_lines import LineDetectorParams, detect_court_lines
 from ballbot.perception.self_mask import self_mask
 
@@ -45,6 +47,14 @@ class ImageDetections:
     balls: tuple[BallDetection, ...]
     lines: np.ndarray
     horizon_row: float | None
+
+    def to_json(self) -> dict[str, Any]:
+        """The balls, segments and horizon, rounded for a report (``ballbot detect --json``)."""
+        return {
+            "balls": [ball.to_json() for ball in self.balls],
+            "lines": [[round(float(c), 1) for c in segment] for segment in self.lines],
+            "horizon_row": None if self.horizon_row is None else round(self.horizon_row, 2),
+        }
 
 
 def letterbox_rows(

@@ -15,7 +15,8 @@ import numpy as np
 
 from ballbot.geometry import Robot
 from ballbot.hal.calibration import RigCalibration
-from ballbot.perception.camera import Side, T_robot_from_camera, project_points
+from ballbot.hal.rig_frames import Side, T_robot_from_camera
+from ballbot.perception.camera import project_points
 
 
 def self_mask(

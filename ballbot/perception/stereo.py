@@ -17,13 +17,9 @@ import cv2
 import numpy as np
 
 from ballbot.hal.calibration import CameraIntrinsics, RigCalibration
+from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.ball_detector import BallDetection
-from ballbot.perception.camera import (
-    Side,
-    T_court_from_camera,
-    backproject_to_plane,
-    undistort_pixels,
-)
+from ballbot.perception.camera import backproject_to_plane, undistort_pixels
 
 
 class Method(enum.Enum):

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.hal.calibration import ideal_rig_calibration
+from ballbot.hal.rig_frames import Side, T_robot_from_camera
 from ballbot.localization.court_model import court_model, half_turn, wrap_angle
 from ballbot.localization.estimate import find_modes
 from ballbot.localization.mcl import MonteCarloLocalization
@@ -18,7 +19,6 @@ from ballbot.localization.motion import MotionNoise, OdometryIntegrator, arc_ste
 from ballbot.localization.observation import expected_lines, line_likelihood
 from ballbot.localization.priors import corner_start_pose, start_zones, uniform_particles
 from ballbot.localization.resampling import effective_sample_size, systematic_resample
-from ballbot.perception.camera import Side, T_robot_from_camera
 
 MODEL = court_model()
 RIG = ideal_rig_calibration(ballbot_robot())

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import ideal_rig_calibration
+from ballbot.hal.rig_frames import Side, T_court_from_robot, T_robot_from_camera
 from ballbot.localization.court_model import court_model
 from ballbot.localization.mcl import MonteCarloLocalization
 from ballbot.localization.observation import (
@@ -20,12 +21,7 @@ from ballbot.localization.observation import (
     search_top_row,
 )
 from ballbot.localization.priors import corner_particles, corner_start_pose
-from ballbot.perception.camera import (
-    Side,
-    T_court_from_robot,
-    T_robot_from_camera,
-    project_camera_segments,
-)
+from ballbot.perception.camera import project_camera_segments
 
 RIG = ideal_rig_calibration(ballbot_robot())
 K = RIG.left

@@ -12,7 +12,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball  # noqa: E402
 from ballbot.hal.calibration import ideal_rig_calibration  # noqa: E402
-from ballbot.perception.camera import Side, T_robot_from_camera  # noqa: E402
+from ballbot.hal.rig_frames import Side, T_robot_from_camera  # noqa: E402
 from sim import names  # noqa: E402
 from sim.calibration import rig_calibration  # noqa: E402
 from sim.runner import seed_streams  # noqa: E402

@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import ideal_rig_calibration
-from ballbot.perception.camera import Side, T_court_from_camera, distort, project_points
+from ballbot.hal.rig_frames import Side, T_court_from_camera
+from ballbot.perception.camera import distort, project_points
 
 RIG = ideal_rig_calibration(ballbot_robot())
 K = RIG.left

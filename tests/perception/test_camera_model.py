@@ -13,9 +13,8 @@ from ballbot.config import ConfigError
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import ideal_rig_calibration
 from ballbot.hal.calibration_file import load_rig_calibration, save_rig_calibration
+from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.camera import (
-    Side,
-    T_court_from_camera,
     backproject_to_plane,
     horizon_row,
     horizon_row_for_pose,

@@ -7,8 +7,9 @@ import pytest
 
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.hal.calibration import ideal_rig_calibration
+from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.ball_detector import BallDetection
-from ballbot.perception.camera import Side, T_court_from_camera, project_points
+from ballbot.perception.camera import project_points
 from ballbot.perception.stereo import locate_balls
 
 RIG = ideal_rig_calibration(ballbot_robot())

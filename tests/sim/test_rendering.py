@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from ballbot.hal.messages import StereoFrame
-from ballbot.perception.camera import Side, T_court_from_camera, project_points
+from ballbot.hal.rig_frames import Side, T_court_from_camera
+from ballbot.perception.camera import project_points
 
 pytestmark = [pytest.mark.sim, pytest.mark.render]
 CORNER = np.array([-11.885, -5.485, 0.0])  # outer corner of the doubles court
