@@ -60,7 +60,7 @@ TARGETS = {
 
 def run_one(kind: str, lighting: str, seed: int) -> tuple[str, str, int, dict[str, float], float]:
     """One scenario run in a preset; (kind, preset, seed, metrics, wall seconds)."""
-    from ballbot.cli import make_driver  # noqa: PLC0415 - in the worker process
+    from ballbot.cli.compose import make_driver  # noqa: PLC0415 - in the worker process
     from sim.runner import run_scenario  # noqa: PLC0415 - importing sim sets MUJOCO_GL
 
     scenario = load_scenario(SCENARIOS / RUNS[kind][0])
@@ -85,7 +85,7 @@ def update_times(counts: tuple[int, ...], repeats: int, seed: int) -> dict[str, 
     """Median wall ms of one update, tracking and with observation-driven draws."""
     robot = ballbot_robot()
     rig = ideal_rig_calibration(robot)
-    from ballbot.perception.camera import Side, T_robot_from_camera  # noqa: PLC0415
+    from ballbot.hal.rig_frames import Side, T_robot_from_camera  # noqa: PLC0415
 
     t_rc = T_robot_from_camera(rig, math.radians(30.0), math.radians(12.0), Side.LEFT)
     model = court_model()

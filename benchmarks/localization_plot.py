@@ -20,7 +20,7 @@ matplotlib.use("Agg")  # headless
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ballbot.cli import make_driver  # noqa: E402
+from ballbot.cli.compose import make_driver  # noqa: E402
 from ballbot.localization.court_model import court_model  # noqa: E402
 from ballbot.scenario import Lighting, load_scenario  # noqa: E402
 from sim.runner import run_scenario  # noqa: E402

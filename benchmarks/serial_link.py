@@ -150,7 +150,9 @@ def hal_costs(repeats: int) -> dict[str, float]:
     walls: dict[str, list[float]] = {"direct": [], "serial": []}
     for _ in range(repeats):
         for hal in walls:
-            result = run_scenario(scenario, lambda s, rng: ScriptedDriver(s.script), hal=hal)
+            result = run_scenario(
+                scenario, lambda brief, rng: ScriptedDriver(brief.task.steps), hal=hal
+            )
             walls[hal].append(result.wall_time_s)
     direct, serial = statistics.median(walls["direct"]), statistics.median(walls["serial"])
     return {

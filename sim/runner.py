@@ -1,9 +1,10 @@
-"""Run a scenario headless: build the world, drive it through the HAL, judge the result.
+"""Run a scenario headless: build the world, run the stack's loop on it, judge the result.
 
-The runner owns the loop: it pulls events from the robot, hands each to the driver (the
-stack's side, which only ever sees the Robot Protocol), samples ground truth for the referee at
-every odometry event, and reports progress. Randomness comes from the scenario's seed, split
-into independent streams per subsystem.
+The loop is the stack's (``ballbot.mission.driver.run_driver``): it pulls events from the robot
+and hands each to the driver, which was made from the scenario's brief and only ever sees the
+Robot Protocol. Around it the runner adds only what the twin knows: kidnaps, ground truth
+sampled for the referee, truth for people's telemetry, progress lines, and the judging at the
+end. Randomness comes from the scenario's seed, split into independent streams per subsystem.
 """
 
 from __future__ import annotations
@@ -16,8 +17,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ballbot.hal.messages import Event, Odometry, PoseEstimate, StereoFrame
+from ballbot.config import SettingError
+from ballbot.hal.messages import Event, Odometry, StereoFrame
 from ballbot.hal.robot import Robot
+from ballbot.mission.brief import Brief
+from ballbot.mission.driver import Driver, LoopHooks, LoopResult, run_driver
 from ballbot.scenario import Scenario
 from ballbot.telemetry import NullTelemetry, Telemetry
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
@@ -28,23 +32,6 @@ from sim.sim_robot import SimRobot, SimRobotConfig
 from sim.world import World
 
 REPORT_VERSION = 1
-
-
-class Driver(Protocol):
-    """The stack's side of a run: reacts to each event by commanding the robot."""
-
-    def on_event(self, event: Event, robot: Robot) -> None:
-        """Handle one event (odometry or a stereo frame)."""
-        ...
-
-    @property
-    def last_command(self) -> Any:
-        """The last drive command it sent (after limits), for the referee's speed metrics."""
-        ...
-
-    def estimates(self) -> dict[str, PoseEstimate]:
-        """What the stack's pose estimators believe now (empty if it does not localize)."""
-        ...
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -210,79 +197,75 @@ HALS: dict[str, Callable[[World, Scenario, tuple], Backend]] = {
 }
 
 
-class _Loop:
-    """One run's event loop: events to the driver, truth to the recorder, progress lines."""
+class _Referee(LoopHooks):
+    """The twin's additions to the stack's loop: kidnaps, truth for the referee, progress.
+
+    Truth is sampled on its own clock, so the referee keeps watching when no odometry comes (a
+    cut link); the encoder's reading is held from the last odometry. At each frame, truth and
+    the estimators' errors go to telemetry, for people (never to the stack).
+    """
 
     def __init__(
         self,
         scenario: Scenario,
         world: World,
-        backend: Backend,
         driver: Driver,
-        on_frame: Callable[[StereoFrame, World], None] | None,
         telemetry: Telemetry,
     ) -> None:
-        self.scenario, self.world, self.robot, self.driver = (
-            scenario,
-            world,
-            backend.robot,
-            driver,
-        )
-        self.on_frame = on_frame
-        self.telemetry = telemetry
+        self.scenario, self.world, self.driver, self.telemetry = scenario, world, driver, telemetry
         self._kidnaps = sorted(scenario.kidnaps, key=lambda k: k.at_s)
         self.recorder = TruthRecorder(len(scenario.balls))
-        self.counts = {"odometry": 0, "frames": 0}
-        # Truth is sampled on its own clock, so the referee keeps watching when no odometry
-        # comes (a cut link); the encoder's reading is held from the last odometry.
-        self._truth_period_s = 1.0 / scenario.sim.odometry_rate_hz
+        self.period_s = 1.0 / scenario.sim.odometry_rate_hz
         self._next_truth_s = 0.0
         self._encoder_m = 0.0
+        self._progress: Callable[[Progress], None] | None = None
+        self._interval_s = self._wall_start = self._next_progress = 0.0
 
-    def run(
-        self, progress: Callable[[Progress], None] | None, interval_s: float, wall_start: float
+    def report_progress(
+        self, progress: Callable[[Progress], None], interval_s: float, wall_start: float
     ) -> None:
-        duration = self.scenario.duration_s
-        next_progress = wall_start + interval_s
-        while self.robot.now_s() < duration - 1e-9:
-            self._kidnap()
-            self._handle(
-                self.robot.next_event(min(self._truth_period_s, duration - self.robot.now_s()))
-            )
-            self._sample_truth()
-            if progress is not None and time.perf_counter() >= next_progress:
-                next_progress += interval_s
-                progress(
-                    Progress(
-                        sim_time_s=self.robot.now_s(),
-                        duration_s=duration,
-                        wall_time_s=time.perf_counter() - wall_start,
-                    )
-                )
+        """Call ``progress`` every ``interval_s`` of wall time after ``wall_start``."""
+        self._progress, self._interval_s, self._wall_start = progress, interval_s, wall_start
+        self._next_progress = wall_start + interval_s
 
-    def _handle(self, event: Event | None) -> None:
-        if event is None:
-            return
-        if isinstance(event, Odometry):
-            self.counts["odometry"] += 1
-            self._encoder_m = event.distance_m
-        else:
-            self.counts["frames"] += 1
-            if self.on_frame is not None:
-                self.on_frame(event, self.world)
-        self.driver.on_event(event, self.robot)
-        if isinstance(event, StereoFrame):
-            self._publish_truth(event.t_s)
-
-    def _kidnap(self) -> None:
+    def before_poll(self, now_s: float) -> None:
         """The referee's hand: move the car where the scenario says, when it says."""
         while self._kidnaps and self.world.time_s >= self._kidnaps[0].at_s - 1e-9:
             kidnap = self._kidnaps.pop(0)
             self.world.place_car(kidnap.pose)
             self.telemetry.text(f"kidnapped to {kidnap.pose}")
 
+    def after_event(self, event: Event) -> None:
+        """Hold the encoder's reading; publish truth at each frame."""
+        if isinstance(event, Odometry):
+            self._encoder_m = event.distance_m
+        elif isinstance(event, StereoFrame):
+            self._publish_truth(event.t_s)
+
+    def after_poll(self, now_s: float) -> None:
+        """Sample truth on its clock; report progress on the wall clock."""
+        while self.world.time_s >= self._next_truth_s - 1e-9:
+            self.recorder.record(
+                self.world.truth(),
+                encoder_distance_m=self._encoder_m,
+                commanded_speed_mps=self.driver.last_command.speed_mps,
+                estimates=self.driver.estimates(),
+            )
+            self._next_truth_s += self.period_s
+        if self._progress is None:
+            return
+        wall_s = time.perf_counter()
+        if wall_s >= self._next_progress:
+            self._next_progress += self._interval_s
+            self._progress(
+                Progress(
+                    sim_time_s=now_s,
+                    duration_s=self.scenario.duration_s,
+                    wall_time_s=wall_s - self._wall_start,
+                )
+            )
+
     def _publish_truth(self, t_s: float) -> None:
-        """Truth and the estimators' errors, for people (never for the stack)."""
         truth = self.world.car_pose()
         self.telemetry.set_time(t_s)
         self.telemetry.pose("truth", truth)
@@ -291,55 +274,52 @@ class _Loop:
                 error = float(np.hypot(estimate.pose[0] - truth[0], estimate.pose[1] - truth[1]))
                 self.telemetry.scalar(f"series/position_error_m/{name}", error)
 
-    def _sample_truth(self) -> None:
-        while self.world.time_s >= self._next_truth_s - 1e-9:
-            self.recorder.record(
-                self.world.truth(),
-                encoder_distance_m=self._encoder_m,
-                commanded_speed_mps=self.driver.last_command.speed_mps,
-                estimates=self.driver.estimates(),
-            )
-            self._next_truth_s += self._truth_period_s
-
 
 def prepare_scenario(
     scenario: Scenario, *, seed: int | None, hal: str, link_corruption: float | None
 ) -> Scenario:
-    """The scenario as it will run: seed and link corruption overridden, checked."""
+    """The scenario as it will run: seed and link corruption overridden, checked.
+
+    Raises:
+        SettingError: an unknown HAL (key ``hal``), or link corruption without the serial link.
+    """
     if hal not in HALS:
-        raise ValueError(f"unknown HAL {hal!r}; expected one of {', '.join(HALS)}")
+        raise SettingError(
+            f"unknown HAL {hal!r}", key="hal", hint=f"expected one of {', '.join(HALS)}"
+        )
     scenario = replace(scenario, seed=scenario.seed if seed is None else seed)
     if link_corruption is not None:
         scenario = replace(scenario, link=replace(scenario.link, corruption=link_corruption))
     if scenario.link.corruption > 0.0 and hal != "serial":
-        raise ValueError("link corruption needs the serial link (hal 'serial')")
+        raise SettingError(
+            "link corruption needs the serial link", key="hal", hint="run with hal 'serial'"
+        )
     return scenario
 
 
 def run_scenario(
     scenario: Scenario,
-    make_driver: Callable[[Scenario, np.random.Generator], Driver],
+    make_driver: Callable[[Brief, np.random.Generator], Driver],
     *,
     seed: int | None = None,
     hal: str = "direct",
     link_corruption: float | None = None,
     progress: Callable[[Progress], None] | None = None,
     progress_interval_s: float = 2.0,
-    on_frame: Callable[[StereoFrame, World], None] | None = None,
     telemetry: Telemetry | None = None,
 ) -> RunResult:
-    """Run ``scenario`` to its duration and judge it.
+    """Run ``scenario`` to its duration in the stack's own loop, and judge it.
 
     Args:
         scenario: what to run.
-        make_driver: builds the stack's driver from the scenario and its generator.
+        make_driver: builds the stack's driver from the scenario's brief (what a real robot is
+            told, never the scenario) and the stack's generator.
         seed: overrides the scenario's seed.
         hal: the backend, a key of HALS: "direct" (SimRobot) or "serial" (firmware in the
             loop).
         link_corruption: overrides the scenario's link corruption (serial only).
         progress: called about every ``progress_interval_s`` of wall time.
         progress_interval_s: wall time between progress calls.
-        on_frame: called with each stereo frame and the world.
         telemetry: where truth and the estimators' errors are published at each frame (the
             driver publishes its own state there if it was given the same one).
     """
@@ -348,21 +328,35 @@ def run_scenario(
     wall_start = time.perf_counter()
     world = World(compile_scene(scenario, rngs[0]), scenario)
     backend = HALS[hal](world, scenario, rngs)
-    loop = _Loop(
-        scenario,
-        world,
-        backend,
-        make_driver(scenario, rngs[2]),
-        on_frame,
-        telemetry or NullTelemetry(),
-    )
+    driver = make_driver(scenario.brief(), rngs[2])
+    referee = _Referee(scenario, world, driver, telemetry or NullTelemetry())
+    if progress is not None:
+        referee.report_progress(progress, progress_interval_s, wall_start)
     try:
-        loop.run(progress, progress_interval_s, wall_start)
-        link = backend.link_report()
-        trips = backend.watchdog_trips()
+        seen = run_driver(
+            backend.robot,
+            driver,
+            poll_s=referee.period_s,
+            until_s=scenario.duration_s,
+            hooks=referee,
+        )
+        link, trips = backend.link_report(), backend.watchdog_trips()
     finally:
         backend.close()
-    log = loop.recorder.log(watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s)
+    log = referee.recorder.log(watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s)
+    return _judged(scenario, hal, world, log, seen, link, wall_start)
+
+
+def _judged(
+    scenario: Scenario,
+    hal: str,
+    world: World,
+    log: TruthLog,
+    seen: LoopResult,
+    link: dict[str, Any] | None,
+    wall_start: float,
+) -> RunResult:
+    """The run's metrics and verdicts, from the truth it logged."""
     metrics = compute_metrics(scenario.metrics, log)
     return RunResult(
         scenario=scenario,
@@ -374,7 +368,7 @@ def run_scenario(
         verdicts=judge(scenario.criteria, metrics),
         log=log,
         final_pose=world.car_pose(),
-        odometry_events=loop.counts["odometry"],
-        frames=loop.counts["frames"],
+        odometry_events=seen.odometry,
+        frames=seen.frames,
         link=link,
     )

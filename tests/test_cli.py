@@ -300,15 +300,11 @@ def test_plan_refuses_primitives_the_car_cannot_drive(tmp_path, capsys):
 
 
 def test_plan_keeps_its_tables_and_reads_them_next_time(tmp_path, monkeypatch, capsys):
-    from ballbot.planning import planner, tables
-
-    def fresh_process():
-        monkeypatch.setattr(planner, "_TABLES", {})
-        monkeypatch.setattr(planner, "_CROSSINGS", {})
+    """Each call is a new process's: its tables come from the folder or are computed."""
+    from ballbot.planning import tables
 
     folder = tmp_path / "tables"
     args = ["plan", "--start", "-9,-3,0", "--ball", "-6,-2.5", "--tables", str(folder)]
-    fresh_process()
     assert main(args) == 0
     kept = sorted(folder.iterdir())
     assert len(kept) == 4 and all(p.suffix == ".npz" for p in kept)
@@ -317,19 +313,16 @@ def test_plan_keeps_its_tables_and_reads_them_next_time(tmp_path, monkeypatch, c
     def no_computing(*args, **kwargs):
         raise AssertionError("computed instead of read")
 
-    fresh_process()
-    monkeypatch.setattr(tables, "_cost_to_go", no_computing)
-    monkeypatch.setattr(tables, "_through_gate", no_computing)
+    monkeypatch.setattr(tables, "cost_to_go", no_computing)
+    monkeypatch.setattr(tables, "through_gate", no_computing)
     assert main(args) == 0
     assert capsys.readouterr().out.splitlines()[0] == first.splitlines()[0]  # the same path
 
     monkeypatch.undo()
-    fresh_process()
     monkeypatch.setenv("BALLBOT_TABLES", "none")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert main(args[:-2]) == 0
     assert not (tmp_path / "home").exists()  # kept nowhere, not in the default folder either
     monkeypatch.delenv("BALLBOT_TABLES")
-    fresh_process()
     assert main(args[:-2]) == 0
     assert len(list((tmp_path / "home/.cache/ballbot/planner").iterdir())) == 4

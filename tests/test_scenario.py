@@ -10,6 +10,7 @@ import pytest
 from ballbot.config import ConfigError
 from ballbot.hal.messages import Pickup
 from ballbot.scenario import Lighting, MetricKind, Op, load_scenario
+from tests.conftest import scenario_from
 
 SCENARIOS = sorted((Path(__file__).parent.parent / "scenarios").glob("*.toml"))
 
@@ -53,7 +54,7 @@ def test_required_scenarios_are_shipped():
 def test_a_good_file_loads_into_si_units(tmp_path):
     scenario = load_scenario(write(tmp_path, GOOD))
     assert scenario.robot.pose[2] == pytest.approx(math.pi / 2)
-    step = scenario.script[0]
+    step = scenario.driver.steps[0]
     assert step.steering_rad == pytest.approx(math.radians(10.0))
     assert step.pickup is Pickup.INTAKE
     assert scenario.court.lighting is Lighting.MIDDAY
@@ -224,3 +225,29 @@ def test_bad_file_error_names_the_file_and_the_key(tmp_path, base, old, new, exp
     assert "\n" not in message
     for fragment in expected:
         assert fragment in message
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key", "allowed"),
+    [
+        ({"localization": {"particle": 300}}, "localization.particle", "particles"),
+        (
+            {"driver": {"steps": [{"duration_s": 1.0, "pann_deg": 3.0}]}},
+            "driver.steps[0].pann_deg",
+            "pan_deg",
+        ),
+        ({"link": {"cut_at": 3.0}}, "link.cut_at", "cut_at_s"),
+        ({"driver": {"kind": "script", "step": []}}, "driver.step", "steps"),
+    ],
+    ids=["particles", "pan_deg", "cut_at_s", "steps"],
+)
+def test_a_misspelt_optional_key_is_named_with_the_key_it_meant(overrides, key, allowed):
+    with pytest.raises(ConfigError) as raised:
+        scenario_from(overrides)
+    message = str(raised.value)
+    assert f"'{key}'" in message and f"did you mean '{allowed}'" in message
+
+
+def test_an_unknown_driver_kind_is_refused_by_name():
+    with pytest.raises(ConfigError, match="unknown driver 'goto'; expected one of script"):
+        scenario_from({"driver": {"kind": "goto"}})

@@ -134,6 +134,13 @@ Event = Odometry | StereoFrame
 """What a Robot delivers, in time order."""
 
 
+class Estimator(enum.StrEnum):
+    """Which of the stack's pose estimators a ``PoseEstimate`` comes from (a driver's keys)."""
+
+    MCL = "mcl"  # the court-line particle filter (paper §IV)
+    ODOMETRY = "odometry"  # dead reckoning alone, for comparison (Fig. 6)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PoseEstimate:
     """What one of the stack's pose estimators believes, as it reports it outward.

@@ -69,12 +69,11 @@ def command_limits(robot: RobotGeometry, *, max_speed_mps: float = 2.0) -> Comma
     )
 
 
-class Robot(Protocol):
-    """A robot the stack can drive: commands out, time-ordered events in, a clock.
+class RobotCommands(Protocol):
+    """What a driver may do with a robot: command it, read its clock, limits and calibration.
 
-    Commands are applied by the base controller at its next tick; events carry the time they
-    were measured. A backend never raises for an expected condition in the control loop (a
-    dropped frame, a late reading): it reports it through the events it delivers.
+    The part of the Robot Protocol the stack's loop hands a driver (``ballbot.mission.driver``):
+    events come from the loop, and opening and closing the robot is its owner's.
     """
 
     @property
@@ -101,6 +100,15 @@ class Robot(Protocol):
     def send_mount(self, cmd: MountCommand) -> MountCommand:
         """Send a camera mount setpoint; return what was applied after the +/-90 degree limits."""
         ...
+
+
+class Robot(RobotCommands, Protocol):
+    """A robot the stack can drive: commands out, time-ordered events in, a clock.
+
+    Commands are applied by the base controller at its next tick; events carry the time they
+    were measured. A backend never raises for an expected condition in the control loop (a
+    dropped frame, a late reading): it reports it through the events it delivers.
+    """
 
     def next_event(self, timeout_s: float) -> Event | None:
         """Return the next event, waiting at most ``timeout_s`` of HAL-clock time.

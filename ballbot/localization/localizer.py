@@ -21,22 +21,23 @@ import numpy as np
 
 from ballbot.geometry import Robot, ballbot_robot
 from ballbot.hal.calibration import RigCalibration
-from ballbot.hal.messages import Event, Odometry, PoseEstimate, StereoFrame
+from ballbot.hal.messages import Estimator, Event, Odometry, PoseEstimate, StereoFrame
+from ballbot.hal.rig_frames import Side, T_robot_from_camera
 from ballbot.localization.court_model import CourtModel, court_model, half_turn
 from ballbot.localization.mcl import MclParams, MonteCarloLocalization
 from ballbot.localization.motion import OdometryIntegrator, arc_step
 from ballbot.localization.observation import expected_lines, search_top_row
 from ballbot.localization.priors import (
+    StartPrior,
     corner_particles,
     corner_start_pose,
     pose_particles,
     uniform_particles,
     zone_particles,
 )
-from ballbot.perception.camera import Side, T_robot_from_camera, horizon_row
+from ballbot.perception.camera import horizon_row
 from ballbot.perception.court_lines import LineDetectorParams, detect_court_lines
 from ballbot.perception.self_mask import self_mask
-from ballbot.scenario import StartPrior
 from ballbot.telemetry import NullTelemetry, Telemetry
 
 PARTICLES = {
@@ -154,8 +155,8 @@ class Localizer:
         elif isinstance(event, StereoFrame):
             self._on_frame(event, calibration)
 
-    def estimates(self) -> dict[str, PoseEstimate]:
-        """The particle filter's ("mcl") and dead reckoning's ("odometry") beliefs."""
+    def estimates(self) -> dict[Estimator, PoseEstimate]:
+        """The particle filter's and dead reckoning's beliefs."""
         estimate = self.filter.estimate()
         since_frame = self._odometry.peek()
         unseen = (self._pending[0] + since_frame[0], self._pending[1] + since_frame[1])
@@ -171,7 +172,7 @@ class Localizer:
             pose=None if dr is None else _moved(dr, since_frame),
             localized=dr is not None,
         )
-        return {"mcl": mcl, "odometry": odometry}
+        return {Estimator.MCL: mcl, Estimator.ODOMETRY: odometry}
 
     def _on_frame(self, frame: StereoFrame, calibration: RigCalibration) -> None:
         distance, turn = self._odometry.take()
@@ -228,9 +229,9 @@ class Localizer:
         estimate = self.filter.estimate()
         t.particles(self.filter.particles, self.filter.weights)
         if estimate.pose is not None:
-            t.pose("mcl", estimate.pose, estimate.covariance)
+            t.pose(Estimator.MCL, estimate.pose, estimate.covariance)
         if self.dead_reckoning.pose is not None:
-            t.pose("odometry", self.dead_reckoning.pose)
+            t.pose(Estimator.ODOMETRY, self.dead_reckoning.pose)
         t.image("camera/left", frame.left)
         t.image_segments("camera/left/detected", segments, DETECTED_RGB)
         for index in range(SHOWN_MODES):  # an empty set clears a mode that has gone

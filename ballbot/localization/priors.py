@@ -13,12 +13,23 @@
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ballbot.geometry import Court, itf_doubles_court
+
+
+class StartPrior(enum.Enum):
+    """What the stack is told about where it starts (§IV-C2)."""
+
+    CORNER = "corner"  # placed by the sideline facing the service line, a corner in view
+    ZONE = "zone"  # in one of two starting zones
+    UNKNOWN = "unknown"  # anywhere on the court or run-off
+    PARKED = "parked"  # at its parking spot, surveyed once (given with the prior)
+
 
 CORNER_SETBACK_M = 1.1  # behind the baseline
 CORNER_OUTSIDE_M = 0.6  # outside the doubles sideline

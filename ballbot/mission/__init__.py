@@ -1,1 +1,1 @@
-"""The mission: what the robot does with what it perceives (for now, scripted drives)."""
+"""The mission: the stack's seam (Driver, Brief, the event loop) and the drivers on it."""

@@ -2,43 +2,38 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol
-
-from ballbot.hal.messages import Event, PoseEstimate
-from ballbot.hal.robot import Robot
+from ballbot.hal.calibration import RigCalibration
+from ballbot.hal.messages import DriveCommand, Estimator, Event, PoseEstimate
+from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-
-
-class CommandingDriver(Protocol):
-    """What is wrapped: something that commands the robot on events."""
-
-    last_command: Any
-
-    def on_event(self, event: Event, robot: Robot) -> None:
-        """Handle one event."""
-        ...
+from ballbot.mission.driver import Driver
 
 
 class LocalizingDriver:
-    """Feeds every event to the localizer first, then to the wrapped driver."""
+    """Feeds every event to the localizer first, then to the wrapped driver.
 
-    def __init__(self, driver: CommandingDriver, localizer: Localizer) -> None:
+    Args:
+        driver: what commands the robot (its own estimates, if any, are replaced).
+        localizer: what listens.
+    """
+
+    def __init__(self, driver: Driver, localizer: Localizer) -> None:
         self.driver = driver
         self.localizer = localizer
-        self._calibration = None
+        self._calibration: RigCalibration | None = None
 
     @property
-    def last_command(self) -> Any:
+    def last_command(self) -> DriveCommand:
         """The wrapped driver's."""
         return self.driver.last_command
 
-    def on_event(self, event: Event, robot: Robot) -> None:
+    def on_event(self, event: Event, robot: RobotCommands) -> None:
         """Localize, then command."""
         if self._calibration is None:
             self._calibration = robot.calibration()
         self.localizer.on_event(event, self._calibration)
         self.driver.on_event(event, robot)
 
-    def estimates(self) -> dict[str, PoseEstimate]:
+    def estimates(self) -> dict[Estimator, PoseEstimate]:
         """The localizer's."""
         return self.localizer.estimates()

@@ -1,14 +1,39 @@
-"""The scripted driver: an open-loop sequence of held commands (until autonomy arrives)."""
+"""The scripted driver: an open-loop sequence of held commands (``[driver] kind = "script"``)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar
 
-from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, PoseEstimate
-from ballbot.hal.robot import Robot
-from ballbot.scenario import ScriptStep
+from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, Pickup, PoseEstimate
+from ballbot.hal.robot import RobotCommands
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ScriptStep:
+    """One step of an open-loop script: hold a command for a duration."""
+
+    duration_s: float
+    speed_mps: float
+    steering_rad: float
+    pickup: Pickup
+    mount_rad: tuple[float, float] | None  # (pan_rad, tilt_rad), or None to leave it
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
+            raise ValueError(f"a script step lasts a positive time, got {self.duration_s!r}")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ScriptTask:
+    """The stack's task when it is told to play a script: these steps, in order."""
+
+    kind: ClassVar[str] = "script"
+    steps: tuple[ScriptStep, ...]
 
 
 class ScriptedDriver:
@@ -59,7 +84,7 @@ class ScriptedDriver:
         """A script knows nothing of where it is."""
         return {}
 
-    def on_event(self, event: Event, robot: Robot) -> None:
+    def on_event(self, event: Event, robot: RobotCommands) -> None:
         """Refresh the drive command on odometry; send a new step's mount setpoint."""
         if not isinstance(event, Odometry):
             return

@@ -4,8 +4,7 @@ import pytest
 
 from ballbot.hal.kinematic_robot import KinematicRobot, KinematicRobotConfig
 from ballbot.hal.messages import Odometry, Pickup
-from ballbot.mission.script import ScriptedDriver
-from ballbot.scenario import ScriptStep
+from ballbot.mission.script import ScriptedDriver, ScriptStep
 
 
 def step(duration_s, speed_mps=0.0, steering_rad=0.0, pickup=Pickup.OFF, mount=None):

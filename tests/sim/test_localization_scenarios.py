@@ -9,14 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ballbot.cli import make_driver
+from ballbot.cli.compose import make_driver
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import ideal_rig_calibration
+from ballbot.hal.rig_frames import Side, T_robot_from_camera
 from ballbot.localization.court_model import court_model
 from ballbot.localization.observation import expected_lines
-from ballbot.localization.priors import start_zones
-from ballbot.perception.camera import Side, T_robot_from_camera
-from ballbot.scenario import StartPrior, load_scenario
+from ballbot.localization.priors import StartPrior, start_zones
+from ballbot.mission.script import ScriptTask
+from ballbot.scenario import load_scenario
 from sim.runner import run_scenario
 
 pytestmark = [pytest.mark.sim, pytest.mark.render]
@@ -72,7 +73,7 @@ def test_two_zone_prior_converges_to_the_right_zone(zone):
     centre = start_zones()[zone].centre
     # The far zone faces back along the same sideline: the court is on its right.
     pan = 30.0 if zone == 0 else -30.0
-    steps = list(scenario.script[:2])
+    steps = list(scenario.driver.steps[:2])
     steps[0] = dataclasses.replace(steps[0], mount_rad=(math.radians(pan), math.radians(12.0)))
     steps[1] = dataclasses.replace(steps[1], duration_s=3.0)
     robot = dataclasses.replace(
@@ -81,7 +82,12 @@ def test_two_zone_prior_converges_to_the_right_zone(zone):
         prior=StartPrior.ZONE,
     )
     scenario = dataclasses.replace(
-        scenario, robot=robot, script=tuple(steps), duration_s=4.5, metrics=(), criteria=()
+        scenario,
+        robot=robot,
+        driver=ScriptTask(steps=tuple(steps)),
+        duration_s=4.5,
+        metrics=(),
+        criteria=(),
     )
     log = run_scenario(scenario, make_driver).log
     position, heading = errors(log)

@@ -17,8 +17,8 @@ pytestmark = pytest.mark.sim
 SCENARIOS = Path(__file__).parent.parent.parent / "scenarios"
 
 
-def script(scenario, rng):
-    return ScriptedDriver(scenario.script)
+def script(brief, rng):
+    return ScriptedDriver(brief.task.steps)
 
 
 def stable(report: dict) -> dict:
@@ -68,7 +68,7 @@ def test_different_seeds_give_different_sensor_noise_and_layouts():
     yaw = {}
     for seed in (1, 2):
         seen = []
-        result = run_scenario(scenario, lambda s, rng, seen=seen: Recorder(seen), seed=seed)
+        result = run_scenario(scenario, lambda brief, rng, seen=seen: Recorder(seen), seed=seed)
         yaw[seed] = [o.yaw_rate_radps for o in seen]
         assert result.seed == seed
     assert yaw[1] != yaw[2]

@@ -15,8 +15,8 @@ pytestmark = pytest.mark.sim
 SCENARIOS = Path(__file__).parent.parent.parent / "scenarios"
 
 
-def script(scenario, rng):
-    return ScriptedDriver(scenario.script)
+def script(brief, rng):
+    return ScriptedDriver(brief.task.steps)
 
 
 @pytest.fixture(scope="module")

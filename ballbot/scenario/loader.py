@@ -1,243 +1,43 @@
-"""Scenario files: what world to build, what the stack is told, what to do, how to judge it.
+"""Scenario files, loaded strictly: TOML in, a ``Scenario`` (``schema``) out.
 
-A scenario is TOML, loaded strictly into frozen dataclasses (see ``ballbot.config``): an unknown
-or misspelt key, a wrong type, an out-of-range value or an unknown name is a ConfigError naming
-the file and the key. Degrees exist only here, in keys ending in ``_deg``; everything loaded is
-SI. The file format is documented in docs/scenarios.md.
+An unknown or misspelt key, a wrong type, an out-of-range value or an unknown name is a
+ConfigError naming the file and the key (see ``ballbot.config``). Degrees exist only in the
+files, in keys ending in ``_deg``; everything loaded is SI. The ``[driver]`` table is a tagged
+union: its ``kind`` picks a reader from ``TASK_READERS``, each making its own task dataclass.
+The file format is documented in docs/scenarios.md.
 """
 
 from __future__ import annotations
 
-import enum
 import math
 import tomllib
-from dataclasses import dataclass
+from collections.abc import Callable
 from pathlib import Path
 
 from ballbot.config import ConfigError, Table
 from ballbot.geometry import itf_doubles_court
-from ballbot.hal.messages import Pickup
-
-
-class Lighting(enum.Enum):
-    """The paper's three test conditions (§IV-C); sim/lighting.py holds what each looks like."""
-
-    MIDDAY = "midday"
-    SUNSET = "sunset"
-    OVERCAST = "overcast"
-
-
-class Distractor(enum.Enum):
-    """Things in the scene that are not balls but may look like them (§VI-B)."""
-
-    TREES = "trees"
-    STONES = "stones"
-    BENCH = "bench"
-
-
-class StartPrior(enum.Enum):
-    """What the stack is told about where it starts (§IV-C2)."""
-
-    CORNER = "corner"  # placed by the sideline facing the service line, a corner in view
-    ZONE = "zone"  # in one of two starting zones
-    UNKNOWN = "unknown"  # anywhere on the court or run-off
-    PARKED = "parked"  # at its parking spot, surveyed once: [robot] parked_at
-
-
-class MetricKind(enum.Enum):
-    """How the referee computes a metric from ground truth; see docs/scenarios.md."""
-
-    TURNING_RADIUS = "turning_radius"
-    MEAN_SPEED = "mean_speed"
-    MAX_SPEED_ERROR = "max_speed_error"
-    DISTANCE = "distance"
-    ENCODER_ERROR = "encoder_error"
-    BALLS_COLLECTED = "balls_collected"
-    BALLS_EJECTED = "balls_ejected"
-    WATCHDOG_TRIP_AFTER = "watchdog_trip_after"
-    STOPPED_AFTER = "stopped_after"
-    HEADING_CHANGE = "heading_change"
-    DISPLACEMENT = "displacement"
-    POSITION_RMS = "position_rms"
-    HEADING_RMS = "heading_rms"
-    TIME_TO_LOCALIZE = "time_to_localize"
-
-
-LOCALIZATION_METRICS = (
-    MetricKind.POSITION_RMS,
-    MetricKind.HEADING_RMS,
-    MetricKind.TIME_TO_LOCALIZE,
+from ballbot.hal.messages import Estimator, Pickup
+from ballbot.localization.priors import StartPrior
+from ballbot.mission.brief import LocalizationConfig, Task
+from ballbot.mission.script import ScriptStep, ScriptTask
+from ballbot.scenario.schema import (
+    LOCALIZATION_METRICS,
+    SURFACES,
+    BallConfig,
+    CourtConfig,
+    Criterion,
+    Distractor,
+    Kidnap,
+    Lighting,
+    LinkConfig,
+    MetricConfig,
+    MetricKind,
+    Op,
+    PlayerConfig,
+    RobotStart,
+    Scenario,
+    SimConfig,
 )
-ESTIMATORS = ("mcl", "odometry")
-
-
-class Op(enum.Enum):
-    """Comparison of a criterion."""
-
-    LT = "<"
-    LE = "<="
-    GT = ">"
-    GE = ">="
-
-    def holds(self, value: float, threshold: float) -> bool:
-        """Return whether ``value op threshold``."""
-        return {
-            Op.LT: value < threshold,
-            Op.LE: value <= threshold,
-            Op.GT: value > threshold,
-            Op.GE: value >= threshold,
-        }[self]
-
-
-SURFACES: dict[str, tuple[float, float, float]] = {
-    # RGB albedo of common acrylic hard-court colours (before lighting).
-    "green": (0.24, 0.42, 0.30),
-    "blue": (0.16, 0.30, 0.52),
-    "red": (0.55, 0.25, 0.20),
-}
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class CourtConfig:
-    """The court and what surrounds it."""
-
-    court_rgb: tuple[float, float, float]
-    runoff_rgb: tuple[float, float, float]
-    line_rgb: tuple[float, float, float]
-    lighting: Lighting
-    shadows: bool
-    distractors: tuple[Distractor, ...]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class RobotStart:
-    """Where the robot starts (truth) and what the stack is told about it."""
-
-    pose: tuple[float, float, float]  # x_m, y_m, theta_rad of the rear-axle centre
-    prior: StartPrior
-    parked_at: tuple[float, float, float] | None = None  # what the stack is told, for PARKED
-    pan_rad: float
-    tilt_rad: float
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class BallConfig:
-    """A ball on the court at t = 0."""
-
-    position_m: tuple[float, float]
-    velocity_mps: tuple[float, float]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PlayerConfig:
-    """A scripted player walking a path of waypoints (court frame)."""
-
-    path_m: tuple[tuple[float, float], ...]
-    speed_mps: float
-    start_s: float
-    loop: bool
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ScriptStep:
-    """One step of an open-loop script: hold a command for a duration."""
-
-    duration_s: float
-    speed_mps: float
-    steering_rad: float
-    pickup: Pickup
-    mount_rad: tuple[float, float] | None  # (pan_rad, tilt_rad), or None to leave it
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class SimConfig:
-    """How the twin runs."""
-
-    physics_dt_s: float
-    odometry_rate_hz: float
-    camera_rate_hz: float
-    cameras: bool  # render the stereo cameras at the camera rate
-    image_blur_px: float  # the camera's lens blur (Gaussian sigma)
-    image_noise_dn: float  # its sensor noise (standard deviation, 0-255)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class LinkConfig:
-    """The serial line between the PandaBoard and the Arduino (and faults on it)."""
-
-    cut_at_s: float | None  # the cable is cut at this time (None: never)
-    corruption: float  # fraction of bytes with a flipped bit, each direction (--hal serial)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class LocalizationConfig:
-    """Whether the stack localizes during the run, and with how many particles."""
-
-    enabled: bool
-    particles: int | None  # None: the default for the start prior
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Kidnap:
-    """The referee picks the robot up at ``at_s`` and puts it down at ``pose`` (x, y, theta)."""
-
-    at_s: float
-    pose: tuple[float, float, float]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class MetricConfig:
-    """A named number the referee computes from ground truth over a time window.
-
-    ``estimator``, ``tolerance_m``, ``tolerance_rad``, ``hold_s`` and ``up_to_symmetry`` are for
-    the localization kinds (docs/scenarios.md).
-    """
-
-    name: str
-    kind: MetricKind
-    from_s: float
-    to_s: float
-    estimator: str = "mcl"
-    tolerance_m: float = 0.5
-    tolerance_rad: float = math.radians(10.0)
-    hold_s: float = 2.0
-    up_to_symmetry: bool = False
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Criterion:
-    """A success criterion: ``metric op threshold``."""
-
-    metric: str
-    op: Op
-    threshold: float
-
-    @property
-    def name(self) -> str:
-        """Readable name, e.g. 'balls_collected >= 1'."""
-        return f"{self.metric} {self.op.value} {self.threshold:g}"
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Scenario:
-    """A whole scenario file, loaded."""
-
-    name: str
-    description: str
-    source: str
-    seed: int
-    duration_s: float
-    court: CourtConfig
-    robot: RobotStart
-    balls: tuple[BallConfig, ...]
-    players: tuple[PlayerConfig, ...]
-    script: tuple[ScriptStep, ...]
-    sim: SimConfig
-    link: LinkConfig
-    localization: LocalizationConfig
-    kidnaps: tuple[Kidnap, ...]
-    metrics: tuple[MetricConfig, ...]
-    criteria: tuple[Criterion, ...]
 
 
 def load_scenario(path: Path | str) -> Scenario:
@@ -273,7 +73,7 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         robot=_robot(top.table("robot")),
         balls=top.tables("balls", _ball),
         players=top.tables("players", _player),
-        script=_script(top.table("driver", {})),
+        driver=_task(top.table("driver", {})),
         sim=_sim(top.table("sim", {})),
         link=_link(top.table("link", {}), duration_s),
         localization=_localization(top.table("localization", {})),
@@ -376,13 +176,20 @@ def _player(table: Table) -> PlayerConfig:
     )
 
 
-def _script(table: Table) -> tuple[ScriptStep, ...]:
+def _task(table: Table) -> Task:
+    """The ``[driver]`` table: its ``kind`` picks the reader of the rest."""
     kind = table.string("kind", "script")
-    if kind != "script":
-        raise table.error("kind", f"unknown driver {kind!r}; expected 'script'")
-    steps = table.tables("steps", _step)
+    if kind not in TASK_READERS:
+        raise table.error(
+            "kind", f"unknown driver {kind!r}; expected one of {', '.join(TASK_READERS)}"
+        )
+    task = TASK_READERS[kind](table)
     table.finish()
-    return steps
+    return task
+
+
+def _script(table: Table) -> ScriptTask:
+    return ScriptTask(steps=table.tables("steps", _step))
 
 
 def _step(table: Table) -> ScriptStep:
@@ -459,11 +266,7 @@ def _metric(table: Table, duration_s: float) -> MetricConfig:
     kind = table.choice("kind", MetricKind, what="metric kind")
     if kind not in LOCALIZATION_METRICS:
         return MetricConfig(name=table.string("name"), kind=kind, from_s=from_s, to_s=to_s)
-    estimator = table.string("estimator", "mcl")
-    if estimator not in ESTIMATORS:
-        raise table.error(
-            "estimator", f"unknown estimator {estimator!r}; expected one of {', '.join(ESTIMATORS)}"
-        )
+    estimator = table.choice("estimator", Estimator, Estimator.MCL.value, what="estimator")
     return MetricConfig(
         name=table.string("name"),
         kind=kind,
@@ -510,3 +313,7 @@ def _check_criteria_refer_to_metrics(scenario: Scenario, top: Table) -> None:
                 f"criteria[{index}].metric",
                 f"no metric named {criterion.metric!r}; metrics: {', '.join(names)}",
             )
+
+
+# ``[driver] kind`` -> the reader of the rest of the table (``kind`` itself is read already).
+TASK_READERS: dict[str, Callable[[Table], Task]] = {ScriptTask.kind: _script}

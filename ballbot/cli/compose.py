@@ -1,0 +1,169 @@
+"""The composition root: where drivers, planners and telemetry are chosen and wired.
+
+Every other module takes its parts as arguments; this one picks them, through registries
+keyed by name, never by ``if`` chains or environment variables read at import:
+
+- ``DRIVERS``: the ``[driver] kind`` of a Brief -> the stack's driver for it, built from the
+  brief and its ``DriverParts`` (the localizer, listening in when the Brief says so; the
+  telemetry; the start time). A new kind (``goto``, ``ball_boy``) adds its task dataclass to
+  ``ballbot.mission.brief.Task``, a reader to ``ballbot.scenario.TASK_READERS`` and a factory
+  here.
+- ``make_planner``: the lattice planner with its primitives and a table store.
+- ``rerun_telemetry``: the rerun backend (the ``viz`` extra), or a CliError saying how to get
+  it.
+
+The twin's runner and the robot's runtime both get their driver from ``make_driver``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ballbot.cli.errors import CliError, setting_error
+from ballbot.config import SettingError
+from ballbot.localization.court_model import court_model
+from ballbot.localization.localizer import Localizer
+from ballbot.mission.brief import Brief
+from ballbot.mission.driver import Driver
+from ballbot.mission.localizing import LocalizingDriver
+from ballbot.mission.script import ScriptedDriver, ScriptTask
+from ballbot.planning.costmap import CostMap
+from ballbot.planning.mprim import MprimError, load_mprim
+from ballbot.planning.params import PlannerParams
+from ballbot.planning.planner import Planner
+from ballbot.planning.primitives import Lattice
+from ballbot.planning.tables import TableStore
+from ballbot.table_files import TableFiles
+from ballbot.telemetry import Telemetry
+
+DEFAULT_TABLES = Path("~/.cache/ballbot/planner")  # the planner's one-time tables, per user
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DriverParts:
+    """What a task's driver is built with besides the brief.
+
+    Attributes:
+        localizer: the stack's localizer when the brief asks to localize (the composition
+            feeds it every event before the driver; a driver reads its ``estimates()``).
+        telemetry: where the stack publishes (None: nowhere).
+        start_s: the HAL clock's time when the task starts (a script's first step).
+    """
+
+    localizer: Localizer | None
+    telemetry: Telemetry | None
+    start_s: float
+
+
+def script_driver(brief: Brief, parts: DriverParts) -> Driver:
+    """The scripted driver of a ``kind = "script"`` task, timed from ``parts.start_s``."""
+    assert isinstance(brief.task, ScriptTask)
+    return ScriptedDriver(brief.task.steps, start_s=parts.start_s)
+
+
+# [driver] kind -> the driver of that task.
+DRIVERS: dict[str, Callable[[Brief, DriverParts], Driver]] = {
+    ScriptTask.kind: script_driver,
+}
+
+
+def make_driver(
+    brief: Brief,
+    rng: np.random.Generator,
+    telemetry: Telemetry | None = None,
+    *,
+    start_s: float = 0.0,
+) -> Driver:
+    """The stack's driver for a brief: its task's, localizing if the brief asks.
+
+    Args:
+        brief: what the stack is told (never the scenario).
+        rng: the stack's randomness (the localizer's particles).
+        telemetry: where the stack publishes (None: nowhere).
+        start_s: the HAL clock's time the task starts at: 0 in the twin, whose clock starts
+            there; the robot's ``now_s()`` at start on the robot, whose clock is monotonic.
+
+    Raises:
+        SettingError: no driver is registered for the brief's task (key ``driver.kind``).
+    """
+    factory = DRIVERS.get(brief.task.kind)
+    if factory is None:
+        raise SettingError(
+            f"no driver for task kind {brief.task.kind!r}",
+            key="driver.kind",
+            hint=f"expected one of {', '.join(DRIVERS)}",
+        )
+    localizer = None
+    if brief.localization.enabled:
+        localizer = Localizer(
+            brief.prior,
+            rng,
+            parked_at=brief.parked_at,
+            particles=brief.localization.particles,
+            model=court_model(brief.court),
+            telemetry=telemetry,
+        )
+    driver = factory(brief, DriverParts(localizer=localizer, telemetry=telemetry, start_s=start_s))
+    return driver if localizer is None else LocalizingDriver(driver, localizer)
+
+
+def table_store(folder: str | None) -> TableStore | None:
+    """Where the planner's tables are kept: ``folder``, else $BALLBOT_TABLES, else the cache.
+
+    ``none`` keeps them nowhere (None).
+    """
+    folder = folder or os.environ.get("BALLBOT_TABLES") or str(DEFAULT_TABLES)
+    return None if folder == "none" else TableFiles(Path(folder).expanduser())
+
+
+def make_planner(
+    costmap: CostMap,
+    *,
+    mprim: str | None = None,
+    headings: int = 8,
+    allow_tight_turns: bool = False,
+    tables: TableStore | None = None,
+) -> Planner:
+    """The lattice planner over ``costmap``: the built-in primitives or an SBPL file's.
+
+    Raises:
+        CliError: the primitive file is unreadable or invalid, or has primitives the car
+            cannot drive (and tight turns were not allowed).
+    """
+    lattice, primitives = Lattice(num_angles=headings), None
+    if mprim:
+        try:
+            lattice, primitives = load_mprim(mprim)
+        except MprimError as error:
+            raise CliError(str(error)) from None
+    try:
+        return Planner(
+            costmap,
+            lattice,
+            primitives,
+            params=PlannerParams(allow_tight_turns=allow_tight_turns),
+            tables=tables,
+        )
+    except SettingError as error:
+        raise setting_error(error, mprim) from None
+
+
+def rerun_telemetry(path: Path) -> Telemetry:
+    """A rerun recording into ``path``, or a CliError that says how to get one."""
+    try:
+        from ballbot.telemetry.rerun_backend import RerunTelemetry  # noqa: PLC0415 - viz extra
+    except ModuleNotFoundError as error:
+        if error.name and error.name.split(".")[0] == "rerun":
+            raise CliError(
+                "--rrd needs the 'viz' extra (rerun-sdk is missing): pip install -e '.[viz]'"
+            ) from None
+        raise
+    try:
+        return RerunTelemetry(path)
+    except (OSError, RuntimeError) as error:
+        raise CliError(f"cannot write recording {path}: {error}") from None

@@ -1,0 +1,164 @@
+"""The stack's seam: the Driver interface and the one event loop that runs it against a Robot.
+
+Everything the stack does on a robot is a ``Driver``: it is handed each HAL event in time order
+and the robot to command, and it says what it last commanded and where it believes it is. The
+loop (``run_driver``) pulls events from any ``Robot`` (the twin's, the serial base controller
+with its cameras, a replayed log) and feeds them to the driver until told to stop. Callers add
+what they need around it through ``LoopHooks``: the twin samples ground truth, kidnaps the robot
+and prints progress; the robot's runtime records and watches for Ctrl-C. Nothing in here reads
+a clock but the robot's.
+
+Drivers are built from a ``Brief`` (``ballbot.mission.brief``) by the composition code
+(``ballbot.cli.compose``): the scripted driver now; a path follower, a ``goto`` and the ball
+boy plug in the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+from ballbot.hal.calibration import RigCalibration
+from ballbot.hal.messages import (
+    DriveCommand,
+    Estimator,
+    Event,
+    MountCommand,
+    Odometry,
+    PoseEstimate,
+)
+from ballbot.hal.robot import CommandLimits, Robot, RobotCommands
+
+
+class Driver(Protocol):
+    """The stack's side of a run: reacts to each event by commanding the robot."""
+
+    def on_event(self, event: Event, robot: RobotCommands) -> None:
+        """Handle one event (odometry or a stereo frame), commanding ``robot`` as it sees fit.
+
+        Called for every event, in time order, from the loop's thread. The loop hands the
+        robot's commands, clock, limits and calibration, nothing else (no events, no backend
+        behind them). A driver refreshes its drive command at least every 250 ms, or the base
+        controller's watchdog stops the car. Expected trouble (a lost fix, a dropped frame) is
+        handled here, never raised.
+        """
+        ...
+
+    @property
+    def last_command(self) -> DriveCommand:
+        """The last drive command it sent, as the robot applied it (after limits)."""
+        ...
+
+    def estimates(self) -> dict[Estimator, PoseEstimate]:
+        """What the driver's pose estimators believe now (empty if it does not localize)."""
+        ...
+
+
+class CommandPort:
+    """A robot as a driver sees it: the ``RobotCommands`` of the robot behind, and no more.
+
+    So a driver cannot pull events out of the loop, close the robot, or reach through a
+    backend to what only the twin knows (a ``SimRobot``'s world).
+    """
+
+    __slots__ = ("_robot",)
+
+    def __init__(self, robot: Robot) -> None:
+        self._robot = robot
+
+    @property
+    def limits(self) -> CommandLimits:
+        """The robot's command limits."""
+        return self._robot.limits
+
+    def now_s(self) -> float:
+        """The robot's clock."""
+        return self._robot.now_s()
+
+    def calibration(self) -> RigCalibration:
+        """The robot's rig calibration."""
+        return self._robot.calibration()
+
+    def send_drive(self, cmd: DriveCommand) -> DriveCommand:
+        """Send a drive command; what was applied."""
+        return self._robot.send_drive(cmd)
+
+    def send_mount(self, cmd: MountCommand) -> MountCommand:
+        """Send a mount setpoint; what was applied."""
+        return self._robot.send_mount(cmd)
+
+
+class LoopHooks:
+    """What a caller adds around the loop; every hook does nothing unless overridden.
+
+    The hooks run on the loop's thread, between polls: they may move the world (the twin's
+    referee kidnaps the robot in ``before_poll``) but never hand anything to the driver.
+    """
+
+    def before_poll(self, now_s: float) -> None:
+        """Before each wait for an event, at the robot's time ``now_s``."""
+
+    def after_event(self, event: Event) -> None:
+        """After the driver has handled ``event``."""
+
+    def after_poll(self, now_s: float) -> None:
+        """After each wait, whether or not an event came, at the robot's time ``now_s``."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LoopResult:
+    """What the loop saw: events by kind, and the robot's time when it stopped."""
+
+    odometry: int
+    frames: int
+    end_s: float
+
+
+def run_driver(
+    robot: Robot,
+    driver: Driver,
+    *,
+    poll_s: float,
+    until_s: float | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    hooks: LoopHooks | None = None,
+) -> LoopResult:
+    """Feed ``robot``'s events to ``driver`` until ``until_s`` or until ``should_stop()``.
+
+    Args:
+        robot: any backend of the Robot Protocol.
+        driver: the stack; it is handed the robot's ``CommandPort``.
+        poll_s: the longest wait for an event (HAL-clock seconds); the hooks run at least this
+            often. Waits are cut short so as not to pass ``until_s``.
+        until_s: stop once the robot's clock reaches it (None: no end).
+        should_stop: asked before each wait (a signal, a mission that is done).
+        hooks: the caller's additions.
+
+    Returns:
+        The events seen and the time it stopped. The robot is left open: closing it is the
+        caller's (it may have more to read from it, such as link counters).
+    """
+    if not poll_s > 0.0:
+        raise ValueError(f"poll_s must be positive, got {poll_s!r}")
+    hooks = hooks or LoopHooks()
+    port = CommandPort(robot)
+    odometry = frames = 0
+    while True:
+        now_s = robot.now_s()
+        if until_s is not None and now_s >= until_s - 1e-9:
+            break
+        if should_stop is not None and should_stop():
+            break
+        hooks.before_poll(now_s)
+        wait_s = poll_s if until_s is None else min(poll_s, until_s - now_s)
+        event = robot.next_event(wait_s)
+        if event is not None:
+            if isinstance(event, Odometry):
+                odometry += 1
+            else:
+                frames += 1
+            driver.on_event(event, port)
+            hooks.after_event(event)
+        hooks.after_poll(robot.now_s())
+    return LoopResult(odometry=odometry, frames=frames, end_s=robot.now_s())

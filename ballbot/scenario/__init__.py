@@ -1,0 +1,47 @@
+"""Scenarios: what world to build, what the stack is told, what to do, how to judge it.
+
+``schema`` holds the loaded form, ``loader`` reads the TOML files. Only the composition code
+(the CLI, the twin, benchmarks and tests) imports this package: the stack gets a ``Brief``.
+"""
+
+from ballbot.scenario.loader import TASK_READERS, load_scenario, parse_scenario
+from ballbot.scenario.schema import (
+    LOCALIZATION_METRICS,
+    SURFACES,
+    BallConfig,
+    CourtConfig,
+    Criterion,
+    Distractor,
+    Kidnap,
+    Lighting,
+    LinkConfig,
+    MetricConfig,
+    MetricKind,
+    Op,
+    PlayerConfig,
+    RobotStart,
+    Scenario,
+    SimConfig,
+)
+
+__all__ = [
+    "LOCALIZATION_METRICS",
+    "SURFACES",
+    "TASK_READERS",
+    "BallConfig",
+    "CourtConfig",
+    "Criterion",
+    "Distractor",
+    "Kidnap",
+    "Lighting",
+    "LinkConfig",
+    "MetricConfig",
+    "MetricKind",
+    "Op",
+    "PlayerConfig",
+    "RobotStart",
+    "Scenario",
+    "SimConfig",
+    "load_scenario",
+    "parse_scenario",
+]

@@ -1,0 +1,226 @@
+"""What a scenario holds, loaded: the world to build, the truth, the stack's brief, the judging.
+
+Everything here is SI (degrees exist only in the files, converted by ``loader``). A scenario
+mixes what the twin needs (the true start pose, the balls, the players, the lighting) with what
+the stack is told (``Scenario.brief()``): only the Brief reaches the stack.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+from ballbot.court_raster import SurfaceColours
+from ballbot.hal.messages import Estimator
+from ballbot.localization.priors import StartPrior
+from ballbot.mission.brief import Brief, LocalizationConfig, Task
+
+
+class Lighting(enum.Enum):
+    """The paper's three test conditions (§IV-C); sim/lighting.py holds what each looks like."""
+
+    MIDDAY = "midday"
+    SUNSET = "sunset"
+    OVERCAST = "overcast"
+
+
+class Distractor(enum.Enum):
+    """Things in the scene that are not balls but may look like them (§VI-B)."""
+
+    TREES = "trees"
+    STONES = "stones"
+    BENCH = "bench"
+
+
+class MetricKind(enum.Enum):
+    """How the referee computes a metric from ground truth; see docs/scenarios.md."""
+
+    TURNING_RADIUS = "turning_radius"
+    MEAN_SPEED = "mean_speed"
+    MAX_SPEED_ERROR = "max_speed_error"
+    DISTANCE = "distance"
+    ENCODER_ERROR = "encoder_error"
+    BALLS_COLLECTED = "balls_collected"
+    BALLS_EJECTED = "balls_ejected"
+    WATCHDOG_TRIP_AFTER = "watchdog_trip_after"
+    STOPPED_AFTER = "stopped_after"
+    HEADING_CHANGE = "heading_change"
+    DISPLACEMENT = "displacement"
+    POSITION_RMS = "position_rms"
+    HEADING_RMS = "heading_rms"
+    TIME_TO_LOCALIZE = "time_to_localize"
+
+
+LOCALIZATION_METRICS = (
+    MetricKind.POSITION_RMS,
+    MetricKind.HEADING_RMS,
+    MetricKind.TIME_TO_LOCALIZE,
+)
+
+
+class Op(enum.Enum):
+    """Comparison of a criterion."""
+
+    LT = "<"
+    LE = "<="
+    GT = ">"
+    GE = ">="
+
+    def holds(self, value: float, threshold: float) -> bool:
+        """Return whether ``value op threshold``."""
+        return {
+            Op.LT: value < threshold,
+            Op.LE: value <= threshold,
+            Op.GT: value > threshold,
+            Op.GE: value >= threshold,
+        }[self]
+
+
+SURFACES: dict[str, tuple[float, float, float]] = {
+    # RGB albedo of common acrylic hard-court colours (before lighting).
+    "green": (0.24, 0.42, 0.30),
+    "blue": (0.16, 0.30, 0.52),
+    "red": (0.55, 0.25, 0.20),
+}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CourtConfig:
+    """The court and what surrounds it."""
+
+    court_rgb: tuple[float, float, float]
+    runoff_rgb: tuple[float, float, float]
+    line_rgb: tuple[float, float, float]
+    lighting: Lighting
+    shadows: bool
+    distractors: tuple[Distractor, ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RobotStart:
+    """Where the robot starts (truth) and what the stack is told about it."""
+
+    pose: tuple[float, float, float]  # x_m, y_m, theta_rad of the rear-axle centre
+    prior: StartPrior
+    parked_at: tuple[float, float, float] | None = None  # what the stack is told, for PARKED
+    pan_rad: float
+    tilt_rad: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BallConfig:
+    """A ball on the court at t = 0."""
+
+    position_m: tuple[float, float]
+    velocity_mps: tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlayerConfig:
+    """A scripted player walking a path of waypoints (court frame)."""
+
+    path_m: tuple[tuple[float, float], ...]
+    speed_mps: float
+    start_s: float
+    loop: bool
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimConfig:
+    """How the twin runs."""
+
+    physics_dt_s: float
+    odometry_rate_hz: float
+    camera_rate_hz: float
+    cameras: bool  # render the stereo cameras at the camera rate
+    image_blur_px: float  # the camera's lens blur (Gaussian sigma)
+    image_noise_dn: float  # its sensor noise (standard deviation, 0-255)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LinkConfig:
+    """The serial line between the PandaBoard and the Arduino (and faults on it)."""
+
+    cut_at_s: float | None  # the cable is cut at this time (None: never)
+    corruption: float  # fraction of bytes with a flipped bit, each direction (--hal serial)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Kidnap:
+    """The referee picks the robot up at ``at_s`` and puts it down at ``pose`` (x, y, theta)."""
+
+    at_s: float
+    pose: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MetricConfig:
+    """A named number the referee computes from ground truth over a time window.
+
+    ``estimator``, ``tolerance_m``, ``tolerance_rad``, ``hold_s`` and ``up_to_symmetry`` are for
+    the localization kinds (docs/scenarios.md).
+    """
+
+    name: str
+    kind: MetricKind
+    from_s: float
+    to_s: float
+    estimator: Estimator = Estimator.MCL
+    tolerance_m: float = 0.5
+    tolerance_rad: float = math.radians(10.0)
+    hold_s: float = 2.0
+    up_to_symmetry: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Criterion:
+    """A success criterion: ``metric op threshold``."""
+
+    metric: str
+    op: Op
+    threshold: float
+
+    @property
+    def name(self) -> str:
+        """Readable name, e.g. 'balls_collected >= 1'."""
+        return f"{self.metric} {self.op.value} {self.threshold:g}"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Scenario:
+    """A whole scenario file, loaded."""
+
+    name: str
+    description: str
+    source: str
+    seed: int
+    duration_s: float
+    court: CourtConfig
+    robot: RobotStart
+    balls: tuple[BallConfig, ...]
+    players: tuple[PlayerConfig, ...]
+    driver: Task
+    sim: SimConfig
+    link: LinkConfig
+    localization: LocalizationConfig
+    kidnaps: tuple[Kidnap, ...]
+    metrics: tuple[MetricConfig, ...]
+    criteria: tuple[Criterion, ...]
+
+    def brief(self) -> Brief:
+        """What the stack is told: the prior, the court's colours, the mount, the task.
+
+        Never the truth: the start pose, the balls and the players stay with the twin.
+        """
+        court = self.court
+        return Brief(
+            prior=self.robot.prior,
+            parked_at=self.robot.parked_at,
+            surface=SurfaceColours(
+                court_rgb=court.court_rgb, runoff_rgb=court.runoff_rgb, line_rgb=court.line_rgb
+            ),
+            mount_rad=(self.robot.pan_rad, self.robot.tilt_rad),
+            task=self.driver,
+            localization=self.localization,
+        )
