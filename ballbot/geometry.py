@@ -111,10 +111,33 @@ def itf_doubles_court(*, line_width_m: float = 0.05, baseline_width_m: float = 0
         raise ValueError(f"ITF lines are 0.025-0.05 m wide, got {line_width_m}")
     if not 0.025 <= baseline_width_m <= 0.10:
         raise ValueError(f"ITF baselines are 0.025-0.10 m wide, got {baseline_width_m}")
-    hx, hy_d, hy_s, sx = 23.77 / 2.0, 10.97 / 2.0, 8.23 / 2.0, 6.40
-    w, wb = line_width_m, baseline_width_m
-    mark = 0.10
-    lines = (
+    sx, w, wb, mark = 6.40, line_width_m, baseline_width_m, 0.10
+    lines = _itf_lines(service_line_m=sx, line_width_m=w, baseline_width_m=wb, mark_m=mark)
+    return Court(
+        length_m=23.77,
+        doubles_width_m=10.97,
+        singles_width_m=8.23,
+        service_line_from_net_m=sx,
+        line_width_m=w,
+        baseline_width_m=wb,
+        centre_mark_length_m=mark,
+        net_height_centre_m=0.914,
+        net_height_posts_m=1.07,
+        post_outside_doubles_m=0.914,
+        post_diameter_m=0.08,
+        runoff_back_m=6.40,
+        runoff_side_m=3.66,
+        lines=lines,
+    )
+
+
+def _itf_lines(
+    *, service_line_m: float, line_width_m: float, baseline_width_m: float, mark_m: float
+) -> tuple[CourtLine, ...]:
+    """The ITF doubles court's lines, each drawn inside the measurement it marks."""
+    hx, hy_d, hy_s, sx = 23.77 / 2.0, 10.97 / 2.0, 8.23 / 2.0, service_line_m
+    w, wb, mark = line_width_m, baseline_width_m, mark_m
+    return (
         CourtLine(
             name="baseline_far", start_m=(hx - wb / 2, -hy_d), end_m=(hx - wb / 2, hy_d), width_m=wb
         ),
@@ -152,22 +175,6 @@ def itf_doubles_court(*, line_width_m: float = 0.05, baseline_width_m: float = 0
             end_m=(-hx + wb + mark, 0.0),
             width_m=w,
         ),
-    )
-    return Court(
-        length_m=23.77,
-        doubles_width_m=10.97,
-        singles_width_m=8.23,
-        service_line_from_net_m=sx,
-        line_width_m=w,
-        baseline_width_m=wb,
-        centre_mark_length_m=mark,
-        net_height_centre_m=0.914,
-        net_height_posts_m=1.07,
-        post_outside_doubles_m=0.914,
-        post_diameter_m=0.08,
-        runoff_back_m=6.40,
-        runoff_side_m=3.66,
-        lines=lines,
     )
 
 
