@@ -42,7 +42,11 @@ class SettingError(ValueError):
         self.hint = hint
 
     def __str__(self) -> str:
-        return self.problem if self.hint is None else f"{self.problem}; {self.hint}"
+        return self.said(self.hint)
+
+    def said(self, hint: str | None) -> str:
+        """The problem, with ``hint`` as the fix (a front end's own words for it)."""
+        return self.problem if hint is None else f"{self.problem}; {hint}"
 
 
 class Table:

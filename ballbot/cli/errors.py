@@ -19,6 +19,5 @@ class CliError(Exception):
 
 def setting_error(error: SettingError, where: str | None = None) -> CliError:
     """A SettingError said in the command line's terms (its flag, if it has one)."""
-    hint = FLAG_HINTS.get(error.key, error.hint)
-    message = error.problem if hint is None else f"{error.problem}; {hint}"
+    message = error.said(FLAG_HINTS.get(error.key, error.hint))
     return CliError(message if where is None else f"{where}: {message}")

@@ -15,6 +15,7 @@ boy plug in the same way.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -139,8 +140,10 @@ def run_driver(
         The events seen and the time it stopped. The robot is left open: closing it is the
         caller's (it may have more to read from it, such as link counters).
     """
-    if not poll_s > 0.0:
-        raise ValueError(f"poll_s must be positive, got {poll_s!r}")
+    if not (poll_s > 0.0 and math.isfinite(poll_s)):
+        raise ValueError(f"poll_s must be positive and finite, got {poll_s!r}")
+    if until_s is not None and not math.isfinite(until_s):
+        raise ValueError(f"until_s must be finite (None: no end), got {until_s!r}")
     hooks = hooks or LoopHooks()
     port = CommandPort(robot)
     odometry = frames = 0

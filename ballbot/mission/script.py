@@ -45,6 +45,8 @@ class ScriptedDriver:
     """
 
     def __init__(self, steps: Sequence[ScriptStep], *, start_s: float = 0.0) -> None:
+        if not math.isfinite(start_s):
+            raise ValueError(f"a script starts at a finite time, got {start_s!r}")
         self._steps = tuple(steps)
         self._start_s = start_s
         ends, total = [], 0.0

@@ -66,7 +66,7 @@ class Search:
     tree: SearchTree
 
 
-def new_tree(start: State, g: dict[State, float], h: Heuristic, touch=None) -> SearchTree:
+def _new_tree(start: State, g: dict[State, float], h: Heuristic, touch=None) -> SearchTree:
     """A fresh search's tree: the start alone, open, at g = 0."""
     if touch is not None:
         touch(start)
@@ -102,7 +102,7 @@ def astar(
     """
     g = {} if g is None else g
     if tree is None:
-        tree = new_tree(start, g, h, touch)
+        tree = _new_tree(start, g, h, touch)
     closed, heap = tree.closed, tree.heap
     done = min(((g[s], s) for s in goals if s in closed), default=(math.inf, None))
     expansions = generated = 0

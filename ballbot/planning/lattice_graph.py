@@ -210,10 +210,6 @@ class LatticeGraph:
 
     # --- edges -------------------------------------------------------------------------------
 
-    def edge(self, angle: int, index: int) -> Edge:
-        """Primitive ``index`` of heading ``angle``, as an edge."""
-        return self.edges[angle][index]
-
     def edge_cost(self, state: State, index: int) -> float:
         """Cost of primitive ``index`` of the state's heading from ``state``.
 

@@ -92,9 +92,18 @@ def test_waits_never_pass_the_end_time():
     assert seen.odometry == pytest.approx(0.35 * 50, abs=1)
 
 
-def test_a_loop_without_a_positive_poll_is_refused():
-    with pytest.raises(ValueError, match="poll_s"):
-        run_driver(KinematicRobot(), forward(1.0), poll_s=0.0, until_s=1.0)
+@pytest.mark.parametrize(
+    ("poll_s", "until_s", "named"),
+    [(0.0, 1.0, "poll_s"), (float("nan"), 1.0, "poll_s"), (0.02, float("nan"), "until_s")],
+)
+def test_a_loop_that_could_never_end_or_wait_is_refused(poll_s, until_s, named):
+    with pytest.raises(ValueError, match=named):
+        run_driver(KinematicRobot(), forward(1.0), poll_s=poll_s, until_s=until_s)
+
+
+def test_a_script_without_a_finite_start_is_refused():
+    with pytest.raises(ValueError, match="finite time"):
+        ScriptedDriver([], start_s=float("nan"))
 
 
 def test_a_driver_is_handed_the_robots_commands_and_nothing_behind_them():
