@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,7 @@ class TruthLog:
         link_cut_s: when the serial line was cut, if it was.
         estimates: per stack estimator ("mcl", "odometry"), (N, 3) poses, NaN where it had none.
         localized: per estimator, (N,) whether it said it was localized.
+        link: the serial link's counters at the end (None without a serial link).
     """
 
     t_s: np.ndarray
@@ -48,6 +50,7 @@ class TruthLog:
     link_cut_s: float | None = None
     estimates: dict[str, np.ndarray] = field(default_factory=dict)
     localized: dict[str, np.ndarray] = field(default_factory=dict)
+    link: dict[str, Any] | None = None
 
 
 class TruthRecorder:
@@ -75,6 +78,7 @@ class TruthRecorder:
         *,
         watchdog_trips: tuple[tuple[float, float], ...] = (),
         link_cut_s: float | None = None,
+        link: dict[str, Any] | None = None,
     ) -> TruthLog:
         """The samples so far as arrays, with the run's firmware events."""
         truths = [row[0] for row in self._rows]
@@ -90,6 +94,7 @@ class TruthRecorder:
             ball_in_front=np.array([t.ball_in_front for t in truths], dtype=bool).reshape(n, b),
             watchdog_trips=tuple(watchdog_trips),
             link_cut_s=link_cut_s,
+            link=link,
             estimates={name: self._poses(name) for name in self._names()},
             localized={
                 name: np.array(
@@ -256,10 +261,47 @@ def _time_to_localize(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> flo
     return float(times[first[0]] - times[0]) if first.size else math.nan
 
 
+def _sample_s(log: TruthLog, w: np.ndarray) -> np.ndarray:
+    """How long each sample of the window stands for (to the next sample; the last: the median)."""
+    times = log.t_s[w]
+    if times.size < 2:
+        return np.full(times.size, 0.0)
+    dt = np.diff(times)
+    return np.append(dt, np.median(dt))
+
+
+def _false_confidence(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """Seconds the estimator said it was localized while off by more than the tolerance."""
+    position, heading = _errors(log, w, metric)
+    said = log.localized.get(metric.estimator)
+    if said is None or not w.any():
+        return math.nan
+    wrong = ~((position <= metric.tolerance_m) & (heading <= metric.tolerance_rad))
+    return float(np.sum(_sample_s(log, w)[said[w] & wrong]))
+
+
+def _localized_fraction(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """Share of the window's samples in which the estimator said it was localized."""
+    said = log.localized.get(metric.estimator)
+    if said is None or not w.any():
+        return math.nan
+    return float(np.mean(said[w]))
+
+
+def _link_counter(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """A serial-link counter at the end of the run (NaN without a serial link)."""
+    if log.link is None or metric.counter not in log.link:
+        return math.nan
+    return float(log.link[metric.counter])
+
+
 ESTIMATE_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig], float]] = {
     MetricKind.POSITION_RMS: _position_rms,
     MetricKind.HEADING_RMS: _heading_rms,
     MetricKind.TIME_TO_LOCALIZE: _time_to_localize,
+    MetricKind.FALSE_CONFIDENCE: _false_confidence,
+    MetricKind.LOCALIZED_FRACTION: _localized_fraction,
+    MetricKind.LINK_COUNTER: _link_counter,
 }
 
 METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
@@ -295,16 +337,15 @@ class Verdict:
 
     criterion: Criterion
     value: float
+    bound: float  # what it was compared with (the threshold, or factor x the other metric)
     passed: bool
 
 
 def judge(criteria: tuple[Criterion, ...], values: dict[str, float]) -> tuple[Verdict, ...]:
-    """Judge each criterion; a NaN value fails."""
-    return tuple(
-        Verdict(
-            criterion=c,
-            value=values[c.metric],
-            passed=math.isfinite(values[c.metric]) and c.op.holds(values[c.metric], c.threshold),
-        )
-        for c in criteria
-    )
+    """Judge each criterion; a NaN value (or a NaN metric compared with) fails."""
+    verdicts = []
+    for c in criteria:
+        value, bound = values[c.metric], c.bound(values)
+        passed = math.isfinite(value) and math.isfinite(bound) and c.op.holds(value, bound)
+        verdicts.append(Verdict(criterion=c, value=value, bound=bound, passed=passed))
+    return tuple(verdicts)

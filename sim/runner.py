@@ -89,7 +89,8 @@ class RunResult:
                     "name": v.criterion.name,
                     "metric": v.criterion.metric,
                     "op": v.criterion.op.value,
-                    "threshold": v.criterion.threshold,
+                    "threshold": _json_number(v.bound),
+                    "than": v.criterion.other,
                     "value": _json_number(v.value),
                     "passed": v.passed,
                 }
@@ -276,18 +277,25 @@ class _Referee(LoopHooks):
 
 
 def prepare_scenario(
-    scenario: Scenario, *, seed: int | None, hal: str, link_corruption: float | None
+    scenario: Scenario, *, seed: int | None, hal: str | None, link_corruption: float | None
 ) -> Scenario:
-    """The scenario as it will run: seed and link corruption overridden, checked.
+    """The scenario as it will run: seed, HAL and link corruption overridden, checked.
+
+    ``hal`` None keeps the scenario's own (``[link] hal``), which the returned scenario holds.
 
     Raises:
         SettingError: an unknown HAL (key ``hal``), or link corruption without the serial link.
     """
+    hal = scenario.link.hal if hal is None else hal
     if hal not in HALS:
         raise SettingError(
             f"unknown HAL {hal!r}", key="hal", hint=f"expected one of {', '.join(HALS)}"
         )
-    scenario = replace(scenario, seed=scenario.seed if seed is None else seed)
+    scenario = replace(
+        scenario,
+        seed=scenario.seed if seed is None else seed,
+        link=replace(scenario.link, hal=hal),
+    )
     if link_corruption is not None:
         scenario = replace(scenario, link=replace(scenario.link, corruption=link_corruption))
     if scenario.link.corruption > 0.0 and hal != "serial":
@@ -302,7 +310,7 @@ def run_scenario(
     make_driver: Callable[[Brief, np.random.Generator], Driver],
     *,
     seed: int | None = None,
-    hal: str = "direct",
+    hal: str | None = None,
     link_corruption: float | None = None,
     progress: Callable[[Progress], None] | None = None,
     progress_interval_s: float = 2.0,
@@ -316,7 +324,7 @@ def run_scenario(
             told, never the scenario) and the stack's generator.
         seed: overrides the scenario's seed.
         hal: the backend, a key of HALS: "direct" (SimRobot) or "serial" (firmware in the
-            loop).
+            loop); None: the scenario's own (``[link] hal``, "direct" unless it says).
         link_corruption: overrides the scenario's link corruption (serial only).
         progress: called about every ``progress_interval_s`` of wall time.
         progress_interval_s: wall time between progress calls.
@@ -324,6 +332,7 @@ def run_scenario(
             driver publishes its own state there if it was given the same one).
     """
     scenario = prepare_scenario(scenario, seed=seed, hal=hal, link_corruption=link_corruption)
+    hal = scenario.link.hal
     rngs = seed_streams(scenario.seed)
     wall_start = time.perf_counter()
     world = World(compile_scene(scenario, rngs[0]), scenario)
@@ -343,7 +352,9 @@ def run_scenario(
         link, trips = backend.link_report(), backend.watchdog_trips()
     finally:
         backend.close()
-    log = referee.recorder.log(watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s)
+    log = referee.recorder.log(
+        watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s, link=link
+    )
     return _judged(scenario, hal, world, log, seen, link, wall_start)
 
 

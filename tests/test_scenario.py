@@ -251,3 +251,73 @@ def test_a_misspelt_optional_key_is_named_with_the_key_it_meant(overrides, key, 
 def test_an_unknown_driver_kind_is_refused_by_name():
     with pytest.raises(ConfigError, match="unknown driver 'goto'; expected one of script"):
         scenario_from({"driver": {"kind": "goto"}})
+
+
+JUDGED = """
+name = "judged"
+duration_s = 20.0
+[robot]
+start = [-12.9, -6.0, 2.0]
+prior = "corner"
+[link]
+hal = "serial"
+corruption = 0.02
+[localization]
+enabled = true
+[[driver.steps]]
+duration_s = 1.0
+speed_mps = 0.5
+[[metrics]]
+name = "last"
+kind = "position_rms"
+last_s = 5.0
+[[metrics]]
+name = "odo"
+kind = "position_rms"
+estimator = "odometry"
+[[metrics]]
+name = "lie"
+kind = "false_confidence"
+tolerance_m = 0.5
+[[metrics]]
+name = "lost_frames"
+kind = "link_counter"
+counter = "lost"
+[[criteria]]
+metric = "last"
+op = "<"
+than = "odo"
+factor = 0.5
+[[criteria]]
+metric = "lie"
+op = "<="
+value = 2.0
+"""
+
+
+def test_last_s_windows_links_and_criteria_between_metrics_load(tmp_path):
+    scenario = load_scenario(write(tmp_path, JUDGED))
+    assert scenario.link.hal == "serial" and scenario.link.corruption == 0.02
+    last, _, lie, lost = scenario.metrics
+    assert (last.from_s, last.to_s) == (15.0, 20.0)
+    assert lie.kind is MetricKind.FALSE_CONFIDENCE and lost.counter == "lost"
+    beats = scenario.criteria[0]
+    assert beats.other == "odo" and beats.factor == 0.5 and beats.name == "last < 0.5 x odo"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        ('hal = "serial"', 'hal = "usb"', ["'link.hal'", "unknown HAL 'usb'"]),
+        ("last_s = 5.0", "last_s = 5.0\nfrom_s = 1.0", ["'metrics[0].last_s'", "not both"]),
+        ('counter = "lost"', 'counter = "lots"', ["'metrics[3].counter'", "unknown link counter"]),
+        ('than = "odo"', 'than = "odd"', ["'criteria[0].than'", "no metric named 'odd'"]),
+        ('than = "odo"', 'than = "odo"\nvalue = 1.0', ["'criteria[0].than'", "not both"]),
+        ("factor = 0.5", "factor = -1.0", ["'criteria[0].factor'"]),
+    ],
+)
+def test_bad_judging_keys_are_named(tmp_path, old, new, expected):
+    with pytest.raises(ConfigError) as error:
+        load_scenario(write(tmp_path, JUDGED.replace(old, new, 1)))
+    for part in expected:
+        assert part in str(error.value)

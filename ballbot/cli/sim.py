@@ -93,12 +93,13 @@ def run_one(
         court = dataclasses.replace(scenario.court, lighting=Lighting(args.lighting))
         scenario = dataclasses.replace(scenario, court=court)
     runner = import_sim()
-    hal = getattr(args, "hal", "direct")
+    hal = getattr(args, "hal", None)
     corruption = getattr(args, "link_corruption", None)
     try:
         scenario = runner.prepare_scenario(
             scenario, seed=args.seed, hal=hal, link_corruption=corruption
         )
+        hal = scenario.link.hal
     except SettingError as error:
         raise setting_error(error, path) from None
     progress = None if quiet else ProgressLine()
@@ -227,9 +228,10 @@ def add_commands(commands: Any) -> None:
     run.add_argument(
         "--hal",
         choices=("direct", "serial"),
-        default="direct",
+        default=None,
         help="direct: SimRobot; serial: SerialRobot over a pty to the firmware emulator on "
-        "the car (firmware in the loop)",
+        "the car (firmware in the loop); default: the scenario's [link] hal (direct unless "
+        "it says)",
     )
     run.add_argument(
         "--link-corruption",

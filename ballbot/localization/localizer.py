@@ -25,7 +25,7 @@ from ballbot.hal.messages import Estimator, Event, Odometry, PoseEstimate, Stere
 from ballbot.hal.rig_frames import Side, T_robot_from_camera
 from ballbot.localization.court_model import CourtModel, court_model, half_turn
 from ballbot.localization.mcl import MclParams, MonteCarloLocalization
-from ballbot.localization.motion import OdometryIntegrator, arc_step
+from ballbot.localization.motion import OdometryIntegrator, Travel, arc_step
 from ballbot.localization.observation import expected_lines, search_top_row
 from ballbot.localization.priors import (
     StartPrior,
@@ -140,7 +140,7 @@ class Localizer:
         self.dead_reckoning = DeadReckoning(start)
         self.policy = policy or UpdatePolicy()
         self._odometry = OdometryIntegrator()
-        self._pending = (0.0, 0.0)  # odometry of skipped frames, not yet given to the filter
+        self._pending = Travel(0.0, 0.0)  # odometry of skipped frames, not yet in the filter
         self._last_update: tuple[float, float, float] | None = None  # t_s, pan, tilt
         self._masks: dict[tuple[float, float], np.ndarray] = {}
         self._t_s = 0.0
@@ -151,7 +151,9 @@ class Localizer:
         """Take one HAL event."""
         self._t_s = event.t_s
         if isinstance(event, Odometry):
-            self._odometry.add(event.t_s, event.distance_m, event.yaw_rate_radps)
+            self._odometry.add(
+                event.t_s, event.distance_m, event.yaw_rate_radps, event.speed_mps
+            )
         elif isinstance(event, StereoFrame):
             self._on_frame(event, calibration)
 
@@ -159,7 +161,10 @@ class Localizer:
         """The particle filter's and dead reckoning's beliefs."""
         estimate = self.filter.estimate()
         since_frame = self._odometry.peek()
-        unseen = (self._pending[0] + since_frame[0], self._pending[1] + since_frame[1])
+        unseen = (
+            self._pending.distance_m + since_frame.distance_m,
+            self._pending.turn_rad + since_frame.turn_rad,
+        )
         mcl = PoseEstimate(
             t_s=self._t_s,
             pose=None if estimate.pose is None else _moved(estimate.pose, unseen),
@@ -169,21 +174,24 @@ class Localizer:
         dr = self.dead_reckoning.pose
         odometry = PoseEstimate(
             t_s=self._t_s,
-            pose=None if dr is None else _moved(dr, since_frame),
+            pose=None if dr is None else _moved(dr, since_frame[:2]),
             localized=dr is not None,
         )
         return {Estimator.MCL: mcl, Estimator.ODOMETRY: odometry}
 
     def _on_frame(self, frame: StereoFrame, calibration: RigCalibration) -> None:
-        distance, turn = self._odometry.take()
-        self.dead_reckoning.move(distance, turn)
-        distance, turn = self._pending[0] + distance, self._pending[1] + turn
-        if not self._due(frame, distance, turn):
-            self._pending = (distance, turn)
+        # The image is of the frame's time: carry the odometry on to it (between readings,
+        # and across readings lost on the link).
+        self._odometry.bridge_to(frame.t_s)
+        step = self._odometry.take()
+        self.dead_reckoning.move(step.distance_m, step.turn_rad)
+        travel = Travel(*(a + b for a, b in zip(self._pending, step, strict=True)))
+        if not self._due(frame, travel.distance_m, travel.turn_rad):
+            self._pending = travel
             return
-        self._pending = (0.0, 0.0)
+        self._pending = Travel(0.0, 0.0)
         self._last_update = (frame.t_s, frame.pan_rad, frame.tilt_rad)
-        self.filter.predict(distance, turn)
+        self.filter.predict(travel.distance_m, travel.turn_rad, travel.gap_s)
         intrinsics = calibration.left
         camera = T_robot_from_camera(calibration, frame.pan_rad, frame.tilt_rad, Side.LEFT)
         # Search the rows the model compares (ground within max_depth_m), never above the

@@ -193,10 +193,10 @@ class MonteCarloLocalization:
         """Number of particles."""
         return len(self.particles)
 
-    def predict(self, distance_m: float, turn_rad: float) -> None:
-        """Move every particle by the odometry since the last call."""
+    def predict(self, distance_m: float, turn_rad: float, gap_s: float = 0.0) -> None:
+        """Move every particle by the odometry since the last call (``gap_s`` of it bridged)."""
         self.particles = sample_motion(
-            self.particles, distance_m, turn_rad, self.params.motion, self.rng
+            self.particles, distance_m, turn_rad, self.params.motion, self.rng, gap_s
         )
         self._driven_m += abs(distance_m)
         self._modes = None

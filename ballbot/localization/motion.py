@@ -10,7 +10,9 @@ d, dtheta and a sideways slip drawn with spreads that grow with the distance and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,6 +30,9 @@ class MotionNoise:
         lateral_per_m: sideways slip, per metre driven.
         distance_floor_m: at least this much (vibration, a stationary jolt).
         heading_floor_rad: and this much heading.
+        distance_per_gap_s: of the distance, per second of odometry missing (frames lost on
+            the link: the interval is bridged from the last reading's speed).
+        heading_per_gap_s: of the heading, per second missing (the gyro's rate bridged).
     """
 
     distance_per_m: float = 0.05
@@ -36,6 +41,8 @@ class MotionNoise:
     lateral_per_m: float = 0.02
     distance_floor_m: float = 0.002
     heading_floor_rad: float = 0.002
+    distance_per_gap_s: float = 0.1
+    heading_per_gap_s: float = 0.2
 
 
 def arc_step(pose: np.ndarray, distance_m, turn_rad, lateral_m=0.0) -> np.ndarray:
@@ -62,12 +69,21 @@ def sample_motion(
     turn_rad: float,
     noise: MotionNoise,
     rng: np.random.Generator,
+    gap_s: float = 0.0,
 ) -> np.ndarray:
-    """Particles (N, 3) moved by the odometry (d, dtheta), each with its own error draw."""
+    """Particles (N, 3) moved by the odometry (d, dtheta), each with its own error draw.
+
+    ``gap_s``: seconds of the interval with no odometry (bridged), which widen the spreads.
+    """
     n = len(particles)
     d, turn = abs(distance_m), abs(turn_rad)
-    sigma_d = noise.distance_floor_m + noise.distance_per_m * d
-    sigma_turn = noise.heading_floor_rad + noise.heading_per_rad * turn + noise.heading_per_m * d
+    sigma_d = noise.distance_floor_m + noise.distance_per_m * d + noise.distance_per_gap_s * gap_s
+    sigma_turn = (
+        noise.heading_floor_rad
+        + noise.heading_per_rad * turn
+        + noise.heading_per_m * d
+        + noise.heading_per_gap_s * gap_s
+    )
     sigma_lateral = noise.lateral_per_m * d
     distances = distance_m + sigma_d * rng.standard_normal(n)
     turns = turn_rad + sigma_turn * rng.standard_normal(n)
@@ -75,33 +91,70 @@ def sample_motion(
     return arc_step(particles, distances, turns, lateral)
 
 
+class Travel(NamedTuple):
+    """Odometry over an interval: path length, heading change, and how much of it was bridged."""
+
+    distance_m: float
+    turn_rad: float
+    gap_s: float = 0.0
+
+
 class OdometryIntegrator:
-    """Accumulates odometry events into (distance, turn) since the last ``take``.
+    """Accumulates odometry events into a ``Travel`` since the last ``take``.
 
     The encoder's cumulative distance is differenced; the gyro's yaw rate is integrated by the
-    trapezoid rule over the events' own timestamps.
+    trapezoid rule over the events' own timestamps. Readings lost on the link leave a gap:
+    the encoder's count is cumulative, so the distance comes right with the next reading, and
+    the yaw is integrated across the gap from the readings either side; the time missing
+    (beyond the usual period) is counted as ``gap_s``. ``bridge_to`` carries the last reading
+    on to a later time (a camera frame between readings, or after a gap) at its speed and yaw
+    rate; the next reading takes back what was bridged.
     """
 
     def __init__(self) -> None:
-        self._last: tuple[float, float, float] | None = None  # t_s, distance_m, yaw rate
+        self._last: tuple[float, float, float, float] | None = None  # t, d, rate, speed
         self._distance_m = 0.0
         self._turn_rad = 0.0
+        self._gap_s = 0.0
+        self._period_s = math.inf  # the shortest interval seen: the firmware's rate
+        self._bridged = (0.0, 0.0, 0.0)  # (until t_s, distance_m, turn_rad) past the last
 
-    def add(self, t_s: float, distance_m: float, yaw_rate_radps: float) -> None:
-        """One odometry reading."""
+    def add(
+        self, t_s: float, distance_m: float, yaw_rate_radps: float, speed_mps: float = 0.0
+    ) -> None:
+        """One odometry reading (its speed is what bridges the time after it)."""
         if self._last is not None:
-            last_t, last_d, last_rate = self._last
+            last_t, last_d, last_rate, _ = self._last
             dt = max(0.0, t_s - last_t)
-            self._distance_m += distance_m - last_d
-            self._turn_rad += 0.5 * (yaw_rate_radps + last_rate) * dt
-        self._last = (t_s, distance_m, yaw_rate_radps)
+            if dt > 0.0:
+                self._period_s = min(self._period_s, dt)
+            if dt > 1.5 * self._period_s:
+                self._gap_s += dt - self._period_s
+            _, bridged_d, bridged_turn = self._bridged
+            self._distance_m += distance_m - last_d - bridged_d
+            self._turn_rad += 0.5 * (yaw_rate_radps + last_rate) * dt - bridged_turn
+        self._last = (t_s, distance_m, yaw_rate_radps, speed_mps)
+        self._bridged = (t_s, 0.0, 0.0)
 
-    def peek(self) -> tuple[float, float]:
-        """(distance_m, turn_rad) since the last take, leaving it there."""
-        return (self._distance_m, self._turn_rad)
+    def bridge_to(self, t_s: float) -> None:
+        """Carry the last reading on to ``t_s`` at its speed and yaw rate (if later)."""
+        if self._last is None:
+            return
+        _, _, rate, speed = self._last
+        until, distance, turn = self._bridged
+        dt = t_s - until
+        if dt <= 0.0:
+            return
+        self._distance_m += speed * dt
+        self._turn_rad += rate * dt
+        self._bridged = (t_s, distance + speed * dt, turn + rate * dt)
 
-    def take(self) -> tuple[float, float]:
-        """(distance_m, turn_rad) since the last take, and start again."""
-        out = (self._distance_m, self._turn_rad)
-        self._distance_m = self._turn_rad = 0.0
+    def peek(self) -> Travel:
+        """The travel since the last take, leaving it there."""
+        return Travel(self._distance_m, self._turn_rad, self._gap_s)
+
+    def take(self) -> Travel:
+        """The travel since the last take, and start again."""
+        out = self.peek()
+        self._distance_m = self._turn_rad = self._gap_s = 0.0
         return out

@@ -40,9 +40,17 @@ class Driver(Protocol):
 
         Called for every event, in time order, from the loop's thread. The loop hands the
         robot's commands, clock, limits and calibration, nothing else (no events, no backend
-        behind them). A driver refreshes its drive command at least every 250 ms, or the base
-        controller's watchdog stops the car. Expected trouble (a lost fix, a dropped frame) is
-        handled here, never raised.
+        behind them). Expected trouble (a lost fix, a dropped frame) is handled here, never
+        raised.
+        """
+        ...
+
+    def on_tick(self, now_s: float, robot: RobotCommands) -> None:
+        """The loop's own clock: called after every poll, whether or not an event came.
+
+        A driver refreshes its drive command here (and on events) at least every 250 ms, or
+        the base controller's watchdog stops the car: a lossy link drops odometry, and a
+        driver that commanded only on odometry would starve the car of commands too.
         """
         ...
 
@@ -127,6 +135,8 @@ def run_driver(
 ) -> LoopResult:
     """Feed ``robot``'s events to ``driver`` until ``until_s`` or until ``should_stop()``.
 
+    After every poll (an event or none) the driver's ``on_tick`` runs on the robot's clock.
+
     Args:
         robot: any backend of the Robot Protocol.
         driver: the stack; it is handed the robot's ``CommandPort``.
@@ -163,5 +173,7 @@ def run_driver(
                 frames += 1
             driver.on_event(event, port)
             hooks.after_event(event)
-        hooks.after_poll(robot.now_s())
+        now_s = robot.now_s()
+        driver.on_tick(now_s, port)
+        hooks.after_poll(now_s)
     return LoopResult(odometry=odometry, frames=frames, end_s=robot.now_s())

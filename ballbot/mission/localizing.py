@@ -34,6 +34,10 @@ class LocalizingDriver:
         self.localizer.on_event(event, self._calibration)
         self.driver.on_event(event, robot)
 
+    def on_tick(self, now_s: float, robot: RobotCommands) -> None:
+        """The wrapped driver's clock."""
+        self.driver.on_tick(now_s, robot)
+
     def estimates(self) -> dict[Estimator, PoseEstimate]:
         """The localizer's."""
         return self.localizer.estimates()

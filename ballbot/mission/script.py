@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, Pickup, PoseEstimate
+from ballbot.hal.messages import DriveCommand, Event, MountCommand, Pickup, PoseEstimate
 from ballbot.hal.robot import RobotCommands
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -37,16 +37,23 @@ class ScriptTask:
 
 
 class ScriptedDriver:
-    """Plays script steps in order, sending each step's drive command on every odometry event.
+    """Plays script steps in order on the stack's own clock.
 
-    Odometry arrives at the firmware's rate (50 Hz), so the drive command is refreshed well
-    inside the 250 ms watchdog. A step's mount setpoint is sent once, when the step begins.
-    After the last step the driver keeps commanding a stop.
+    The drive command is sent when a step begins and refreshed every ``refresh_s`` on every
+    event and loop tick, whatever arrives: a link that loses odometry does not also starve the
+    car of commands (well inside the firmware's 250 ms watchdog). A step's mount setpoint is
+    sent once, when the step begins. After the last step the driver keeps commanding a stop.
     """
 
-    def __init__(self, steps: Sequence[ScriptStep], *, start_s: float = 0.0) -> None:
+    def __init__(
+        self, steps: Sequence[ScriptStep], *, start_s: float = 0.0, refresh_s: float = 0.05
+    ) -> None:
         if not math.isfinite(start_s):
             raise ValueError(f"a script starts at a finite time, got {start_s!r}")
+        if not (math.isfinite(refresh_s) and 0.0 < refresh_s <= 0.2):
+            raise ValueError(f"refresh_s must be in (0, 0.2] s, got {refresh_s!r}")
+        self._refresh_s = refresh_s
+        self._sent_s = -math.inf
         self._steps = tuple(steps)
         self._start_s = start_s
         ends, total = [], 0.0
@@ -87,13 +94,22 @@ class ScriptedDriver:
         return {}
 
     def on_event(self, event: Event, robot: RobotCommands) -> None:
-        """Refresh the drive command on odometry; send a new step's mount setpoint."""
-        if not isinstance(event, Odometry):
-            return
-        index = self.step_index(event.t_s)
-        if index is not None and index != self._current:
+        """Refresh the drive command (at the event's time)."""
+        self._refresh(event.t_s, robot)
+
+    def on_tick(self, now_s: float, robot: RobotCommands) -> None:
+        """Refresh the drive command (on the loop's clock)."""
+        self._refresh(now_s, robot)
+
+    def _refresh(self, now_s: float, robot: RobotCommands) -> None:
+        """Send a new step's mount setpoint and command; repeat the command when it is due."""
+        index = self.step_index(now_s)
+        new_step = index != self._current
+        if new_step:
             self._current = index
-            mount = self._steps[index].mount_rad
+            mount = None if index is None else self._steps[index].mount_rad
             if mount is not None:
                 robot.send_mount(MountCommand(pan_rad=mount[0], tilt_rad=mount[1]))
-        self.last_command = robot.send_drive(self.command_at(event.t_s))
+        if new_step or now_s - self._sent_s >= self._refresh_s - 1e-9:
+            self._sent_s = now_s
+            self.last_command = robot.send_drive(self.command_at(now_s))

@@ -6,6 +6,7 @@
 
 from ballbot.scenario.loader import TASK_READERS, load_scenario, parse_scenario
 from ballbot.scenario.schema import (
+    LINK_COUNTERS,
     LOCALIZATION_METRICS,
     SURFACES,
     BallConfig,
@@ -25,6 +26,7 @@ from ballbot.scenario.schema import (
 )
 
 __all__ = [
+    "LINK_COUNTERS",
     "LOCALIZATION_METRICS",
     "SURFACES",
     "TASK_READERS",

@@ -21,6 +21,7 @@ from ballbot.localization.priors import StartPrior
 from ballbot.mission.brief import LocalizationConfig, Task
 from ballbot.mission.script import ScriptStep, ScriptTask
 from ballbot.scenario.schema import (
+    LINK_COUNTERS,
     LOCALIZATION_METRICS,
     SURFACES,
     BallConfig,
@@ -231,7 +232,10 @@ def _link(table: Table, duration_s: float) -> LinkConfig:
             else None
         ),
         corruption=table.number("corruption", 0.0, minimum=0.0, maximum=1.0),
+        hal=table.string("hal", "direct"),
     )
+    if config.hal not in HAL_NAMES:
+        raise table.error("hal", f"unknown HAL {config.hal!r}; expected one of {', '.join(HAL_NAMES)}")
     table.finish()
     return config
 
@@ -259,11 +263,25 @@ def _kidnap(table: Table, duration_s: float) -> Kidnap:
 
 
 def _metric(table: Table, duration_s: float) -> MetricConfig:
-    from_s = table.number("from_s", 0.0, minimum=0.0, maximum=duration_s)
     to_s = table.number("to_s", duration_s, minimum=0.0, maximum=duration_s)
+    if table.has("last_s"):
+        if table.has("from_s"):
+            raise table.error("last_s", "give from_s or last_s, not both")
+        from_s = max(0.0, to_s - table.number("last_s", minimum=0.0, exclusive_minimum=True))
+    else:
+        from_s = table.number("from_s", 0.0, minimum=0.0, maximum=duration_s)
     if to_s < from_s:
         raise table.error("to_s", f"must not be before from_s ({from_s:g}), got {to_s:g}")
     kind = table.choice("kind", MetricKind, what="metric kind")
+    if kind is MetricKind.LINK_COUNTER:
+        counter = table.string("counter")
+        if counter not in LINK_COUNTERS:
+            raise table.error(
+                "counter", f"unknown link counter {counter!r}; expected one of {', '.join(LINK_COUNTERS)}"
+            )
+        return MetricConfig(
+            name=table.string("name"), kind=kind, from_s=from_s, to_s=to_s, counter=counter
+        )
     if kind not in LOCALIZATION_METRICS:
         return MetricConfig(name=table.string("name"), kind=kind, from_s=from_s, to_s=to_s)
     estimator = table.choice("estimator", Estimator, Estimator.MCL.value, what="estimator")
@@ -283,11 +301,19 @@ def _metric(table: Table, duration_s: float) -> MetricConfig:
 
 
 def _criterion(table: Table) -> Criterion:
-    return Criterion(
-        metric=table.string("metric"),
-        op=table.choice("op", Op, what="operator"),
-        threshold=table.number("value"),
-    )
+    metric = table.string("metric")
+    op = table.choice("op", Op, what="operator")
+    if table.has("than"):
+        if table.has("value"):
+            raise table.error("than", "compare with a value or with another metric, not both")
+        return Criterion(
+            metric=metric,
+            op=op,
+            threshold=math.nan,
+            other=table.string("than"),
+            factor=table.number("factor", 1.0, minimum=0.0, exclusive_minimum=True),
+        )
+    return Criterion(metric=metric, op=op, threshold=table.number("value"))
 
 
 def _check_localization_metrics(scenario: Scenario, top: Table) -> None:
@@ -308,12 +334,16 @@ def _check_criteria_refer_to_metrics(scenario: Scenario, top: Table) -> None:
     if len(set(names)) != len(names):
         raise top.error("metrics", f"metric names must be unique, got {names}")
     for index, criterion in enumerate(scenario.criteria):
-        if criterion.metric not in names:
-            raise top.error(
-                f"criteria[{index}].metric",
-                f"no metric named {criterion.metric!r}; metrics: {', '.join(names)}",
-            )
+        for key, name in (("metric", criterion.metric), ("than", criterion.other)):
+            if name is not None and name not in names:
+                raise top.error(
+                    f"criteria[{index}].{key}",
+                    f"no metric named {name!r}; metrics: {', '.join(names)}",
+                )
 
+
+# The backends a scenario may name (``[link] hal``); the twin's runner holds them.
+HAL_NAMES = ("direct", "serial")
 
 # ``[driver] kind`` -> the reader of the rest of the table (``kind`` itself is read already).
 TASK_READERS: dict[str, Callable[[Table], Task]] = {ScriptTask.kind: _script}

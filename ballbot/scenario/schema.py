@@ -50,12 +50,32 @@ class MetricKind(enum.Enum):
     POSITION_RMS = "position_rms"
     HEADING_RMS = "heading_rms"
     TIME_TO_LOCALIZE = "time_to_localize"
+    FALSE_CONFIDENCE = "false_confidence"
+    LOCALIZED_FRACTION = "localized_fraction"
+    LINK_COUNTER = "link_counter"
 
 
 LOCALIZATION_METRICS = (
     MetricKind.POSITION_RMS,
     MetricKind.HEADING_RMS,
     MetricKind.TIME_TO_LOCALIZE,
+    MetricKind.FALSE_CONFIDENCE,
+    MetricKind.LOCALIZED_FRACTION,
+)
+
+# The serial link's counters a ``link_counter`` metric may name (the report's ``link`` keys).
+LINK_COUNTERS = (
+    "frames_sent",
+    "frames_received",
+    "dropped_crc",
+    "dropped_framing",
+    "unknown",
+    "lost",
+    "firmware_resets",
+    "reconnects",
+    "write_errors",
+    "bytes_corrupted",
+    "firmware_boots",
 )
 
 
@@ -144,6 +164,7 @@ class LinkConfig:
 
     cut_at_s: float | None  # the cable is cut at this time (None: never)
     corruption: float  # fraction of bytes with a flipped bit, each direction (--hal serial)
+    hal: str = "direct"  # the backend the scenario runs on unless told otherwise (--hal)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -159,7 +180,7 @@ class MetricConfig:
     """A named number the referee computes from ground truth over a time window.
 
     ``estimator``, ``tolerance_m``, ``tolerance_rad``, ``hold_s`` and ``up_to_symmetry`` are for
-    the localization kinds (docs/scenarios.md).
+    the localization kinds, ``counter`` for ``link_counter`` (docs/scenarios.md).
     """
 
     name: str
@@ -171,20 +192,36 @@ class MetricConfig:
     tolerance_rad: float = math.radians(10.0)
     hold_s: float = 2.0
     up_to_symmetry: bool = False
+    counter: str | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Criterion:
-    """A success criterion: ``metric op threshold``."""
+    """A success criterion: ``metric op threshold``, or ``metric op factor x other``.
+
+    With ``other`` (another metric's name) the threshold is that metric's value times
+    ``factor`` (e.g. the filter's RMS below half the odometry's), and ``threshold`` is unused.
+    """
 
     metric: str
     op: Op
     threshold: float
+    other: str | None = None
+    factor: float = 1.0
 
     @property
     def name(self) -> str:
-        """Readable name, e.g. 'balls_collected >= 1'."""
+        """Readable name, e.g. 'balls_collected >= 1' or 'rms < 0.5 x odometry_rms'."""
+        if self.other is not None:
+            scale = "" if self.factor == 1.0 else f"{self.factor:g} x "
+            return f"{self.metric} {self.op.value} {scale}{self.other}"
         return f"{self.metric} {self.op.value} {self.threshold:g}"
+
+    def bound(self, values: dict[str, float]) -> float:
+        """The value the metric is compared with, given every metric's value."""
+        if self.other is None:
+            return self.threshold
+        return self.factor * values[self.other]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -83,12 +83,39 @@ def test_integrator_differences_the_encoder_and_integrates_the_gyro():
     odometry = OdometryIntegrator()
     for i in range(11):  # 1 s at 10 Hz, 0.5 rad/s, 0.8 m/s
         odometry.add(0.1 * i, 0.8 * 0.1 * i + 3.0, 0.5)
-    distance, turn = odometry.take()
+    distance, turn, gap = odometry.take()
     assert distance == pytest.approx(0.8)
     assert turn == pytest.approx(0.5)
-    assert odometry.take() == (0.0, 0.0)
+    assert gap == 0.0
+    assert odometry.take() == (0.0, 0.0, 0.0)
     odometry.add(1.1, 3.8 + 0.05, 0.7)  # trapezoid: the rate ramps 0.5 -> 0.7 over 0.1 s
-    assert odometry.take() == pytest.approx((0.05, 0.06))
+    assert odometry.take() == pytest.approx((0.05, 0.06, 0.0))
+
+
+def test_a_frame_between_readings_and_a_gap_of_lost_readings_are_bridged_and_counted():
+    """Carried on at the last speed and rate; the next reading takes the bridge back."""
+    odometry = OdometryIntegrator()
+    for i in range(3):  # 50 Hz, 1 m/s, 0.5 rad/s
+        odometry.add(0.02 * i, 0.02 * i, 0.5, 1.0)
+    odometry.take()
+    odometry.bridge_to(0.05)  # a camera frame 10 ms after the last reading
+    assert odometry.peek() == pytest.approx((0.01, 0.005, 0.0))
+    odometry.add(0.06, 0.06, 0.5, 1.0)
+    assert odometry.take() == pytest.approx((0.02, 0.01, 0.0))  # no more, no less
+    # Four readings lost: the encoder's count is cumulative, the missing time is counted.
+    odometry.bridge_to(0.12)
+    odometry.add(0.16, 0.16, 0.5, 1.0)
+    distance, turn, gap = odometry.take()
+    assert distance == pytest.approx(0.10) and turn == pytest.approx(0.05)
+    assert gap == pytest.approx(0.08)
+
+
+def test_a_gap_widens_the_motion_noise():
+    start = np.zeros((4000, 3))
+    rng = np.random.default_rng(3)
+    plain = sample_motion(start, 0.5, 0.0, MotionNoise(), rng)
+    gapped = sample_motion(start, 0.5, 0.0, MotionNoise(), rng, gap_s=0.2)
+    assert gapped[:, 2].std() > 1.5 * plain[:, 2].std()
 
 
 # --- resampling --------------------------------------------------------------------------------

@@ -27,7 +27,7 @@ def test_steps_hold_for_their_durations_then_the_script_stops():
     assert driver.step_index(-0.1) is None
 
 
-def test_driver_refreshes_the_command_on_odometry_and_moves_the_mount_once():
+def test_driver_refreshes_the_command_on_events_and_moves_the_mount_once():
     robot = KinematicRobot(KinematicRobotConfig(cameras=False))
     driver = ScriptedDriver([step(1.0, 0.5, mount=(0.3, 0.1)), step(1.0, 0.0)])
     sent = []
@@ -42,3 +42,37 @@ def test_driver_refreshes_the_command_on_odometry_and_moves_the_mount_once():
     assert odometry == pytest.approx(100, abs=1)
     assert robot.pose()[0] == pytest.approx(0.5 * 1.0, abs=0.15)  # lag of the speed response
     assert math.isclose(driver.last_command.speed_mps, 0.0)
+
+
+class Counting:
+    """Commands as a robot sees them, with no events at all (a link that lost every frame)."""
+
+    def __init__(self):
+        self.drives = []
+        self.mounts = []
+        self.limits = KinematicRobot().limits
+
+    def send_drive(self, cmd):
+        self.drives.append(cmd)
+        return cmd
+
+    def send_mount(self, cmd):
+        self.mounts.append(cmd)
+        return cmd
+
+
+def test_commands_go_out_on_the_loops_clock_when_no_odometry_arrives():
+    """Refreshed every 50 ms from ticks alone: the watchdog (250 ms) never starves."""
+    robot = Counting()
+    driver = ScriptedDriver([step(1.0, 0.5), step(1.0, 0.2)], refresh_s=0.05)
+    for tick in range(200):  # 10 ms ticks, 2 s
+        driver.on_tick(tick * 0.01, robot)
+    assert len(robot.drives) == pytest.approx(40, abs=2)
+    assert [d.speed_mps for d in robot.drives].index(0.2) == pytest.approx(20, abs=1)
+    # ... and a new step goes out at once, not at the next refresh.
+    driver = ScriptedDriver([step(0.013, 0.5), step(1.0, 0.2)], refresh_s=0.05)
+    driver.on_tick(0.0, robot)
+    driver.on_tick(0.014, robot)
+    assert robot.drives[-1].speed_mps == 0.2
+    with pytest.raises(ValueError, match="refresh_s"):
+        ScriptedDriver([], refresh_s=0.5)

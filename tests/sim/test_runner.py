@@ -87,6 +87,9 @@ class Recorder:
             self.seen.append(event)
             robot.send_drive(self.last_command)
 
+    def on_tick(self, now_s, robot):
+        """Nothing on the clock."""
+
     def estimates(self):
         """It does not localize."""
         return {}
