@@ -36,7 +36,13 @@ from ballbot.localization.priors import (
     zone_particles,
 )
 from ballbot.perception.camera import horizon_row
-from ballbot.perception.court_lines import LineDetectorParams, detect_court_lines
+from ballbot.perception.court_lines import (
+    LineDetectorParams,
+    line_mask,
+    lines_in_mask,
+    search_first_row,
+)
+from ballbot.perception.foreground import ForegroundParams, LineGate, foreground_mask, gate_lines
 from ballbot.perception.self_mask import self_mask
 from ballbot.telemetry import NullTelemetry, Telemetry
 
@@ -91,6 +97,8 @@ class Localizer:
         robot: the robot's geometry (for the self mask).
         model: the court.
         line_params: the line detector's tuning.
+        foreground: the foreground mask's tuning (what stands on the court: the occluders).
+        gate: which detected lines count as evidence.
         telemetry: where to publish.
     """
 
@@ -106,9 +114,13 @@ class Localizer:
         robot: Robot | None = None,
         model: CourtModel | None = None,
         line_params: LineDetectorParams | None = None,
+        foreground: ForegroundParams | None = None,
+        gate: LineGate | None = None,
         telemetry: Telemetry | None = None,
     ) -> None:
         self.model = model or court_model()
+        self.foreground = foreground or ForegroundParams()
+        self.gate = gate or LineGate()
         self.robot = robot or ballbot_robot()
         self.line_params = line_params or LineDetectorParams()
         self.telemetry = telemetry or NullTelemetry()
@@ -151,9 +163,7 @@ class Localizer:
         """Take one HAL event."""
         self._t_s = event.t_s
         if isinstance(event, Odometry):
-            self._odometry.add(
-                event.t_s, event.distance_m, event.yaw_rate_radps, event.speed_mps
-            )
+            self._odometry.add(event.t_s, event.distance_m, event.yaw_rate_radps, event.speed_mps)
         elif isinstance(event, StereoFrame):
             self._on_frame(event, calibration)
 
@@ -198,13 +208,23 @@ class Localizer:
         # horizon's margin.
         top = search_top_row(camera, intrinsics, self.filter.params.observation)
         horizon = horizon_row(intrinsics, frame.tilt_rad)
-        segments = detect_court_lines(
-            frame.left,
-            self.line_params,
-            horizon_row=max(horizon, top - self.line_params.horizon_margin_px),
-            ignore=self._mask(calibration, frame.pan_rad, frame.tilt_rad),
+        ignore = self._mask(calibration, frame.pan_rad, frame.tilt_rad)
+        first = search_first_row(
+            self.line_params, max(horizon, top - self.line_params.horizon_margin_px)
         )
-        self.filter.update(segments, camera, intrinsics)
+        stripes = line_mask(frame.left, self.line_params, first, ignore)
+        # What stands on the court is looked for from the horizon down: a person just beyond
+        # the searched ground has their feet in it.
+        occluders = foreground_mask(
+            frame.left,
+            search_first_row(self.line_params, horizon),
+            self.foreground,
+            ignore=ignore,
+            paint=stripes > 0,
+        )
+        segments = lines_in_mask(stripes, self.line_params)
+        segments = segments[gate_lines(segments, occluders, self.gate)]
+        self.filter.update(segments, camera, intrinsics, occluders)
         self.updates += 1
         if not isinstance(self.telemetry, NullTelemetry):  # drawing the modes' lines costs
             self._publish(frame, segments, camera, calibration)

@@ -202,16 +202,27 @@ class MonteCarloLocalization:
         self._modes = None
 
     def update(
-        self, detected: np.ndarray, T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics
+        self,
+        detected: np.ndarray,
+        T_robot_from_cam: np.ndarray,
+        intrinsics: CameraIntrinsics,
+        occluders: np.ndarray | None = None,
     ) -> None:
         """Re-weight by the lines detected in one image (pixel segments (J, 4)).
 
-        Then resample if the weights have degenerated or the particles have lost the robot.
+        ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing). Then
+        resample if the weights have degenerated or the particles have lost the robot.
         """
         p = self.params
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
         likelihood, explained = line_likelihood_terms(
-            self.particles, detected, self.model, T_robot_from_cam, intrinsics, p.observation
+            self.particles,
+            detected,
+            self.model,
+            T_robot_from_cam,
+            intrinsics,
+            p.observation,
+            occluders,
         )
         explains = float(self.weights @ likelihood)  # how well the particles explain this image
         injection = 0.0

@@ -9,9 +9,16 @@ alike there). A detected segment z_j and an expected one zhat_k agree by
 where d_perp is the detected segment's midpoint distance from the expected line, d_gap how far
 the two lie apart along it (0 where they overlap) and dangle their angle. Then, per particle,
 
-    w1 = prod_j (1 + max_k p_jk)         a matching line is rewarded, an extra one is not
-    w2 = prod_k max(miss, max_j p_jk)    an expected line not seen costs a little (``miss``)
+    w1 = prod_j (1 + r_j max_k p_jk)         a matching line is rewarded, an extra one is not
+    w2 = prod_k max(miss_k, max_j p_jk)      an expected line not seen costs a little
     w <- w (w1 + w2)
+
+Robust to what is not the court (a person, the net, a bag): a detected line that matches
+nothing leaves w1 alone (its factor is 1, against at most 2 for one that matches: an outlier
+costs a bounded amount, whatever it is); a short segment, the likeliest to be a shoe or a
+shadow, is rewarded less (r_j = min(1, length / ``full_length_px``)); and an expected line
+hidden behind something standing in front of it (``occluders``, a mask) costs nothing for
+the part hidden: miss_k = miss + (1 - miss) x the hidden share.
 
 Expected lines are what the detector could find: the part of each line in the image below
 the row of the ground ``max_depth_m`` ahead (the detector is reliable to about 3 m, and the
@@ -29,6 +36,7 @@ import numpy as np
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel
 from ballbot.perception.camera import ground_depth_row, project_camera_segments
+from ballbot.perception.foreground import covered_fraction
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -44,6 +52,7 @@ class ObservationParams:
         min_length_px: and must be this long in the image (the detector's shortest segment).
         cull_range_m: lines farther than this on the ground are not projected at all (a quick
             cull: at the image's edges ground at ``max_depth_m`` is ~1.2 times as far).
+        full_length_px: a detected segment this long or longer earns the full reward.
     """
 
     sigma_px: float = 8.0
@@ -52,6 +61,7 @@ class ObservationParams:
     max_depth_m: float = 4.5
     min_length_px: float = 12.0
     cull_range_m: float = 7.0
+    full_length_px: float = 40.0
 
 
 def search_top_row(
@@ -184,23 +194,44 @@ def match_probabilities(
     return np.exp(-exponent)
 
 
+def reliability(detected: np.ndarray, params: ObservationParams) -> np.ndarray:
+    """(J,) how much each detected segment's match counts: its length over full_length_px."""
+    length = np.hypot(detected[:, 2] - detected[:, 0], detected[:, 3] - detected[:, 1])
+    return np.clip(length / params.full_length_px, 0.0, 1.0)
+
+
 def fig5_weights(
-    p: np.ndarray, expected: ExpectedLines, n_detected: int, miss: float
+    p: np.ndarray,
+    expected: ExpectedLines,
+    n_detected: int,
+    miss: float,
+    reliable: np.ndarray | None = None,
+    hidden: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """w1 + w2 of Fig. 5 for each particle from p (V, J) over the visible pairs.
 
+    Args:
+        p: (V, J) match probabilities.
+        expected: the visible expected segments.
+        n_detected: J.
+        miss: what an expected line not seen costs.
+        reliable: (J,) r_j (None: 1).
+        hidden: (V,) share of each expected segment behind an occluder (None: 0).
+
     Returns:
         (w, explained): (N,) w1 + w2, and (N, J) how well each particle explains each detected
-        line (max_k p_jk, the factor w1 takes).
+        line (max_k p_jk).
     """
     n, lines = expected.n_particles, expected.n_lines
     dense = np.zeros((n, lines, n_detected))
     dense[expected.particle, expected.line] = p
     explained = dense.max(axis=1) if lines else np.zeros((n, n_detected))
-    w1 = np.prod(1.0 + explained, axis=1)
+    reward = explained if reliable is None else explained * reliable[None, :]
+    w1 = np.prod(1.0 + reward, axis=1)
+    cost = miss if hidden is None else miss + (1.0 - miss) * hidden
     best_for_expected = np.full((n, lines), 1.0)
     best_for_expected[expected.particle, expected.line] = np.maximum(
-        miss, p.max(axis=1) if n_detected else 0.0
+        cost, p.max(axis=1) if n_detected else 0.0
     )
     return w1 + np.prod(best_for_expected, axis=1), explained
 
@@ -212,12 +243,21 @@ def line_likelihood_terms(
     T_robot_from_cam: np.ndarray,
     intrinsics: CameraIntrinsics,
     params: ObservationParams = ObservationParams(),
+    occluders: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """((N,) the factor w1 + w2 each particle's weight is multiplied by, (N, J) max_k p_jk)."""
+    """((N,) the factor w1 + w2 each particle's weight is multiplied by, (N, J) max_k p_jk).
+
+    ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing).
+    """
     expected = expected_lines(particles, model, T_robot_from_cam, intrinsics, params)
     detected = np.asarray(detected, float).reshape(-1, 4)
     p = match_probabilities(detected, expected.segments, params)
-    return fig5_weights(p, expected, len(detected), params.miss)
+    hidden = None
+    if occluders is not None and occluders.any():
+        hidden = covered_fraction(expected.segments, occluders)
+    return fig5_weights(
+        p, expected, len(detected), params.miss, reliability(detected, params), hidden
+    )
 
 
 def line_likelihood(
@@ -227,8 +267,65 @@ def line_likelihood(
     T_robot_from_cam: np.ndarray,
     intrinsics: CameraIntrinsics,
     params: ObservationParams = ObservationParams(),
+    occluders: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N,) the factor w1 + w2 each particle's weight is multiplied by."""
-    return line_likelihood_terms(particles, detected, model, T_robot_from_cam, intrinsics, params)[
-        0
-    ]
+    return line_likelihood_terms(
+        particles, detected, model, T_robot_from_cam, intrinsics, params, occluders
+    )[0]
+
+
+@dataclass(frozen=True, slots=True)
+class Consistency:
+    """How well one pose explains one image: the evidence behind the localization quality.
+
+    Attributes:
+        explained: (J,) each detected line's best match at the pose (max_k p_jk).
+        reliable: (J,) how much each counts (r_j).
+        seen: (K,) each line the pose expects, its best match (max_j p_jk).
+        visible: (K,) the share of each not hidden by an occluder.
+    """
+
+    explained: np.ndarray
+    reliable: np.ndarray
+    seen: np.ndarray
+    visible: np.ndarray
+
+    @property
+    def evidence(self) -> float:
+        """How much there is to judge by: the detected lines and the visible expected ones."""
+        return float(self.reliable.sum() + self.visible.sum())
+
+    @property
+    def score(self) -> float:
+        """In [0, 1]: the share of the evidence that agrees (NaN with none)."""
+        if self.evidence <= 0.0:
+            return math.nan
+        agree = self.explained @ self.reliable + self.seen @ self.visible
+        return float(agree / self.evidence)
+
+
+def pose_consistency(
+    pose: np.ndarray,
+    detected: np.ndarray,
+    model: CourtModel,
+    T_robot_from_cam: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    params: ObservationParams = ObservationParams(),
+    occluders: np.ndarray | None = None,
+) -> Consistency:
+    """Line by line, how the image agrees with what ``pose`` (3,) expects."""
+    expected = expected_lines(
+        np.asarray(pose, float).reshape(1, 3), model, T_robot_from_cam, intrinsics, params
+    )
+    detected = np.asarray(detected, float).reshape(-1, 4)
+    p = match_probabilities(detected, expected.segments, params)
+    visible = np.ones(len(expected.segments))
+    if occluders is not None and occluders.any():
+        visible = 1.0 - covered_fraction(expected.segments, occluders)
+    return Consistency(
+        explained=p.max(axis=0) if len(expected.segments) else np.zeros(len(detected)),
+        reliable=reliability(detected, params),
+        seen=p.max(axis=1) if len(detected) else np.zeros(len(expected.segments)),
+        visible=visible,
+    )

@@ -121,10 +121,19 @@ def detect_court_lines(
     Returns:
         (N, 4) float array of segments (u0, v0, u1, v1), pixels, merged.
     """
-    first_row = (
-        0 if horizon_row is None else max(0, int(math.ceil(horizon_row)) + params.horizon_margin_px)
-    )
-    mask = line_mask(image_bgr, params, first_row, ignore)
+    mask = line_mask(image_bgr, params, search_first_row(params, horizon_row), ignore)
+    return lines_in_mask(mask, params)
+
+
+def search_first_row(params: LineDetectorParams, horizon_row: float | None) -> int:
+    """The first image row searched: ``horizon_margin_px`` below the horizon (None: the top)."""
+    if horizon_row is None:
+        return 0
+    return max(0, int(math.ceil(horizon_row)) + params.horizon_margin_px)
+
+
+def lines_in_mask(mask: np.ndarray, params: LineDetectorParams) -> np.ndarray:
+    """The merged segments (N, 4) of a stripe mask (``line_mask``)."""
     # A near line is a stripe tens of pixels wide; its two borders carry the same lines for a
     # fraction of the Hough transform's work (a thin far line is all border and stays whole).
     border = cv2.subtract(mask, cv2.erode(mask, BORDER_KERNEL))

@@ -235,7 +235,9 @@ def _link(table: Table, duration_s: float) -> LinkConfig:
         hal=table.string("hal", "direct"),
     )
     if config.hal not in HAL_NAMES:
-        raise table.error("hal", f"unknown HAL {config.hal!r}; expected one of {', '.join(HAL_NAMES)}")
+        raise table.error(
+            "hal", f"unknown HAL {config.hal!r}; expected one of {', '.join(HAL_NAMES)}"
+        )
     table.finish()
     return config
 
@@ -277,7 +279,8 @@ def _metric(table: Table, duration_s: float) -> MetricConfig:
         counter = table.string("counter")
         if counter not in LINK_COUNTERS:
             raise table.error(
-                "counter", f"unknown link counter {counter!r}; expected one of {', '.join(LINK_COUNTERS)}"
+                "counter",
+                f"unknown link counter {counter!r}; expected one of {', '.join(LINK_COUNTERS)}",
             )
         return MetricConfig(
             name=table.string("name"), kind=kind, from_s=from_s, to_s=to_s, counter=counter

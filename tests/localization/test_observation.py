@@ -69,15 +69,31 @@ def reference_p(z, zhat, params) -> float:
     )
 
 
-def reference_weight(pose, detected, t_robot_cam, params) -> float:
-    """w1 + w2 of Fig. 5 for one particle."""
+def reference_hidden(segment, occluders) -> float:
+    """Share of nine points along a pixel segment that fall on the occluder mask."""
+    if occluders is None:
+        return 0.0
+    height, width = occluders.shape
+    on = 0
+    for i in range(9):
+        t = (i + 0.5) / 9
+        u = segment[0] + t * (segment[2] - segment[0])
+        v = segment[1] + t * (segment[3] - segment[1])
+        on += 0 <= u < width and 0 <= v < height and bool(occluders[int(v), int(u)])
+    return on / 9
+
+
+def reference_weight(pose, detected, t_robot_cam, params, occluders=None) -> float:
+    """w1 + w2 of Fig. 5 for one particle, short lines rewarded less, hidden ones not missed."""
     expected = reference_expected(pose, t_robot_cam, params)
     w1 = 1.0
     for z in detected:
-        w1 *= 1.0 + max((reference_p(z, e, params) for e in expected), default=0.0)
+        r = min(1.0, math.hypot(z[2] - z[0], z[3] - z[1]) / params.full_length_px)
+        w1 *= 1.0 + r * max((reference_p(z, e, params) for e in expected), default=0.0)
     w2 = 1.0
     for e in expected:
-        w2 *= max([params.miss] + [reference_p(z, e, params) for z in detected])
+        miss = params.miss + (1.0 - params.miss) * reference_hidden(e, occluders)
+        w2 *= max([miss] + [reference_p(z, e, params) for z in detected])
     return w1 + w2
 
 
@@ -99,6 +115,18 @@ def test_vectorized_update_equals_the_per_particle_reference(seed):
     particles, detected, t_rc = random_case(rng, 40, n_noise=seed % 3)
     got = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS)
     want = [reference_weight(p, detected, t_rc, PARAMS) for p in particles]
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_vectorized_update_with_an_occluder_equals_the_reference(seed):
+    rng = np.random.default_rng(100 + seed)
+    particles, detected, t_rc = random_case(rng, 30, n_noise=1)
+    occluders = np.zeros((K.height_px, K.width_px), bool)
+    u, v = rng.integers(0, K.width_px - 80), rng.integers(K.height_px // 3, K.height_px - 60)
+    occluders[v : v + 60, u : u + 80] = True  # someone standing in the view
+    got = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS, occluders)
+    want = [reference_weight(p, detected, t_rc, PARAMS, occluders) for p in particles]
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
 
 

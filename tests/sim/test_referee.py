@@ -56,7 +56,10 @@ def test_false_confidence_counts_only_time_said_localized_while_wrong():
 
 def test_link_counters_come_from_the_link_and_are_null_without_one():
     m = metric(MetricKind.LINK_COUNTER, counter="lost")
-    assert compute_metrics((m,), log_of(np.zeros(5), np.ones(5), link={"lost": 7}))["link_counter"] == 7
+    assert (
+        compute_metrics((m,), log_of(np.zeros(5), np.ones(5), link={"lost": 7}))["link_counter"]
+        == 7
+    )
     assert math.isnan(compute_metrics((m,), log_of(np.zeros(5), np.ones(5)))["link_counter"])
 
 
