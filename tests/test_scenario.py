@@ -49,6 +49,7 @@ def test_every_shipped_scenario_loads(path):
 def test_required_scenarios_are_shipped():
     names = {p.stem for p in SCENARIOS}
     assert {"default", "drive_circle", "drive_square", "pickup_straight", "pickup_three"} <= names
+    assert {"localize_players", "kidnap_turn", "localize_global_net", "localize_lap_link"} <= names
 
 
 def test_a_good_file_loads_into_si_units(tmp_path):

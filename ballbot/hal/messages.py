@@ -153,9 +153,12 @@ class PoseEstimate:
         pose: (x_m, y_m, theta_rad) of the rear-axle centre, or None when it has no estimate.
         localized: whether the estimator trusts it.
         n_modes: how many distinct hypotheses it holds (the court's symmetry made visible).
+        quality: how well what it senses has agreed with its pose lately (0-1; None: no such
+            signal, or no evidence yet). ``localized`` already takes it into account.
     """
 
     t_s: float
     pose: tuple[float, float, float] | None
     localized: bool
     n_modes: int = 1
+    quality: float | None = None

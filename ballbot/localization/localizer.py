@@ -124,30 +124,11 @@ class Localizer:
         self.robot = robot or ballbot_robot()
         self.line_params = line_params or LineDetectorParams()
         self.telemetry = telemetry or NullTelemetry()
-        count = particles or PARTICLES[prior]
         if (prior is StartPrior.PARKED) != (parked_at is not None):
             raise ValueError(f"parked_at goes with the parked prior (prior {prior.value})")
         start = corner_start_pose() if prior is StartPrior.CORNER else parked_at
-        draw = {
-            StartPrior.CORNER: corner_particles,
-            StartPrior.PARKED: lambda n, rng: pose_particles(n, rng, parked_at),
-            StartPrior.ZONE: zone_particles,
-            StartPrior.UNKNOWN: uniform_particles,
-        }[prior]
-        unknown = prior is StartPrior.UNKNOWN
-        # An unknown start keeps the twins and mixes in observation-driven samples all along,
-        # and never lets an early fix (perhaps a look-alike place) become the replacements'
-        # prior.
-        params = params or (
-            MclParams(keep_symmetry=True, min_injection=0.02, trust_after_updates=10**9)
-            if unknown
-            else MclParams()
-        )
-        initial = draw(count, rng)
-        if params.keep_symmetry:
-            initial[count // 2 :] = half_turn(initial[: count - count // 2])[: count - count // 2]
-        self.filter = MonteCarloLocalization(
-            initial, self.model, rng, params, anchor=None if start is None else np.array(start)
+        self.filter = _start_filter(
+            prior, rng, start, particles or PARTICLES[prior], params, self.model
         )
         self.dead_reckoning = DeadReckoning(start)
         self.policy = policy or UpdatePolicy()
@@ -180,6 +161,7 @@ class Localizer:
             pose=None if estimate.pose is None else _moved(estimate.pose, unseen),
             localized=estimate.localized,
             n_modes=estimate.n_modes,
+            quality=estimate.quality,
         )
         dr = self.dead_reckoning.pose
         odometry = PoseEstimate(
@@ -224,7 +206,7 @@ class Localizer:
         )
         segments = lines_in_mask(stripes, self.line_params)
         segments = segments[gate_lines(segments, occluders, self.gate)]
-        self.filter.update(segments, camera, intrinsics, occluders)
+        self.filter.update(segments, camera, intrinsics, occluders, t_s=frame.t_s)
         self.updates += 1
         if not isinstance(self.telemetry, NullTelemetry):  # drawing the modes' lines costs
             self._publish(frame, segments, camera, calibration)
@@ -276,8 +258,47 @@ class Localizer:
         t.scalar("series/ess", estimate.ess)
         t.scalar("series/modes", float(estimate.n_modes))
         t.scalar("series/localized", float(estimate.localized))
+        if estimate.quality is not None:
+            t.scalar("series/quality", estimate.quality)
         if estimate.injected:
             t.text(f"injected {estimate.injected} particles from the lines seen")
+
+
+def _start_filter(
+    prior: StartPrior,
+    rng: np.random.Generator,
+    start: tuple[float, float, float] | None,
+    count: int,
+    params: MclParams | None,
+    model: CourtModel,
+) -> MonteCarloLocalization:
+    """The filter with its prior's particles (``start``: the prior's nominal pose, if any)."""
+    draw = {
+        StartPrior.CORNER: corner_particles,
+        StartPrior.PARKED: lambda n, rng: pose_particles(n, rng, start),
+        StartPrior.ZONE: zone_particles,
+        StartPrior.UNKNOWN: uniform_particles,
+    }[prior]
+    unknown = prior is StartPrior.UNKNOWN
+    # An unknown start keeps the twins and mixes in observation-driven samples while it
+    # searches, and never lets an early fix (perhaps a look-alike place) become the
+    # replacements' prior; its fix is earned, never assumed.
+    params = params or (
+        MclParams(keep_symmetry=True, min_injection=0.02, trust_after_updates=10**9)
+        if unknown
+        else MclParams()
+    )
+    initial = draw(count, rng)
+    if params.keep_symmetry:
+        initial[count // 2 :] = half_turn(initial[: count - count // 2])[: count - count // 2]
+    return MonteCarloLocalization(
+        initial,
+        model,
+        rng,
+        params,
+        anchor=None if start is None else np.array(start),
+        earned=not unknown,
+    )
 
 
 def _moved(pose: np.ndarray, odometry: tuple[float, float]) -> tuple[float, float, float]:

@@ -21,127 +21,39 @@ Recovery (the paper's "global initialization failures"), two mechanisms:
   without that prior the court's half-turn twin of the true pose would be as likely as the
   pose itself). Replacements are drawn in proportion to that score and take the place of the
   lightest particles.
+
+Honest confidence (``confidence.py``): ``localized`` also needs the images to agree with the
+reported pose over the last second, and a fix once lost must be earned again (held steady for
+a while). Once lost, half the particles are reset to the places the lines allow, and a trickle
+of replacements follows at every update, from anywhere within a radius that grows with the
+time lost, at any heading (a robot carried off and turned round is still where its lines
+say). The reported pose follows one mode: another replaces it only once it holds clearly more
+weight, and then the new answer must earn its fix (no silent jumps). A search from an unknown
+start has no fix to lose: it keeps its particles' history and its constant trickle.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ballbot.hal.calibration import CameraIntrinsics
+from ballbot.localization.confidence import Confidence
 from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
-from ballbot.localization.estimate import Mode, ModeParams, find_modes
-from ballbot.localization.motion import MotionNoise, sample_motion
+from ballbot.localization.estimate import Mode, find_modes
+from ballbot.localization.motion import arc_step, sample_motion
 from ballbot.localization.observation import (
-    ObservationParams,
     line_likelihood,
     line_likelihood_terms,
+    pose_consistency,
+    reliability,
 )
+from ballbot.localization.proposals import far_from, line_candidates, prior_weight
 from ballbot.localization.resampling import effective_sample_size, systematic_resample
-from ballbot.perception.camera import backproject_to_plane
+from ballbot.localization.tuning import Estimate, MclParams
 
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class MclParams:
-    """Tuning of the filter.
-
-    Attributes:
-        motion: odometry noise.
-        observation: line likelihood.
-        modes: clustering for the estimate.
-        resample_below: resample when the effective sample size falls below this share of N.
-        alpha_slow: long-term average's rate (per update with lines).
-        alpha_fast: short-term average's rate.
-        max_injection: largest share of particles replaced at one update.
-        min_injection: share replaced at every update with lines, lost or not (Mixture MCL's
-            constant mix of observation-driven samples; 0 once the start is known).
-        injection_ratio: replace only once the short-term average falls below this share of
-            the long-term one (a dead band: false detections come and go).
-        reset_radius_m: replacements are plausible within about this of the last confident
-            pose (a Gaussian of half this).
-        reset_turn_rad: and within about this of its heading (a knock turns the robot, it
-            rarely turns it round: the court's many local look-alikes facing the other way
-            would otherwise be as good).
-        far_weight: the least prior weight of a replacement, relative to a survivor.
-        unexplained_below: a detected line is unexplained when the particles' weighted mean
-            of its best match (max_k p_jk) is below this.
-        check_after_updates: while tracking (localized ``trust_after_updates`` in a row), a
-            detected line unexplained this many updates in a row makes the filter look for a
-            better explanation among the observation's candidates ...
-        better_by: ... and a candidate that explains the image this many times better than
-            the particles do (Fig. 5 likelihood), at a plausible place (prior above
-            ``far_weight``), brings in ``max_injection`` replacements.
-        proposal_step_m: spacing of the candidate places along each court line.
-        max_line_range_m: detected lines farther than this on the ground seed no replacements.
-        roughen_m: position jitter added after resampling (against depletion).
-        roughen_rad: heading jitter.
-        localize_weight: the dominant mode must hold this share of the weight ...
-        localize_std_m: ... and be this tight (position) ...
-        localize_std_rad: ... and heading, to become localized;
-        lose_weight: localized is lost below this share ...
-        lose_std_m: ... or above this spread.
-        trust_after_updates: the filter must have been localized this many updates in a row
-            before its pose becomes the prior for replacements.
-        keep_symmetry: keep the particle set symmetric under the court's half turn (for an
-            unknown start, where nothing the lines show can ever break the symmetry: resampling
-            noise would otherwise pick one twin at random and call it the answer).
-    """
-
-    motion: MotionNoise = MotionNoise()
-    observation: ObservationParams = ObservationParams()
-    modes: ModeParams = ModeParams()
-    resample_below: float = 0.5
-    alpha_slow: float = 0.02
-    alpha_fast: float = 0.25
-    max_injection: float = 0.1
-    min_injection: float = 0.0
-    injection_ratio: float = 0.5
-    reset_radius_m: float = 6.0
-    reset_turn_rad: float = math.radians(60.0)
-    far_weight: float = 0.02
-    unexplained_below: float = 0.3
-    check_after_updates: int = 5
-    better_by: float = 1.5
-    proposal_step_m: float = 0.25
-    max_line_range_m: float = 5.0
-    roughen_m: float = 0.01
-    roughen_rad: float = 0.004
-    localize_weight: float = 0.6
-    localize_std_m: float = 0.3
-    localize_std_rad: float = math.radians(10.0)
-    lose_weight: float = 0.35
-    lose_std_m: float = 0.75
-    trust_after_updates: int = 45
-    keep_symmetry: bool = False
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Estimate:
-    """What the filter believes.
-
-    Attributes:
-        pose: (3,) the dominant mode's pose, or None when no mode stands out.
-        covariance: (3, 3) its covariance, or None.
-        modes: every mode, heaviest first.
-        localized: the dominant mode is heavy and tight (with hysteresis); with
-            ``keep_symmetry``, the dominant mode and its twin together.
-        ess: effective sample size after the last update.
-        injected: particles replaced at the last update.
-    """
-
-    pose: np.ndarray | None
-    covariance: np.ndarray | None
-    modes: tuple[Mode, ...]
-    localized: bool
-    ess: float
-    injected: int = 0
-
-    @property
-    def n_modes(self) -> int:
-        """How many modes hold a real share of the weight."""
-        return len(self.modes)
+__all__ = ["Estimate", "MclParams", "MonteCarloLocalization"]
 
 
 @dataclass(slots=True)
@@ -161,6 +73,8 @@ class MonteCarloLocalization:
         params: tuning.
         anchor: a pose known at the start (the corner start, the parking spot), the
             replacements' prior until the filter has a trusted fix of its own; None: anywhere.
+        earned: the start is known well enough to claim a fix once the particles agree (a
+            corner, a zone, the parking spot); False: it must be earned (an unknown start).
     """
 
     particles: np.ndarray
@@ -168,6 +82,7 @@ class MonteCarloLocalization:
     rng: np.random.Generator
     params: MclParams = MclParams()
     anchor: np.ndarray | None = None
+    earned: bool = True
     weights: np.ndarray = field(init=False)
     localized: bool = field(init=False, default=False)
     last_confident: np.ndarray | None = field(init=False, default=None)
@@ -178,8 +93,15 @@ class MonteCarloLocalization:
     _ess: float = field(init=False)
     _injected: int = field(init=False, default=0)
     _modes: list[Mode] | None = field(init=False, default=None)
+    _reported: np.ndarray | None = field(init=False, default=None)  # the mode followed
+    _lost_s: float | None = field(init=False, default=None)  # when the fix was lost
+    _reset_due: bool = field(init=False, default=False)
+    _travel: tuple[float, float] = field(init=False, default=(0.0, 0.0))  # |d|, |turn| so far
+    _t_s: float = field(init=False, default=0.0)
+    confidence: Confidence = field(init=False)
 
     def __post_init__(self) -> None:
+        self.confidence = Confidence(self.params.confidence, earned=self.earned)
         self.particles = np.array(self.particles, dtype=float).reshape(-1, 3)
         self.particles[:, 2] = wrap_angle(self.particles[:, 2])
         n = len(self.particles)
@@ -187,6 +109,11 @@ class MonteCarloLocalization:
         self._ess = float(n)
         if self.anchor is not None:
             self.last_confident = np.array(self.anchor, dtype=float).reshape(3)
+
+    @property
+    def t_s(self) -> float:
+        """When the last update's image was taken (0 before any)."""
+        return self._t_s
 
     @property
     def n(self) -> int:
@@ -199,6 +126,11 @@ class MonteCarloLocalization:
             self.particles, distance_m, turn_rad, self.params.motion, self.rng, gap_s
         )
         self._driven_m += abs(distance_m)
+        self._travel = (self._travel[0] + abs(distance_m), self._travel[1] + abs(turn_rad))
+        if self.last_confident is not None:  # dead-reckoned on from the fix
+            self.last_confident = arc_step(self.last_confident, distance_m, turn_rad)
+        if self._reported is not None:
+            self._reported = arc_step(self._reported, distance_m, turn_rad)
         self._modes = None
 
     def update(
@@ -207,27 +139,28 @@ class MonteCarloLocalization:
         T_robot_from_cam: np.ndarray,
         intrinsics: CameraIntrinsics,
         occluders: np.ndarray | None = None,
+        *,
+        t_s: float,
     ) -> None:
-        """Re-weight by the lines detected in one image (pixel segments (J, 4)).
+        """Re-weight by the lines detected in one image (pixel segments (J, 4)) taken at ``t_s``.
 
         ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing). Then
-        resample if the weights have degenerated or the particles have lost the robot.
+        resample if the weights have degenerated, replace particles if the robot is lost, and
+        judge the answer against the image.
         """
         p = self.params
+        self._t_s = t_s
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
+        view = _View(detected, T_robot_from_cam, intrinsics, occluders)
         likelihood, explained = line_likelihood_terms(
-            self.particles,
-            detected,
-            self.model,
-            T_robot_from_cam,
-            intrinsics,
-            p.observation,
-            occluders,
+            self.particles, detected, self.model, *view.camera, p.observation, occluders
         )
         explains = float(self.weights @ likelihood)  # how well the particles explain this image
         injection = 0.0
         if len(detected):
-            injection = self._track_quality(explains / (2.0 ** len(detected) + 1.0))
+            # Over the best the lines allow (w1's 2^J with short lines counting less, w2's 1).
+            best = float(np.prod(1.0 + reliability(detected, p.observation))) + 1.0
+            injection = self._track_quality(explains / best)
         weights = self.weights * likelihood
         total = weights.sum()
         self.weights = (
@@ -238,42 +171,33 @@ class MonteCarloLocalization:
         self._ess = effective_sample_size(self.weights)
         if self._ess < p.resample_below * self.n:
             self._resample()
-        candidates = None
+        proposals = None
         if len(detected):
-            injection = max(injection, p.min_injection)
-            tracking = self._localized_updates >= p.trust_after_updates
-            if tracking and self._unexplained_updates >= p.check_after_updates:
-                # Tracking, a line the particles keep failing to explain: is there a pose near
-                # the last fix that explains the image clearly better (a kidnap the averages
-                # missed)? (While the filter converges, that is the averages' business.)
-                self._unexplained_updates = 0
-                candidates, score, fit = self._scored_candidates(
-                    detected, T_robot_from_cam, intrinsics
-                )
-                # Only a plausible place (near the last fix) counts: a look-alike across the
-                # court is what the averages, not one unexplained line, must call for.
-                plausible = score > p.far_weight * fit
-                better = (fit >= p.better_by * explains) & plausible
-                if better.any():
-                    injection = max(injection, p.max_injection)
-                    candidates, score = candidates[better], score[better]
+            injection = max(injection, self._standing_injection())
+            injection, proposals = self._check_unexplained(view, explains, injection)
+        # While a lost fix is being earned again the trickle comes at full weight: a look-alike
+        # the images do not refute keeps its share, so an ambiguous view never lets one answer
+        # hold the weight (and be claimed); a refuted one fades within a few images.
+        weight = 1.0 if self._lost_s is not None else p.inject_weight
+        if self._reset_due and len(detected):
+            # Lost: a share of the particles goes to every place the lines now allow, at full
+            # weight, so that look-alikes compete in the set and history picks between them.
+            injection, weight, proposals = max(injection, p.reset_share), 1.0, None
+            self._reset_due = False
         count = int(round(injection * self.n))
-        proposals = np.zeros((0, 3))
+        drawn = np.zeros((0, 3))
         if count > 0:
-            if candidates is None:
-                candidates, score, _ = self._scored_candidates(
-                    detected, T_robot_from_cam, intrinsics
-                )
-            proposals = self._draw(count, candidates, score)
-        self._inject(proposals)
-        self._update_localized()
+            candidates, score = proposals if proposals is not None else self._scored(view)[:2]
+            drawn = self._draw(count, candidates, score)
+        self._inject(drawn, weight)
+        self._judge(view)
 
     def estimate(self) -> Estimate:
-        """The modes and the dominant one."""
+        """The modes and the one followed."""
         if self._modes is None:
             self._modes = find_modes(self.particles, self.weights, self.params.modes)
         modes = tuple(self._modes)
-        best = modes[0] if modes else None
+        best = self._followed(modes)
         return Estimate(
             pose=None if best is None else best.pose,
             covariance=None if best is None else best.covariance,
@@ -281,9 +205,41 @@ class MonteCarloLocalization:
             localized=self.localized,
             ess=self._ess,
             injected=self._injected,
+            quality=self.confidence.quality,
+            recovering=self.confidence.recovering,
         )
 
     # --- internals ----------------------------------------------------------------------------
+
+    def _standing_injection(self) -> float:
+        """The share replaced at every update, whatever the averages say: while searching."""
+        p = self.params
+        share = 0.0 if self.localized else p.min_injection
+        if self.confidence.recovering and self._lost_s is not None:
+            share = max(share, p.recover_injection)
+        return share
+
+    def _check_unexplained(
+        self, view: _View, explains: float, injection: float
+    ) -> tuple[float, tuple[np.ndarray, np.ndarray] | None]:
+        """Tracking, a line the particles keep failing to explain: is there a better pose?
+
+        A pose near the last fix that explains the image clearly better (a kidnap the averages
+        missed) brings in ``max_injection`` replacements from such poses. Returns the injection
+        share and the proposals to draw from (None: the usual ones).
+        """
+        p = self.params
+        tracking = self._localized_updates >= p.trust_after_updates
+        if not (tracking and self._unexplained_updates >= p.check_after_updates):
+            return injection, None
+        self._unexplained_updates = 0
+        candidates, score, fit = self._scored(view)
+        # Only a plausible place (near the last fix) counts: a look-alike across the court is
+        # what the averages and the confidence, not one unexplained line, must call for.
+        better = (fit >= p.better_by * explains) & (score > p.far_weight * fit)
+        if not better.any():
+            return injection, (candidates, score)
+        return max(injection, p.max_injection), (candidates[better], score[better])
 
     def _track_quality(self, quality: float) -> float:
         """Update the slow and fast averages; return the share of particles to replace."""
@@ -313,10 +269,13 @@ class MonteCarloLocalization:
         self.particles[:, 2] = wrap_angle(self.particles[:, 2])
         self.weights = np.full(self.n, 1.0 / self.n)
 
-    def _inject(self, proposals: np.ndarray) -> None:
+    def _inject(self, proposals: np.ndarray, weight: float) -> None:
         """Replace the lightest particles with ``proposals`` (and, if symmetric, their twins).
 
-        A replacement weighs what an average particle does, times its prior plausibility.
+        A replacement weighs ``weight`` times what an average particle does, times its prior
+        plausibility: a trickle of guesses while searching weighs little (``inject_weight``:
+        at full weight they would hold a real share whatever the images said), which the next
+        images confirm or drop.
         """
         if self.params.keep_symmetry and len(proposals):
             half = proposals[: max(1, len(proposals) // 2)]
@@ -326,39 +285,52 @@ class MonteCarloLocalization:
             return
         lightest = np.argpartition(self.weights, len(proposals) - 1)[: len(proposals)]
         self.particles[lightest] = proposals
-        self.weights[lightest] = self._prior_weight(proposals) / self.n
+        self.weights[lightest] = weight * self._prior_weight(proposals) / self.n
         self.weights /= self.weights.sum()
 
     def _prior_weight(self, poses: np.ndarray) -> np.ndarray:
         """How plausible each replacement's place is, given the last confident pose (0-1].
 
-        The spread grows by the distance driven since that fix: the longer ago, the less
-        it says.
+        The spread grows by the distance driven since that fix (the longer ago, the less it
+        says) and, while lost, with the time lost, and the heading prior widens.
         """
-        if self.last_confident is None or len(poses) == 0:
-            return np.ones(len(poses))
-        sigma = 0.5 * self.params.reset_radius_m + self._driven_m
-        d2 = np.sum((poses[:, :2] - self.last_confident[:2]) ** 2, axis=1)
-        turn = wrap_angle(poses[:, 2] - self.last_confident[2])
-        exponent = 0.5 * d2 / sigma**2 + 0.5 * (turn / self.params.reset_turn_rad) ** 2
-        return np.maximum(np.exp(-exponent), self.params.far_weight)
+        p = self.params
+        sigma = 0.5 * p.reset_radius_m + self._driven_m
+        turn: float | None = p.reset_turn_rad
+        if self._lost_s is not None:
+            sigma += p.lost_growth_mps * max(0.0, self._t_s - self._lost_s)
+            sigma = min(sigma, p.lost_radius_m)
+            turn = p.lost_turn_rad
+        return prior_weight(poses, self.last_confident, sigma, turn, p.far_weight)
 
-    def _scored_candidates(
-        self, detected: np.ndarray, T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Candidate poses from the observation (see ``_candidates``), each scored.
+    def _scored(self, view: _View) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Candidate poses from the observation, each scored.
 
         Returns:
             (candidates (C, 3), score (C,): Fig. 5 likelihood times prior plausibility,
             fit (C,): the likelihood alone).
         """
-        candidates = self._candidates(detected, T_robot_from_cam, intrinsics)
-        if len(candidates) == 0:
-            return candidates, np.zeros(0), np.zeros(0)
-        fit = line_likelihood(
-            candidates, detected, self.model, T_robot_from_cam, intrinsics, self.params.observation
-        )
+        if view.scored is None:
+            p = self.params
+            candidates = line_candidates(
+                view.detected,
+                *view.camera,
+                self.model,
+                step_m=p.proposal_step_m,
+                max_range_m=p.max_line_range_m,
+            )
+            fit = np.zeros(0)
+            if len(candidates):
+                fit = self._fit(candidates, view)
+            view.scored = (candidates, fit)
+        candidates, fit = view.scored
         return candidates, fit * self._prior_weight(candidates), fit
+
+    def _fit(self, poses: np.ndarray, view: _View) -> np.ndarray:
+        """Fig. 5 likelihood of poses (C, 3) for the view."""
+        return line_likelihood(
+            poses, view.detected, self.model, *view.camera, self.params.observation, view.occluders
+        )
 
     def _draw(self, count: int, candidates: np.ndarray, score: np.ndarray) -> np.ndarray:
         """``count`` proposals drawn in proportion to ``score``, with a little jitter."""
@@ -372,72 +344,112 @@ class MonteCarloLocalization:
         poses[:, 2] = wrap_angle(poses[:, 2])
         return poses
 
-    def _candidates(
-        self, detected: np.ndarray, T_robot_from_cam: np.ndarray, intrinsics: CameraIntrinsics
-    ) -> np.ndarray:
-        """(C, 3) poses each of which lays a detected line exactly on a court line."""
-        ends = detected.reshape(-1, 2)
-        ground, hit = backproject_to_plane(ends, T_robot_from_cam, intrinsics, 0.0)
-        ground = ground[:, :2].reshape(-1, 2, 2)
-        hit = hit.reshape(-1, 2).all(axis=1)
-        camera = T_robot_from_cam[:2, 3]
-        lengths = np.linalg.norm(ground[:, 1] - ground[:, 0], axis=1)
-        near = np.linalg.norm(ground.mean(axis=1) - camera, axis=1) <= self.params.max_line_range_m
-        usable = np.nonzero(hit & near & (np.nan_to_num(lengths) > 0.3))[0]
-        if not len(usable):
-            return np.zeros((0, 3))
-        usable = usable[np.argsort(-lengths[usable])][:3]
-        # Places along every court line, and the line's direction there.
-        step = self.params.proposal_step_m
-        places, directions = [], []
-        for (a, b), direction in zip(self.model.segments_m, self.model.directions, strict=True):
-            n = max(1, int(np.linalg.norm(b - a) / step))
-            u = (np.arange(n) + 0.5) / n
-            places.append(a + u[:, None] * (b - a))
-            directions.append(np.repeat(direction[None], n, axis=0))
-        places, directions = np.vstack(places), np.vstack(directions)
-        court_angle = np.arctan2(directions[:, 1], directions[:, 0])
-        out = []
-        for j in usable:
-            seen = ground[j, 1] - ground[j, 0]
-            mid = ground[j].mean(axis=0)
-            for flip in (0.0, math.pi):
-                heading = court_angle + flip - math.atan2(seen[1], seen[0])
-                cos, sin = np.cos(heading), np.sin(heading)
-                position = places - np.column_stack(
-                    [cos * mid[0] - sin * mid[1], sin * mid[0] + cos * mid[1]]
-                )
-                out.append(np.column_stack([position, wrap_angle(heading)]))
-        return np.vstack(out)
+    # --- the answer and its confidence ----------------------------------------------------------
 
-    def _update_localized(self) -> None:
+    def _followed(self, modes: tuple[Mode, ...] | list[Mode]) -> Mode | None:
+        """The mode reported: the one followed so far while it holds its own, else the heaviest."""
+        if not modes:
+            return None
+        if self._reported is not None:
+            for mode in modes:
+                if self._same_place(mode.pose, self._reported):
+                    if self.params.switch_ratio * mode.weight >= modes[0].weight:
+                        return mode
+                    break
+        return modes[0]
+
+    def _same_place(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether two poses are one answer (with ``keep_symmetry``, a pose and its twin are)."""
+        c = self.params.confidence
+        poses = np.vstack([b, half_turn(b)]) if self.params.keep_symmetry else b[None]
+        return not far_from(poses, a, c.same_distance_m, c.same_turn_rad).all()
+
+    def _judge(self, view: _View) -> None:
+        """Follow a mode, judge it against the image, and say whether the robot is localized."""
         p = self.params
         self._modes = find_modes(self.particles, self.weights, p.modes)
-        best = self._modes[0] if self._modes else None
+        best = self._followed(self._modes)
+        if (
+            best is not None
+            and self._reported is not None
+            and not self._same_place(best.pose, self._reported)
+        ):
+            self._lose(new_answer=True)  # another mode took over: no silent jump
+        self._reported = None if best is None else best.pose.copy()
+        confidence = self.confidence
+        if best is not None:
+            confidence.observe(
+                self._t_s,
+                pose_consistency(
+                    best.pose,
+                    view.detected,
+                    self.model,
+                    *view.camera,
+                    p.observation,
+                    view.occluders,
+                ),
+            )
         weight = 0.0 if best is None else best.weight
         if best is not None and p.keep_symmetry:
-            twin = half_turn(best.pose)
-            weight += sum(
-                m.weight for m in self._modes[1:] if np.linalg.norm(m.pose[:2] - twin[:2]) < 1.0
-            )
-        lost = self._averages.fast is not None and self._averages.fast < (
-            p.injection_ratio * self._averages.slow
+            weight = sum(m.weight for m in self._modes if self._same_place(m.pose, best.pose))
+        tight = best is not None and (
+            best.position_std_m <= p.localize_std_m and best.heading_std_rad <= p.localize_std_rad
         )
-        if self.localized:
-            if lost or best is None or weight < p.lose_weight or best.position_std_m > p.lose_std_m:
-                self.localized = False
-        elif (
-            best is not None
-            and weight >= p.localize_weight
-            and best.position_std_m <= p.localize_std_m
-            and best.heading_std_rad <= p.localize_std_rad
+        steady = tight and weight >= p.localize_weight and confidence.good
+        # Lost when the images disagree with the answer, or the particles suddenly explain them
+        # much worse than usual (the averages: a kidnap) while the answer is not clearly good
+        # (false lines move the averages too), or the particles no longer hold the answer.
+        a = self._averages
+        collapsed = a.fast is not None and a.fast < p.injection_ratio * a.slow
+        if self.localized and (
+            confidence.poor
+            or (collapsed and not confidence.good)
+            or best is None
+            or weight < p.lose_weight
+            or best.position_std_m > p.lose_std_m
         ):
-            self.localized = True
-        # A fix is trusted once the filter has been localized for a while (a look-alike place
-        # can win for a few frames) and while the lines are explained as well as usual.
+            self._lose(new_answer=False)
+        elif not self.localized:
+            self.localized = confidence.earn(self._t_s, steady, self._travel)
+        if self.localized:
+            self._lost_s = None
+        self._trust(best)
+
+    def _lose(self, *, new_answer: bool) -> None:
+        """The fix is gone: say so, and reset part of the particles at the next lines seen."""
+        self.localized = False
+        self.confidence.lose(new_answer=new_answer)
+        if self._lost_s is None and self.last_confident is not None:
+            self._lost_s = self._t_s
+            self._reset_due = True
+
+    def _trust(self, best: Mode | None) -> None:
+        """Trust the answer as the replacements' prior once localized a while.
+
+        (A look-alike place can win for a few frames.) And only while the lines are explained
+        as well as usual.
+        """
+        p = self.params
         self._localized_updates = self._localized_updates + 1 if self.localized else 0
-        explained = self._averages.fast is None or self._averages.fast >= 0.8 * self._averages.slow
+        a = self._averages
+        explained = a.fast is None or a.fast >= 0.8 * a.slow
         trusted = self._localized_updates >= p.trust_after_updates
         if trusted and best is not None and explained:
             self.last_confident = best.pose.copy()
             self._driven_m = 0.0
+
+
+@dataclass(slots=True)
+class _View:
+    """One image's detections and camera, and what has been computed from them this update."""
+
+    detected: np.ndarray
+    T_robot_from_cam: np.ndarray
+    intrinsics: CameraIntrinsics
+    occluders: np.ndarray | None
+    scored: tuple[np.ndarray, np.ndarray] | None = None  # candidates, fit
+
+    @property
+    def camera(self) -> tuple[np.ndarray, CameraIntrinsics]:
+        """(T_robot_from_cam, intrinsics)."""
+        return self.T_robot_from_cam, self.intrinsics

@@ -18,7 +18,9 @@ nothing leaves w1 alone (its factor is 1, against at most 2 for one that matches
 costs a bounded amount, whatever it is); a short segment, the likeliest to be a shoe or a
 shadow, is rewarded less (r_j = min(1, length / ``full_length_px``)); and an expected line
 hidden behind something standing in front of it (``occluders``, a mask) costs nothing for
-the part hidden: miss_k = miss + (1 - miss) x the hidden share.
+the part hidden: miss_k = miss + (1 - miss) x the hidden share. (The short segments' lesser
+reward slows convergence from a loose prior: from the two-zone prior, 0.25 m off after 4.5 s
+against 0.13 m without it; without it, kidnap_turn and localize_global_net fail.)
 
 Expected lines are what the detector could find: the part of each line in the image below
 the row of the ground ``max_depth_m`` ahead (the detector is reliable to about 3 m, and the
@@ -53,6 +55,9 @@ class ObservationParams:
         cull_range_m: lines farther than this on the ground are not projected at all (a quick
             cull: at the image's edges ground at ``max_depth_m`` is ~1.2 times as far).
         full_length_px: a detected segment this long or longer earns the full reward.
+        sure_depth_m: the detector finds lines reliably this near, along the optical axis (about
+            3 m in range at the image's edges; farther ones, thinner in
+            the image, it can miss: an expected far line not seen says less).
     """
 
     sigma_px: float = 8.0
@@ -62,6 +67,7 @@ class ObservationParams:
     min_length_px: float = 12.0
     cull_range_m: float = 7.0
     full_length_px: float = 40.0
+    sure_depth_m: float = 2.5
 
 
 def search_top_row(
@@ -275,6 +281,9 @@ def line_likelihood(
     )[0]
 
 
+MATCHED = 0.5  # a line agrees when its best match is this good (about 1.2 sigma off)
+
+
 @dataclass(frozen=True, slots=True)
 class Consistency:
     """How well one pose explains one image: the evidence behind the localization quality.
@@ -283,7 +292,8 @@ class Consistency:
         explained: (J,) each detected line's best match at the pose (max_k p_jk).
         reliable: (J,) how much each counts (r_j).
         seen: (K,) each line the pose expects, its best match (max_j p_jk).
-        visible: (K,) the share of each not hidden by an occluder.
+        visible: (K,) how much each counts: the share not hidden by an occluder, times its
+            length's reliability, times how near it comes (full within ``sure_depth_m``).
     """
 
     explained: np.ndarray
@@ -298,10 +308,14 @@ class Consistency:
 
     @property
     def score(self) -> float:
-        """In [0, 1]: the share of the evidence that agrees (NaN with none)."""
+        """In [0, 1]: the share of the evidence that agrees (NaN with none).
+
+        A line agrees when its best match passes ``MATCHED``: half matches (a pose slid
+        sideways to half fit a line it does not really see) count for nothing.
+        """
         if self.evidence <= 0.0:
             return math.nan
-        agree = self.explained @ self.reliable + self.seen @ self.visible
+        agree = (self.explained > MATCHED) @ self.reliable + (self.seen > MATCHED) @ self.visible
         return float(agree / self.evidence)
 
 
@@ -320,9 +334,14 @@ def pose_consistency(
     )
     detected = np.asarray(detected, float).reshape(-1, 4)
     p = match_probabilities(detected, expected.segments, params)
-    visible = np.ones(len(expected.segments))
+    segments = expected.segments
+    top = search_top_row(T_robot_from_cam, intrinsics, params)
+    sure = ground_depth_row(T_robot_from_cam, intrinsics, params.sure_depth_m)
+    lowest = np.maximum(segments[:, 1], segments[:, 3])
+    near = np.clip((lowest - top) / max(sure - top, 1.0), 0.0, 1.0) if math.isfinite(sure) else 1.0
+    visible = reliability(segments, params) * near
     if occluders is not None and occluders.any():
-        visible = 1.0 - covered_fraction(expected.segments, occluders)
+        visible = visible * (1.0 - covered_fraction(segments, occluders))
     return Consistency(
         explained=p.max(axis=0) if len(expected.segments) else np.zeros(len(detected)),
         reliable=reliability(detected, params),

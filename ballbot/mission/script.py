@@ -40,13 +40,15 @@ class ScriptedDriver:
     """Plays script steps in order on the stack's own clock.
 
     The drive command is sent when a step begins and refreshed every ``refresh_s`` on every
-    event and loop tick, whatever arrives: a link that loses odometry does not also starve the
-    car of commands (well inside the firmware's 250 ms watchdog). A step's mount setpoint is
-    sent once, when the step begins. After the last step the driver keeps commanding a stop.
+    event and loop tick, whatever arrives, so a link that loses odometry does not also starve
+    the car of commands: every 20 ms by default, a dozen chances in each of the firmware's
+    250 ms watchdog windows, of which a link corrupting 2% of its bytes loses a few. A step's
+    mount setpoint is sent once, when the step begins. After the last step the driver keeps
+    commanding a stop.
     """
 
     def __init__(
-        self, steps: Sequence[ScriptStep], *, start_s: float = 0.0, refresh_s: float = 0.05
+        self, steps: Sequence[ScriptStep], *, start_s: float = 0.0, refresh_s: float = 0.02
     ) -> None:
         if not math.isfinite(start_s):
             raise ValueError(f"a script starts at a finite time, got {start_s!r}")

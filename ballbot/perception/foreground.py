@@ -10,9 +10,11 @@ are not expected (``ballbot.localization.observation``).
 Without stereo (which plugs in here as another mask) the cue is colour. The ground ahead is a
 few large surfaces (the court, the run-off, the white paint), whatever the light or the
 surface colour: the colours of most pixels in the searched rows are, by definition, the ground.
-So the ground's colours are learnt from each image itself, as the most populated cells of a
-chroma histogram (CIE Lab's a and b, which a shadow or the light's brightness moves little), and
-a pixel is foreground when its chroma is in none of them and it is not line paint (the line
+So the ground's colours are learnt from each image itself, from a chroma histogram (CIE Lab's a
+and b, which a shadow or the light's brightness moves little): a surface is a cell holding a
+good share of the pixels and the populated cells around it (its texture, noise and shading);
+an object of one uniform colour makes a dense cell too, but an isolated one. A pixel is
+foreground when its chroma is in no surface and it is not line paint (the line
 detector's stripes, grown a little for their blurred borders). Foreground specks are dropped;
 compact pieces of paint touching what remains join it (white shoes and a white kit look like
 paint; a court line passing behind a player is long, and stays out), and the whole is grown by
@@ -33,9 +35,9 @@ class ForegroundParams:
 
     Attributes:
         bin_size: chroma histogram cell, Lab a/b units (0-255 scale).
-        ground_share: the most populated cells holding this share of the non-paint pixels are
-            the ground's colours ...
-        ground_grow_bins: ... grown by this many cells (texture, noise, a shadow's tint).
+        surface_share: a cell with this share of the non-paint pixels is a surface's ...
+        populated_share: ... and so are the cells joined to it holding at least this share ...
+        ground_grow_bins: ... all grown by this many cells (texture, noise, a shadow's tint).
         min_pixels: a foreground blob smaller than this (pixels) is a speck, or a ball.
         min_height_px: and one shorter than this is not something standing ...
         max_aspect: ... nor one this many times wider than tall (the far edge of the ground,
@@ -48,7 +50,8 @@ class ForegroundParams:
     """
 
     bin_size: int = 4
-    ground_share: float = 0.93
+    surface_share: float = 0.04
+    populated_share: float = 0.002
     ground_grow_bins: int = 1
     min_pixels: int = 30
     min_height_px: int = 8
@@ -97,12 +100,7 @@ def foreground_mask(
     total = counts.sum()
     if total == 0:
         return mask
-    order = np.argsort(-counts)
-    kept = order[: int(np.searchsorted(np.cumsum(counts[order]), params.ground_share * total)) + 1]
-    ground = np.zeros(bins * bins, np.uint8)
-    ground[kept] = 1
-    grow = 2 * params.ground_grow_bins + 1
-    ground = cv2.dilate(ground.reshape(bins, bins), np.ones((grow, grow), np.uint8)).ravel()
+    ground = _surface_cells(counts.reshape(bins, bins), total, params)
     other = (ground[cell] == 0) & considered
     blobs = _standing_blobs(other.astype(np.uint8), params)
     if paint is not None and blobs.any():
@@ -112,6 +110,20 @@ def foreground_mask(
         blobs = cv2.dilate(blobs.astype(np.uint8), np.ones((size, size), np.uint8)).astype(bool)
     mask[first_row:] = blobs
     return mask
+
+
+def _surface_cells(counts: np.ndarray, total: int, params: ForegroundParams) -> np.ndarray:
+    """(bins * bins,) uint8: the chroma cells of the ground's surfaces (see the module)."""
+    populated = (counts >= params.populated_share * total).astype(np.uint8)
+    count, labels = cv2.connectedComponents(populated, connectivity=8)
+    surface = np.zeros(count, bool)
+    surface[np.unique(labels[counts >= params.surface_share * total])] = True
+    surface[0] = False
+    if not surface.any():  # no surface stands out: the whole image is taken for ground
+        return np.ones(counts.size, np.uint8)
+    grow = 2 * params.ground_grow_bins + 1
+    ground = surface[labels].astype(np.uint8)
+    return cv2.dilate(ground, np.ones((grow, grow), np.uint8)).ravel()
 
 
 def _standing_blobs(other: np.ndarray, params: ForegroundParams) -> np.ndarray:
@@ -168,8 +180,10 @@ class LineGate:
     Attributes:
         max_covered: a line with more than this share on or within ``next_to_px`` of
             something standing is not (a shoe, a leg's edge, a white kit, the net's tape beside
-            its mesh).
-        next_to_px: how near counts as next to.
+            its mesh) ...
+        next_to_px: ... how near counts as next to ...
+        clear_px: ... unless this much of it lies clear (a court line passing behind a
+            player's feet).
         short_px: a line shorter than this ...
         vertical_deg: ... and within this of the image's vertical is not either: a leg, a
             post, a pole (a court line that short and that steep is a far line seen end on,
@@ -178,6 +192,7 @@ class LineGate:
 
     max_covered: float = 0.2
     next_to_px: int = 8
+    clear_px: float = 40.0
     short_px: float = 25.0
     vertical_deg: float = 12.0
 
@@ -194,5 +209,6 @@ def gate_lines(
     if occluders is not None and occluders.any():
         size = 2 * gate.next_to_px + 1
         near = cv2.dilate(occluders.astype(np.uint8), np.ones((size, size), np.uint8)) > 0
-        keep &= covered_fraction(segments, near) <= gate.max_covered
+        covered = covered_fraction(segments, near)
+        keep &= (covered <= gate.max_covered) | ((1.0 - covered) * length >= gate.clear_px)
     return keep

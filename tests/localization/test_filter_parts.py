@@ -150,8 +150,8 @@ def test_resampling_only_when_the_effective_sample_size_falls():
     mixed = np.vstack([tight[:30], truth + rng.uniform(-4, 4, (270, 3)) * (1, 1, 0.2)])
     for particles, resampled in ((tight, False), (mixed, True)):
         mcl = MonteCarloLocalization(particles.copy(), MODEL, rng)
-        mcl.update(detected, T_RC, RIG.left)  # one image is mild evidence (at most 2^J + 1)
-        mcl.update(detected, T_RC, RIG.left)
+        mcl.update(detected, T_RC, RIG.left, t_s=0.0)  # one image is mild evidence (2^J + 1)
+        mcl.update(detected, T_RC, RIG.left, t_s=0.1)
         kept = np.allclose(mcl.particles, particles, atol=1e-12)
         assert kept is not resampled, f"ess {mcl.estimate().ess:.0f}"
         assert np.allclose(mcl.weights, 1 / 300, rtol=1e-9, atol=0) is resampled
@@ -219,7 +219,8 @@ def drive(mcl, truth, steps, step_m=0.1):
     for _ in range(steps):
         truth = arc_step(truth, step_m, 0.0)
         mcl.predict(step_m, 0.0)
-        mcl.update(expected_lines(truth[None], MODEL, T_RC, RIG.left).segments, T_RC, RIG.left)
+        seen = expected_lines(truth[None], MODEL, T_RC, RIG.left).segments
+        mcl.update(seen, T_RC, RIG.left, t_s=mcl.t_s + 0.1)
     return truth
 
 
@@ -246,3 +247,28 @@ def test_a_kidnapped_filter_finds_the_robot_from_what_it_sees():
     assert weight_near(mcl, truth) < 0.2  # not yet
     truth = drive(mcl, truth, 40)
     assert weight_near(mcl, truth) > 0.8
+
+
+def test_a_kidnap_with_a_half_turn_is_said_within_a_second_and_no_wrong_fix_claimed():
+    """Carried 3 m and turned round: it says it is lost within a second, and claims no wrong fix.
+
+    (How often and how fast it finds the robot again is the benchmark's to measure:
+    ``kidnap_turn_recovery_rate``.)
+    """
+    rng = np.random.default_rng(11)
+    start = np.array(corner_start_pose())
+    mcl = MonteCarloLocalization(start + rng.normal(0, 0.05, (300, 3)) * (1, 1, 0.1), MODEL, rng)
+    truth = drive(mcl, start, 55)
+    assert mcl.localized and weight_near(mcl, truth) > 0.8
+    kidnapped_s = mcl.t_s
+    truth = np.array([-7.0, -3.0, math.pi])  # 3 m into the court, facing the baseline
+    said_lost, wrong_claims = None, 0
+    for _ in range(150):
+        truth = drive(mcl, truth, 1, step_m=0.05)
+        estimate = mcl.estimate()
+        off = estimate.pose is None or np.hypot(*(estimate.pose[:2] - truth[:2])) > 0.5
+        if said_lost is None and not estimate.localized:
+            said_lost = mcl.t_s - kidnapped_s
+        wrong_claims += estimate.localized and off and said_lost is not None
+    assert said_lost is not None and said_lost <= 1.0
+    assert wrong_claims == 0

@@ -178,11 +178,47 @@ def test_weights_stay_finite_and_normalized(lines, seed):
     t_rc = camera()
     mcl = MonteCarloLocalization(corner_particles(150, rng), MODEL, rng)
     detected = np.array(lines, float).reshape(-1, 4)
-    for _ in range(3):
+    for step in range(3):
         mcl.predict(0.1, 0.01)
-        mcl.update(detected, t_rc, K)
+        mcl.update(detected, t_rc, K, t_s=0.1 * step)
         assert np.all(np.isfinite(mcl.weights)) and np.all(mcl.weights >= 0)
         assert mcl.weights.sum() == pytest.approx(1.0)
         assert np.all(np.isfinite(mcl.particles))
     estimate = mcl.estimate()
     assert estimate.pose is None or np.all(np.isfinite(estimate.pose))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**16), fake=st.tuples(*[st.floats(0, 320)] * 2, *[st.floats(0, 240)] * 2)
+)
+def test_a_fake_line_or_a_missing_one_changes_a_weight_by_a_bounded_factor(seed, fake):
+    """An outlier costs a bounded amount: it never drags a particle's weight far either way.
+
+    A line that is not the court multiplies w1 by at most 2 (and w2 by at most 1 / miss); a
+    court line the detector missed divides w1 by at most 2 (and w2 by at most 1 / miss).
+    """
+    rng = np.random.default_rng(seed)
+    particles, detected, t_rc = random_case(rng, 30, n_noise=0)
+    base = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS)
+    fake_line = np.array(fake, float).reshape(1, 4)[:, [0, 2, 1, 3]]
+    with_fake = line_likelihood(particles, np.vstack([detected, fake_line]), MODEL, t_rc, K, PARAMS)
+    ratio = with_fake / base
+    assert np.all(ratio >= 1.0 - 1e-12) and np.all(ratio <= 2.0 / PARAMS.miss + 1e-12)
+    if len(detected):
+        missing = line_likelihood(particles, detected[1:], MODEL, t_rc, K, PARAMS)
+        ratio = missing / base
+        assert np.all(ratio >= PARAMS.miss / 2.0 - 1e-12) and np.all(ratio <= 1.0 + 1e-12)
+
+
+def test_an_expected_line_hidden_behind_someone_costs_nothing():
+    rng = np.random.default_rng(4)
+    particles, _, t_rc = random_case(rng, 1, 0)
+    expected = expected_lines(particles, MODEL, t_rc, K, PARAMS).segments
+    assert len(expected) >= 1
+    hidden_everywhere = np.ones((K.height_px, K.width_px), bool)
+    # Nothing detected: every expected line is missed; unless all of them are hidden.
+    missed = line_likelihood(particles, np.zeros((0, 4)), MODEL, t_rc, K, PARAMS)
+    hidden = line_likelihood(particles, np.zeros((0, 4)), MODEL, t_rc, K, PARAMS, hidden_everywhere)
+    assert missed[0] == pytest.approx(1.0 + PARAMS.miss ** len(expected))
+    assert hidden[0] == pytest.approx(2.0)

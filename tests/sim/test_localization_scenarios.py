@@ -91,7 +91,9 @@ def test_two_zone_prior_converges_to_the_right_zone(zone):
     )
     log = run_scenario(scenario, make_driver).log
     position, heading = errors(log)
-    assert position[-1] < 0.15 and np.degrees(heading[-1]) < 5.0
+    # The right zone (the other is 24 m away). Within 0.3 m after 4.5 s: it was 0.15 m before
+    # short segments were rewarded less (docs/localization.md, People on the court).
+    assert position[-1] < 0.3 and np.degrees(heading[-1]) < 5.0
     assert log.localized["mcl"][-1]
 
 
@@ -111,3 +113,50 @@ def test_kidnapped_robot_recovers():
     just_after = (log.t_s > 12.05) & (log.t_s < 12.3)
     assert np.median(position[just_after]) > 2.0  # carried 3 m: the estimate is left behind
     assert np.median(position[log.t_s > 30.0]) < 0.15
+
+
+def test_players_in_view_do_not_move_the_estimate():
+    """Two players on the far half: the lap stays as accurate as on an empty court."""
+    result = run_scenario(load_scenario(SCENARIOS / "localize_players.toml"), make_driver)
+    assert result.success, result.metrics
+    position, _ = errors(result.log)
+    judged = result.log.t_s >= 3.0
+    assert np.percentile(position[judged], 99) < 0.25, "no jump by metres"
+    assert result.metrics["false_confidence_s"] == 0.0
+
+
+def test_a_kidnap_with_a_turn_is_said_at_once_and_recovered():
+    result = run_scenario(load_scenario(SCENARIOS / "kidnap_turn.toml"), make_driver)
+    assert result.success, result.metrics
+    log = result.log
+    after = (log.t_s > 12.0) & (log.t_s < 14.0)
+    said = log.localized["mcl"]
+    lost_at = log.t_s[after][~said[after]][0]
+    assert lost_at - 12.0 <= 1.5, "the filter must say it is lost within a second or so"
+    # Found again; the last leg runs behind the baseline with one line in view, along which
+    # the filter drifts like odometry (docs/localization.md, Limits).
+    position, _ = errors(log)
+    assert np.median(position[log.t_s > 30.0]) < 0.5
+
+
+def test_global_localization_beside_the_net_keeps_its_fix():
+    result = run_scenario(load_scenario(SCENARIOS / "localize_global_net.toml"), make_driver)
+    assert result.success, result.metrics
+    log = result.log
+    guess, truth = log.estimates["mcl"], log.pose
+    twin = np.column_stack([-truth[:, 0], -truth[:, 1]])
+    error = np.minimum(
+        np.hypot(*(guess[:, :2] - truth[:, :2]).T), np.hypot(*(guess[:, :2] - twin).T)
+    )
+    localized_at = result.metrics["time_to_localize_s"]
+    held = log.t_s >= localized_at + 2.0
+    assert np.all(error[held] < 0.5), "once found, the fix is not lost to another mode"
+
+
+def test_a_lossy_serial_link_degrades_gracefully():
+    """2% of the bytes corrupted: frames are lost, the commands keep flowing, the lap holds."""
+    result = run_scenario(load_scenario(SCENARIOS / "localize_lap_link.toml"), make_driver)
+    assert result.success, result.metrics
+    assert result.hal == "serial" and result.link["lost"] > 100
+    # The car was never starved of commands: the firmware's watchdog never tripped.
+    assert result.log.watchdog_trips == ()
