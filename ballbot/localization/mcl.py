@@ -296,7 +296,7 @@ class MonteCarloLocalization:
         """
         p = self.params
         sigma = 0.5 * p.reset_radius_m + self._driven_m
-        turn: float | None = p.reset_turn_rad
+        turn = p.reset_turn_rad
         if self._lost_s is not None:
             sigma += p.lost_growth_mps * max(0.0, self._t_s - self._lost_s)
             sigma = min(sigma, p.lost_radius_m)

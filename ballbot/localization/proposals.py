@@ -76,19 +76,18 @@ def prior_weight(
     poses: np.ndarray,
     centre: np.ndarray | None,
     sigma_m: float,
-    turn_sigma_rad: float | None,
+    turn_sigma_rad: float,
     floor: float,
 ) -> np.ndarray:
     """How plausible each pose (C, 3) is given a last known pose: a Gaussian, floored (0-1].
 
-    ``centre`` None: every pose is as plausible. ``turn_sigma_rad`` None: any heading is.
+    ``centre`` None: every pose is as plausible.
     """
     if centre is None or len(poses) == 0:
         return np.ones(len(poses))
     d2 = np.sum((poses[:, :2] - centre[:2]) ** 2, axis=1)
-    exponent = 0.5 * d2 / sigma_m**2
-    if turn_sigma_rad is not None:
-        exponent = exponent + 0.5 * (wrap_angle(poses[:, 2] - centre[2]) / turn_sigma_rad) ** 2
+    turn = wrap_angle(poses[:, 2] - centre[2])
+    exponent = 0.5 * d2 / sigma_m**2 + 0.5 * (turn / turn_sigma_rad) ** 2
     return np.maximum(np.exp(-exponent), floor)
 
 

@@ -108,3 +108,11 @@ def test_a_failed_criterion_makes_the_run_fail():
     assert result.report()["criteria"][0]["passed"] is False
     assert result.metrics["d"] == pytest.approx(0.0, abs=1e-3)
     assert np.isfinite(result.final_pose).all()
+
+
+def test_the_hals_a_scenario_may_name_are_the_runners():
+    """``[link] hal`` is checked at load time against the names the twin's runner holds."""
+    from ballbot.scenario.loader import HAL_NAMES
+    from sim.runner import HALS
+
+    assert set(HAL_NAMES) == set(HALS)
