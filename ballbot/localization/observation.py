@@ -242,6 +242,31 @@ def fig5_weights(
     return w1 + np.prod(best_for_expected, axis=1), explained
 
 
+def detection_chance(
+    segments: np.ndarray,
+    T_robot_from_cam: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    params: ObservationParams,
+    occluders: np.ndarray | None = None,
+) -> np.ndarray:
+    """(V,) how surely the detector finds each expected pixel segment, in [0, 1].
+
+    The weight of an expected line in the consistency: its length's reliability (as a detected
+    line's), times how near it comes (full once it reaches the ground ``sure_depth_m`` ahead,
+    nothing at the searched rows' top: a far line is thin and faint), times the share of it not
+    hidden behind an occluder.
+    """
+    top = search_top_row(T_robot_from_cam, intrinsics, params)
+    sure = ground_depth_row(T_robot_from_cam, intrinsics, params.sure_depth_m)
+    chance = reliability(segments, params)
+    if math.isfinite(sure):
+        lowest = np.maximum(segments[:, 1], segments[:, 3])
+        chance = chance * np.clip((lowest - top) / max(sure - top, 1.0), 0.0, 1.0)
+    if occluders is not None and occluders.any():
+        chance = chance * (1.0 - covered_fraction(segments, occluders))
+    return chance
+
+
 def line_likelihood_terms(
     particles: np.ndarray,
     detected: np.ndarray,
@@ -334,14 +359,7 @@ def pose_consistency(
     )
     detected = np.asarray(detected, float).reshape(-1, 4)
     p = match_probabilities(detected, expected.segments, params)
-    segments = expected.segments
-    top = search_top_row(T_robot_from_cam, intrinsics, params)
-    sure = ground_depth_row(T_robot_from_cam, intrinsics, params.sure_depth_m)
-    lowest = np.maximum(segments[:, 1], segments[:, 3])
-    near = np.clip((lowest - top) / max(sure - top, 1.0), 0.0, 1.0) if math.isfinite(sure) else 1.0
-    visible = reliability(segments, params) * near
-    if occluders is not None and occluders.any():
-        visible = visible * (1.0 - covered_fraction(segments, occluders))
+    visible = detection_chance(expected.segments, T_robot_from_cam, intrinsics, params, occluders)
     return Consistency(
         explained=p.max(axis=0) if len(expected.segments) else np.zeros(len(detected)),
         reliable=reliability(detected, params),

@@ -7,7 +7,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ballbot.hal.messages import DriveCommand, Event, MountCommand, Pickup, PoseEstimate
+from ballbot.hal.messages import (
+    DriveCommand,
+    Event,
+    MountCommand,
+    Pickup,
+    PoseEstimate,
+    StereoFrame,
+)
 from ballbot.hal.robot import RobotCommands
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -43,18 +50,34 @@ class ScriptedDriver:
     event and loop tick, whatever arrives, so a link that loses odometry does not also starve
     the car of commands: every 20 ms by default, a dozen chances in each of the firmware's
     250 ms watchdog windows, of which a link corrupting 2% of its bytes loses a few. A step's
-    mount setpoint is sent once, when the step begins. After the last step the driver keeps
-    commanding a stop.
+    mount setpoint is sent when the step begins, and again every ``mount_refresh_s`` until a
+    camera frame shows the mount within ``mount_tolerance_rad`` of it (a lost setpoint would
+    leave the cameras looking elsewhere for the rest of the script). After the last step the
+    driver keeps commanding a stop.
     """
 
     def __init__(
-        self, steps: Sequence[ScriptStep], *, start_s: float = 0.0, refresh_s: float = 0.02
+        self,
+        steps: Sequence[ScriptStep],
+        *,
+        start_s: float = 0.0,
+        refresh_s: float = 0.02,
+        mount_refresh_s: float = 0.1,
+        mount_tolerance_rad: float = math.radians(1.0),
     ) -> None:
         if not math.isfinite(start_s):
             raise ValueError(f"a script starts at a finite time, got {start_s!r}")
         if not (math.isfinite(refresh_s) and 0.0 < refresh_s <= 0.2):
             raise ValueError(f"refresh_s must be in (0, 0.2] s, got {refresh_s!r}")
+        if not (math.isfinite(mount_refresh_s) and mount_refresh_s > 0.0):
+            raise ValueError(f"mount_refresh_s must be a positive time, got {mount_refresh_s!r}")
+        if not (math.isfinite(mount_tolerance_rad) and mount_tolerance_rad > 0.0):
+            raise ValueError(f"mount_tolerance_rad must be positive, got {mount_tolerance_rad!r}")
         self._refresh_s = refresh_s
+        self._mount_refresh_s = mount_refresh_s
+        self._mount_tolerance_rad = mount_tolerance_rad
+        self._mount: MountCommand | None = None  # the setpoint in force, until a frame shows it
+        self._mount_sent_s = -math.inf
         self._sent_s = -math.inf
         self._steps = tuple(steps)
         self._start_s = start_s
@@ -96,7 +119,15 @@ class ScriptedDriver:
         return {}
 
     def on_event(self, event: Event, robot: RobotCommands) -> None:
-        """Refresh the drive command (at the event's time)."""
+        """Refresh the drive command (at the event's time); a frame shows where the mount is."""
+        if isinstance(event, StereoFrame) and self._mount is not None:
+            tolerance = self._mount_tolerance_rad
+            there = (
+                abs(event.pan_rad - self._mount.pan_rad) <= tolerance
+                and abs(event.tilt_rad - self._mount.tilt_rad) <= tolerance
+            )
+            if there:
+                self._mount = None
         self._refresh(event.t_s, robot)
 
     def on_tick(self, now_s: float, robot: RobotCommands) -> None:
@@ -104,14 +135,18 @@ class ScriptedDriver:
         self._refresh(now_s, robot)
 
     def _refresh(self, now_s: float, robot: RobotCommands) -> None:
-        """Send a new step's mount setpoint and command; repeat the command when it is due."""
+        """Send a new step's mount setpoint and command; repeat either when it is due."""
         index = self.step_index(now_s)
         new_step = index != self._current
         if new_step:
             self._current = index
             mount = None if index is None else self._steps[index].mount_rad
             if mount is not None:
-                robot.send_mount(MountCommand(pan_rad=mount[0], tilt_rad=mount[1]))
+                self._mount = MountCommand(pan_rad=mount[0], tilt_rad=mount[1])
+                self._mount_sent_s = -math.inf
+        if self._mount is not None and now_s - self._mount_sent_s >= self._mount_refresh_s - 1e-9:
+            self._mount_sent_s = now_s
+            self._mount = robot.send_mount(self._mount)  # what the robot applies (its limits)
         if new_step or now_s - self._sent_s >= self._refresh_s - 1e-9:
             self._sent_s = now_s
             self.last_command = robot.send_drive(self.command_at(now_s))
