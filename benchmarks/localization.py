@@ -20,8 +20,10 @@ through the whole stack (renders, line detector, filter), each judged by the ref
   off; up to the symmetry for the unknown starts): the worst over all runs.
 
 Then the observation update's wall time for 200, 1000 and 5000 particles (median, one core,
-this process): the tracking update (Fig. 5 re-weighting, and resampling when due), and the
-update that also draws 2% of the particles from the observation (the unknown start's).
+this process): the tracking update (Fig. 5 re-weighting, and resampling when due), the
+update that also draws 2% of the particles from the observation (the unknown start's), both
+with the corner in view, and the tracking update beside a net post with the net's likelihood
+(an option, off by default).
 """
 
 from __future__ import annotations
@@ -49,9 +51,11 @@ from ballbot.hal.calibration import ideal_rig_calibration  # noqa: E402
 from ballbot.hal.messages import Pickup  # noqa: E402
 from ballbot.localization.court_model import court_model  # noqa: E402
 from ballbot.localization.mcl import MclParams, MonteCarloLocalization  # noqa: E402
+from ballbot.localization.net_view import NetParams  # noqa: E402
 from ballbot.localization.observation import expected_lines  # noqa: E402
 from ballbot.localization.priors import corner_start_pose  # noqa: E402
 from ballbot.mission.script import ScriptStep  # noqa: E402
+from ballbot.perception.foreground import SURFACE, UNKNOWN, GroundView  # noqa: E402
 from ballbot.scenario import Lighting, load_scenario  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -149,32 +153,55 @@ def rate(values: list[float], within: float) -> float:
 
 
 def update_times(counts: tuple[int, ...], repeats: int, seed: int) -> dict[str, float]:
-    """Median wall ms of one update, tracking and with observation-driven draws."""
+    """Median wall ms of one update, by particle count.
+
+    Tracking and with observation-driven draws (the corner in view), and tracking beside a net
+    post with the net's likelihood on (an option).
+    """
     robot = ballbot_robot()
     rig = ideal_rig_calibration(robot)
     from ballbot.hal.rig_frames import Side, T_robot_from_camera  # noqa: PLC0415
 
     t_rc = T_robot_from_camera(rig, math.radians(30.0), math.radians(12.0), Side.LEFT)
     model = court_model()
-    truth = np.array(corner_start_pose()) + np.array([0.5, 0.1, 0.03])  # the corner in view
+    corner = np.array(corner_start_pose()) + np.array([0.5, 0.1, 0.03])  # the corner in view
+    by_net = np.array([-1.8, -4.6, math.radians(40.0)])  # the net and both sidelines in view
     rng = np.random.default_rng(seed)
-    seen = expected_lines(truth[None], model, t_rc, rig.left)
-    detected = seen.segments + rng.normal(0.0, 1.5, seen.segments.shape)
-    out = {"detected_lines": len(detected)}
-    for n in counts:
-        for name, params in (
-            ("update_ms", MclParams()),
-            ("update_with_proposals_ms", MclParams(min_injection=0.02)),
-        ):
+    out: dict[str, float] = {}
+    cases = (
+        ("update_ms", corner, MclParams()),
+        ("update_with_proposals_ms", corner, MclParams(min_injection=0.02)),
+        ("update_with_net_ms", by_net, MclParams(net=NetParams())),
+    )
+    for name, truth, params in cases:
+        seen = expected_lines(truth[None], model, t_rc, rig.left)
+        detected = seen.segments + rng.normal(0.0, 1.5, seen.segments.shape)
+        if name == "update_ms":
+            out["detected_lines"] = len(detected)
+        ground = _plain_ground(rig.left, math.radians(12.0))
+        for n in counts:
             times = []
             for _ in range(repeats):
                 particles = truth + rng.normal(0.0, 1.0, (n, 3)) * (0.3, 0.3, 0.1)
                 mcl = MonteCarloLocalization(particles, model, np.random.default_rng(seed), params)
                 start = time.perf_counter()
-                mcl.update(detected, t_rc, rig.left, t_s=0.0)
+                mcl.update(detected, t_rc, rig.left, t_s=0.0, ground=ground)
                 times.append(time.perf_counter() - start)
             out[f"{name}_{n}"] = round(1e3 * statistics.median(times), 3)
     return out
+
+
+def _plain_ground(intrinsics, tilt_rad: float) -> GroundView:
+    """An image's ground view with court surface everywhere below the horizon."""
+    from ballbot.perception.camera import horizon_row  # noqa: PLC0415
+
+    shape = (intrinsics.height_px, intrinsics.width_px)
+    first = max(0, int(math.ceil(horizon_row(intrinsics, tilt_rad))))
+    surface = np.full(shape, SURFACE, np.int8)
+    surface[:first] = UNKNOWN
+    lightness = np.full(shape, 150, np.uint8)
+    lightness[:first] = 0
+    return GroundView(surface, np.zeros(shape, bool), lightness, 150.0)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""The court as the localization sees it: every painted line's centreline, on the ground.
+"""The court as the localization sees it: every painted line's centreline, and the net.
 
 Taken from ``ballbot.geometry`` (the one definition the twin's court texture is rasterized
 from), so the model and the world cannot disagree. The court is symmetric under a half turn
@@ -23,11 +23,13 @@ class CourtModel:
         names: one per line (ballbot.geometry's names).
         segments_m: (L, 2, 2) end points (x_m, y_m), court frame.
         half_extent_m: (x, y) half size of the fenced area (court and run-off).
+        net_half_width_m: the net spans x = 0 from y = -this to +this (the posts' centres).
     """
 
     names: tuple[str, ...]
     segments_m: np.ndarray
     half_extent_m: tuple[float, float]
+    net_half_width_m: float
 
     @property
     def directions(self) -> np.ndarray:
@@ -45,6 +47,7 @@ def court_model(court: Court | None = None) -> CourtModel:
         names=tuple(line.name for line in court.lines),
         segments_m=segments,
         half_extent_m=court.area_half_extent_m,
+        net_half_width_m=court.post_y_m,
     )
 
 

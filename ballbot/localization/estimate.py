@@ -11,7 +11,6 @@ weighted spread.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -132,20 +131,26 @@ def _mode(particles: np.ndarray, weights: np.ndarray) -> Mode | None:
     return Mode(pose=mean, covariance=covariance, weight=total)
 
 
-def _shifted(grid: np.ndarray):
-    """``grid`` shifted by -1, 0, +1 in every axis (zero-padded in x, y; wrapped in theta)."""
-    padded = np.pad(grid, ((1, 1), (1, 1), (0, 0)))
-    nx, ny, _ = grid.shape
-    for dx, dy, dt in itertools.product((0, 1, 2), (0, 1, 2), (-1, 0, 1)):
-        yield np.roll(padded[dx : dx + nx, dy : dy + ny], dt, axis=2)
+def _separable(grid: np.ndarray, combine, fill: float) -> np.ndarray:
+    """``combine`` over each cell's 3 x 3 x 3 neighbourhood, one axis at a time.
+
+    Beyond the grid in x and y is ``fill``; theta wraps round. A box sum and a box max are
+    both separable: three passes of three instead of 27 shifted copies.
+    """
+    out = combine(combine(np.roll(grid, 1, axis=2), grid), np.roll(grid, -1, axis=2))
+    for axis in (0, 1):
+        pad = [(0, 0)] * 3
+        pad[axis] = (1, 1)
+        padded = np.pad(out, pad, constant_values=fill)
+        n = out.shape[axis]
+        lo, mid, hi = (padded.take(np.arange(k, k + n), axis=axis) for k in (0, 1, 2))
+        out = combine(combine(lo, mid), hi)
+    return out
 
 
 def _box_sum(grid: np.ndarray) -> np.ndarray:
-    return sum(_shifted(grid))
+    return _separable(grid, np.add, 0.0)
 
 
 def _neighbourhood_max(grid: np.ndarray) -> np.ndarray:
-    out = np.full(grid.shape, -np.inf)
-    for view in _shifted(grid):
-        np.maximum(out, view, out=out)
-    return out
+    return _separable(grid, np.maximum, -np.inf)

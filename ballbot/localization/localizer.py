@@ -42,7 +42,7 @@ from ballbot.perception.court_lines import (
     lines_in_mask,
     search_first_row,
 )
-from ballbot.perception.foreground import ForegroundParams, LineGate, foreground_mask, gate_lines
+from ballbot.perception.foreground import ForegroundParams, LineGate, gate_lines, ground_view
 from ballbot.perception.self_mask import self_mask
 from ballbot.telemetry import NullTelemetry, Telemetry
 
@@ -197,16 +197,17 @@ class Localizer:
         stripes = line_mask(frame.left, self.line_params, first, ignore)
         # What stands on the court is looked for from the horizon down: a person just beyond
         # the searched ground has their feet in it.
-        occluders = foreground_mask(
+        ground = ground_view(
             frame.left,
             search_first_row(self.line_params, horizon),
             self.foreground,
             ignore=ignore,
             paint=stripes > 0,
         )
+        occluders = ground.foreground
         segments = lines_in_mask(stripes, self.line_params)
         segments = segments[gate_lines(segments, occluders, self.gate)]
-        self.filter.update(segments, camera, intrinsics, occluders, t_s=frame.t_s)
+        self.filter.update(segments, camera, intrinsics, occluders, t_s=frame.t_s, ground=ground)
         self.updates += 1
         if not isinstance(self.telemetry, NullTelemetry):  # drawing the modes' lines costs
             self._publish(frame, segments, camera, calibration)

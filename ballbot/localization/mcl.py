@@ -1,9 +1,10 @@
 """Monte Carlo localization on court lines (paper §IV-B), with the paper's open problem closed.
 
 The filter: particles moved by the odometry motion model, re-weighted by Fig. 5's line
-likelihood, resampled (systematic) only when the effective sample size falls below a fraction
-of N, so a bimodal posterior is not collapsed by resampling noise while the evidence cannot yet
-tell its modes apart (the paper's "resample less frequently").
+likelihood (and, as an option, by what they expect of the net: ``net_view``), resampled
+(systematic) only when the effective sample size falls below a fraction of N, so a bimodal
+posterior is not collapsed by resampling noise while the evidence cannot yet tell its modes
+apart (the paper's "resample less frequently").
 
 Recovery (the paper's "global initialization failures"), two mechanisms:
 
@@ -43,6 +44,7 @@ from ballbot.localization.confidence import Confidence
 from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
 from ballbot.localization.estimate import Mode, find_modes
 from ballbot.localization.motion import arc_step, sample_motion
+from ballbot.localization.net_view import net_factor
 from ballbot.localization.observation import (
     line_likelihood,
     line_likelihood_terms,
@@ -52,6 +54,7 @@ from ballbot.localization.observation import (
 from ballbot.localization.proposals import far_from, line_candidates, prior_weight
 from ballbot.localization.resampling import effective_sample_size, systematic_resample
 from ballbot.localization.tuning import Estimate, MclParams
+from ballbot.perception.foreground import GroundView
 
 __all__ = ["Estimate", "MclParams", "MonteCarloLocalization"]
 
@@ -141,17 +144,19 @@ class MonteCarloLocalization:
         occluders: np.ndarray | None = None,
         *,
         t_s: float,
+        ground: GroundView | None = None,
     ) -> None:
         """Re-weight by the lines detected in one image (pixel segments (J, 4)) taken at ``t_s``.
 
-        ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing). Then
-        resample if the weights have degenerated, replace particles if the robot is lost, and
-        judge the answer against the image.
+        ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing);
+        ``ground``: what the image shows of the ground (``ground_view``), where the net is seen
+        (None: the lines alone). Then resample if the weights have degenerated, replace
+        particles if the robot is lost, and judge the answer against the image.
         """
         p = self.params
         self._t_s = t_s
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
-        view = _View(detected, T_robot_from_cam, intrinsics, occluders)
+        view = _View(detected, T_robot_from_cam, intrinsics, occluders, ground)
         likelihood, explained = line_likelihood_terms(
             self.particles, detected, self.model, *view.camera, p.observation, occluders
         )
@@ -162,6 +167,7 @@ class MonteCarloLocalization:
             best = float(np.prod(1.0 + reliability(detected, p.observation))) + 1.0
             injection = self._track_quality(explains / best)
         weights = self.weights * likelihood
+        weights *= self._net(self.particles, view)
         total = weights.sum()
         self.weights = (
             weights / total if total > 0 and np.isfinite(total) else np.full(self.n, 1.0 / self.n)
@@ -307,8 +313,8 @@ class MonteCarloLocalization:
         """Candidate poses from the observation, each scored.
 
         Returns:
-            (candidates (C, 3), score (C,): Fig. 5 likelihood times prior plausibility,
-            fit (C,): the likelihood alone).
+            (candidates (C, 3), score (C,): Fig. 5 likelihood times the net's times prior
+            plausibility, fit (C,): Fig. 5 likelihood alone).
         """
         if view.scored is None:
             p = self.params
@@ -319,18 +325,25 @@ class MonteCarloLocalization:
                 step_m=p.proposal_step_m,
                 max_range_m=p.max_line_range_m,
             )
-            fit = np.zeros(0)
+            fit = net = np.zeros(0)
             if len(candidates):
                 fit = self._fit(candidates, view)
-            view.scored = (candidates, fit)
-        candidates, fit = view.scored
-        return candidates, fit * self._prior_weight(candidates), fit
+                net = fit * self._net(candidates, view)
+            view.scored = (candidates, fit, net)
+        candidates, fit, net = view.scored
+        return candidates, net * self._prior_weight(candidates), fit
 
     def _fit(self, poses: np.ndarray, view: _View) -> np.ndarray:
         """Fig. 5 likelihood of poses (C, 3) for the view."""
         return line_likelihood(
             poses, view.detected, self.model, *view.camera, self.params.observation, view.occluders
         )
+
+    def _net(self, poses: np.ndarray, view: _View) -> np.ndarray | float:
+        """The net's likelihood factor of poses (C, 3) for the view (1 without a ground view)."""
+        if view.ground is None or self.params.net is None:
+            return 1.0
+        return net_factor(poses, self.model, view.ground, *view.camera, self.params.net)
 
     def _draw(self, count: int, candidates: np.ndarray, score: np.ndarray) -> np.ndarray:
         """``count`` proposals drawn in proportion to ``score``, with a little jitter."""
@@ -447,7 +460,8 @@ class _View:
     T_robot_from_cam: np.ndarray
     intrinsics: CameraIntrinsics
     occluders: np.ndarray | None
-    scored: tuple[np.ndarray, np.ndarray] | None = None  # candidates, fit
+    ground: GroundView | None = None
+    scored: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # candidates, fit, x net
 
     @property
     def camera(self) -> tuple[np.ndarray, CameraIntrinsics]:

@@ -10,6 +10,7 @@ import numpy as np
 from ballbot.localization.confidence import ConfidenceParams
 from ballbot.localization.estimate import Mode, ModeParams
 from ballbot.localization.motion import MotionNoise
+from ballbot.localization.net_view import NetParams
 from ballbot.localization.observation import ObservationParams
 
 
@@ -20,6 +21,8 @@ class MclParams:
     Attributes:
         motion: odometry noise.
         observation: line likelihood.
+        net: the net's likelihood (None, the default: the lines alone; measured not to help
+            yet, docs/localization.md, The net).
         modes: clustering for the estimate.
         confidence: the images' agreement with the answer, and the earning of a fix.
         resample_below: resample when the effective sample size falls below this share of N.
@@ -74,6 +77,7 @@ class MclParams:
 
     motion: MotionNoise = MotionNoise()
     observation: ObservationParams = ObservationParams()
+    net: NetParams | None = None
     modes: ModeParams = ModeParams()
     confidence: ConfidenceParams = ConfidenceParams()
     resample_below: float = 0.5

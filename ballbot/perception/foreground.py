@@ -62,6 +62,29 @@ class ForegroundParams:
     min_region_rows: int = 12
 
 
+SURFACE, STANDING, UNKNOWN = 1, 0, -1  # a pixel of ``ground_view``'s surface map
+
+
+@dataclass(frozen=True, slots=True)
+class GroundView:
+    """What one image shows of the ground (``ground_view``).
+
+    Attributes:
+        surface: (H, W) int8: ``SURFACE`` where a court surface is seen, ``STANDING`` where a
+            colour no surface has (something standing, the net's mesh), ``UNKNOWN`` above the
+            first row looked at, on paint and where ignored.
+        foreground: (H, W) bool: something standing on the ground (``foreground_mask``).
+        lightness: (H, W) uint8 CIE L (0-255 scale), 0 above the first row looked at.
+        lit: the median lightness of the court surface's pixels (0: none seen): what a
+            court point in the light looks like here (one in a shadow is darker).
+    """
+
+    surface: np.ndarray
+    foreground: np.ndarray
+    lightness: np.ndarray
+    lit: float = 0.0
+
+
 def foreground_mask(
     image_bgr: np.ndarray,
     first_row: int,
@@ -78,13 +101,27 @@ def foreground_mask(
         ignore: (H, W) bool pixels to leave out (the robot's own pickup).
         paint: (H, W) the line detector's stripe mask (``court_lines.line_mask``), if any.
     """
+    return ground_view(image_bgr, first_row, params, ignore, paint).foreground
+
+
+def ground_view(
+    image_bgr: np.ndarray,
+    first_row: int,
+    params: ForegroundParams = ForegroundParams(),
+    ignore: np.ndarray | None = None,
+    paint: np.ndarray | None = None,
+) -> GroundView:
+    """The surface map and the foreground mask of an image (arguments: ``foreground_mask``)."""
     height, width = image_bgr.shape[:2]
     mask = np.zeros((height, width), bool)
+    surface = np.full((height, width), UNKNOWN, np.int8)
+    lightness = np.zeros((height, width), np.uint8)
     first_row = max(0, int(first_row))
     if height - first_row < params.min_region_rows:
-        return mask
+        return GroundView(surface, mask, lightness)
     region = image_bgr[first_row:]
     lab = cv2.cvtColor(region, cv2.COLOR_BGR2Lab)
+    lightness[first_row:] = lab[..., 0]
     considered = np.ones(region.shape[:2], bool)
     if paint is not None:
         size = 2 * params.paint_grow_px + 1
@@ -99,9 +136,12 @@ def foreground_mask(
     counts = np.bincount(cell[considered], minlength=bins * bins)
     total = counts.sum()
     if total == 0:
-        return mask
-    ground = _surface_cells(counts.reshape(bins, bins), total, params)
-    other = (ground[cell] == 0) & considered
+        return GroundView(surface, mask, lightness)
+    ground = _surface_cells(counts.reshape(bins, bins), total, params)[cell] != 0
+    surface[first_row:] = np.where(considered, np.where(ground, SURFACE, STANDING), UNKNOWN)
+    on_surface = lab[::2, ::2, 0][(ground & considered)[::2, ::2]]
+    lit = float(np.median(on_surface)) if len(on_surface) else 0.0
+    other = ~ground & considered
     blobs = _standing_blobs(other.astype(np.uint8), params)
     if paint is not None and blobs.any():
         blobs |= _attached_paint(paint[first_row:], blobs, params)
@@ -109,7 +149,7 @@ def foreground_mask(
         size = 2 * params.margin_px + 1
         blobs = cv2.dilate(blobs.astype(np.uint8), np.ones((size, size), np.uint8)).astype(bool)
     mask[first_row:] = blobs
-    return mask
+    return GroundView(surface, mask, lightness, lit)
 
 
 def _surface_cells(counts: np.ndarray, total: int, params: ForegroundParams) -> np.ndarray:
