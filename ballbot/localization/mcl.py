@@ -166,8 +166,7 @@ class MonteCarloLocalization:
             # Over the best the lines allow (w1's 2^J with short lines counting less, w2's 1).
             best = float(np.prod(1.0 + reliability(detected, p.observation))) + 1.0
             injection = self._track_quality(explains / best)
-        weights = self.weights * likelihood
-        weights *= self._net(self.particles, view)
+        weights = self.weights * likelihood * self._net(self.particles, view)
         total = weights.sum()
         self.weights = (
             weights / total if total > 0 and np.isfinite(total) else np.full(self.n, 1.0 / self.n)

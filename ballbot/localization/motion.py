@@ -109,20 +109,9 @@ class OdometryIntegrator:
     (beyond the usual period) is counted as ``gap_s``. ``bridge_to`` carries the last reading
     on to a later time (a camera frame between readings, or after a gap) at its speed and yaw
     rate; the next reading takes back what was bridged.
-
-    While the car stands still (the encoder's count unchanged, no speed) the gyro reads its
-    own bias: the mean of those readings (over the last ``bias_window`` of them) is taken off
-    every rate, a zero-velocity update. A reading farther than ``still_rate_radps`` from the
-    bias is the car being turned (carried, pushed), and is not averaged.
     """
 
-    def __init__(self, *, bias_window: int = 500, still_rate_radps: float = math.radians(3.0)):
-        if bias_window < 1 or not still_rate_radps > 0.0:
-            raise ValueError("the gyro's bias needs a window of readings and a still rate > 0")
-        self.bias_radps = 0.0  # the gyro's bias, learnt at standstill
-        self._still = 0  # standstill readings averaged so far (up to the window)
-        self._bias_window = bias_window
-        self._still_rate_radps = still_rate_radps
+    def __init__(self) -> None:
         self._last: tuple[float, float, float, float] | None = None  # t, d, rate, speed
         self._distance_m = 0.0
         self._turn_rad = 0.0
@@ -135,9 +124,6 @@ class OdometryIntegrator:
     ) -> None:
         """One odometry reading (its speed is what bridges the time after it)."""
         if self._last is not None:
-            self._learn_bias(distance_m, yaw_rate_radps, speed_mps)
-        yaw_rate_radps -= self.bias_radps
-        if self._last is not None:
             last_t, last_d, last_rate, _ = self._last
             dt = max(0.0, t_s - last_t)
             if dt > 0.0:
@@ -149,14 +135,6 @@ class OdometryIntegrator:
             self._turn_rad += 0.5 * (yaw_rate_radps + last_rate) * dt - bridged_turn
         self._last = (t_s, distance_m, yaw_rate_radps, speed_mps)
         self._bridged = (t_s, 0.0, 0.0)
-
-    def _learn_bias(self, distance_m: float, rate: float, speed_mps: float) -> None:
-        _, last_d, _, last_speed = self._last
-        still = distance_m == last_d and speed_mps == 0.0 and last_speed == 0.0
-        if not still or abs(rate - self.bias_radps) > self._still_rate_radps:
-            return
-        self._still = min(self._still + 1, self._bias_window)
-        self.bias_radps += (rate - self.bias_radps) / self._still
 
     def bridge_to(self, t_s: float) -> None:
         """Carry the last reading on to ``t_s`` at its speed and yaw rate (if later)."""

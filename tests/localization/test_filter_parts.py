@@ -110,27 +110,6 @@ def test_a_frame_between_readings_and_a_gap_of_lost_readings_are_bridged_and_cou
     assert gap == pytest.approx(0.08)
 
 
-def test_the_gyro_bias_is_learnt_standing_still_and_taken_off_while_driving():
-    """A zero-velocity update: still, the gyro reads its bias (and its noise)."""
-    rng = np.random.default_rng(5)
-    bias, noise = math.radians(0.4), math.radians(0.38)
-    odometry = OdometryIntegrator()
-    t = 0.0
-    for _ in range(250):  # 5 s still at 50 Hz; carried and turned by hand once, at 1 rad/s
-        t += 0.02
-        rate = bias + noise * rng.standard_normal() + (1.0 if 40 <= t / 0.02 < 45 else 0.0)
-        odometry.add(t, 0.0, rate, 0.0)
-    assert odometry.bias_radps == pytest.approx(bias, abs=3 * noise / math.sqrt(245))
-    odometry.take()
-    for i in range(1, 501):  # then 10 s straight at 1 m/s, the gyro reading its bias
-        odometry.add(t + 0.02 * i, 0.02 * i, bias + noise * rng.standard_normal(), 1.0)
-    travel = odometry.take()
-    assert travel.distance_m == pytest.approx(10.0)
-    assert abs(travel.turn_rad) < math.radians(1.0)  # against 4 degrees with the bias in
-    with pytest.raises(ValueError, match="bias"):
-        OdometryIntegrator(bias_window=0)
-
-
 def test_a_gap_widens_the_motion_noise():
     start = np.zeros((4000, 3))
     rng = np.random.default_rng(3)
