@@ -180,10 +180,7 @@ class MonteCarloLocalization:
         if len(detected):
             injection = max(injection, self._standing_injection())
             injection, proposals = self._check_unexplained(view, explains, injection)
-        # While a lost fix is being earned again the trickle comes at full weight: a look-alike
-        # the images do not refute keeps its share, so an ambiguous view never lets one answer
-        # hold the weight (and be claimed); a refuted one fades within a few images.
-        weight = 1.0 if self._lost_s is not None else p.inject_weight
+        weight = self._trickle_weight()
         if self._reset_due and len(detected):
             # Lost: a share of the particles goes to every place the lines now allow, at full
             # weight, so that look-alikes compete in the set and history picks between them.
@@ -223,6 +220,19 @@ class MonteCarloLocalization:
         if self.confidence.recovering and self._lost_s is not None:
             share = max(share, p.recover_injection)
         return share
+
+    def _trickle_weight(self) -> float:
+        """A replacement's weight, relative to an average particle's.
+
+        While a lost fix is being earned again, or an unknown start has found none yet, full:
+        a look-alike the images do not refute keeps its share, so an ambiguous view never lets
+        one answer hold the weight (and be claimed), and the true place, drawn a few times an
+        image, survives resampling until the views differ (at a quarter weight it did not: the
+        first look-alike to gather particles won); a refuted one fades within a few images.
+        While tracking, ``inject_weight``: a false alarm costs the fix little.
+        """
+        searching = self._lost_s is not None or self.last_confident is None
+        return 1.0 if searching else self.params.inject_weight
 
     def _check_unexplained(
         self, view: _View, explains: float, injection: float

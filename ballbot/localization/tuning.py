@@ -40,7 +40,8 @@ class MclParams:
             and a view of one line looks much the same from either way along it).
         switch_ratio: the reported mode gives way to another only once that one is this many
             times heavier.
-        inject_weight: a replacement's weight, relative to an average particle's ...
+        inject_weight: a replacement's weight while tracking, relative to an average
+            particle's (full while searching: an unknown start, a lost fix) ...
         reset_share: ... except when the fix is lost: at the first lines seen then, this share
             of the particles is replaced at full weight.
         injection_ratio: replace only once the short-term average falls below this share of
