@@ -167,6 +167,7 @@ def update_times(counts: tuple[int, ...], repeats: int, seed: int) -> dict[str, 
     corner = np.array(corner_start_pose()) + np.array([0.5, 0.1, 0.03])  # the corner in view
     by_net = np.array([-1.8, -4.6, math.radians(40.0)])  # the net and both sidelines in view
     rng = np.random.default_rng(seed)
+    ground = _plain_ground(rig.left, math.radians(12.0))
     out: dict[str, float] = {}
     cases = (
         ("update_ms", corner, MclParams()),
@@ -178,7 +179,6 @@ def update_times(counts: tuple[int, ...], repeats: int, seed: int) -> dict[str, 
         detected = seen.segments + rng.normal(0.0, 1.5, seen.segments.shape)
         if name == "update_ms":
             out["detected_lines"] = len(detected)
-        ground = _plain_ground(rig.left, math.radians(12.0))
         for n in counts:
             times = []
             for _ in range(repeats):

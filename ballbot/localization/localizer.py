@@ -42,7 +42,13 @@ from ballbot.perception.court_lines import (
     lines_in_mask,
     search_first_row,
 )
-from ballbot.perception.foreground import ForegroundParams, LineGate, gate_lines, ground_view
+from ballbot.perception.foreground import (
+    ForegroundParams,
+    LineGate,
+    foreground_mask,
+    gate_lines,
+    ground_view,
+)
 from ballbot.perception.self_mask import self_mask
 from ballbot.telemetry import NullTelemetry, Telemetry
 
@@ -196,15 +202,14 @@ class Localizer:
         )
         stripes = line_mask(frame.left, self.line_params, first, ignore)
         # What stands on the court is looked for from the horizon down: a person just beyond
-        # the searched ground has their feet in it.
-        ground = ground_view(
-            frame.left,
-            search_first_row(self.line_params, horizon),
-            self.foreground,
-            ignore=ignore,
-            paint=stripes > 0,
-        )
-        occluders = ground.foreground
+        # the searched ground has their feet in it. The surface map too, if the net is used.
+        looked = (frame.left, search_first_row(self.line_params, horizon), self.foreground)
+        ground = None
+        if self.filter.params.net is None:
+            occluders = foreground_mask(*looked, ignore=ignore, paint=stripes > 0)
+        else:
+            ground = ground_view(*looked, ignore=ignore, paint=stripes > 0)
+            occluders = ground.foreground
         segments = lines_in_mask(stripes, self.line_params)
         segments = segments[gate_lines(segments, occluders, self.gate)]
         self.filter.update(segments, camera, intrinsics, occluders, t_s=frame.t_s, ground=ground)

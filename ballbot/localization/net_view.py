@@ -61,6 +61,15 @@ class NetParams:
     full_points: int = 8
     miss: float = 0.3
 
+    def __post_init__(self) -> None:
+        lengths = (self.height_m, self.front_m, self.spacing_m, self.max_range_m)
+        if not all(np.isfinite(lengths)) or min(lengths[1:]) <= 0.0 or self.height_m < 0.0:
+            raise ValueError(f"the net's sample geometry must be finite and positive: {self}")
+        if not (0.0 < self.dark_ratio <= 1.0 and 0.0 <= self.lit_ratio <= 1.0):
+            raise ValueError(f"dark_ratio in (0, 1] and lit_ratio in [0, 1]: {self}")
+        if self.full_points < 1 or not 0.0 <= self.miss <= 1.0:
+            raise ValueError(f"full_points >= 1 and miss in [0, 1]: {self}")
+
 
 def net_points(model: CourtModel, params: NetParams) -> np.ndarray:
     """(M, 3) points on the mesh, court frame (the pairs' court points: x = -/+ front_m)."""

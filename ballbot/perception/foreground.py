@@ -101,7 +101,11 @@ def foreground_mask(
         ignore: (H, W) bool pixels to leave out (the robot's own pickup).
         paint: (H, W) the line detector's stripe mask (``court_lines.line_mask``), if any.
     """
-    return ground_view(image_bgr, first_row, params, ignore, paint).foreground
+    mask = np.zeros(image_bgr.shape[:2], bool)
+    cells = _ground_cells(image_bgr, first_row, params, ignore, paint)
+    if cells is not None:
+        mask[cells.first_row :] = _standing(cells, paint, params)
+    return mask
 
 
 def ground_view(
@@ -112,16 +116,46 @@ def ground_view(
     paint: np.ndarray | None = None,
 ) -> GroundView:
     """The surface map and the foreground mask of an image (arguments: ``foreground_mask``)."""
-    height, width = image_bgr.shape[:2]
-    mask = np.zeros((height, width), bool)
-    surface = np.full((height, width), UNKNOWN, np.int8)
-    lightness = np.zeros((height, width), np.uint8)
+    shape = image_bgr.shape[:2]
+    mask = np.zeros(shape, bool)
+    surface = np.full(shape, UNKNOWN, np.int8)
+    lightness = np.zeros(shape, np.uint8)
+    cells = _ground_cells(image_bgr, first_row, params, ignore, paint)
+    if cells is None:
+        return GroundView(surface, mask, lightness)
+    first, ground, considered = cells.first_row, cells.ground, cells.considered
+    mask[first:] = _standing(cells, paint, params)
+    lightness[first:] = cells.lab[..., 0]
+    surface[first:] = np.where(considered, np.where(ground, SURFACE, STANDING), UNKNOWN)
+    on_surface = cells.lab[::2, ::2, 0][(ground & considered)[::2, ::2]]
+    lit = float(np.median(on_surface)) if len(on_surface) else 0.0
+    return GroundView(surface, mask, lightness, lit)
+
+
+@dataclass(frozen=True, slots=True)
+class _Cells:
+    """The searched rows' Lab pixels, which are looked at, and which are a ground surface's."""
+
+    first_row: int
+    lab: np.ndarray
+    considered: np.ndarray
+    ground: np.ndarray
+
+
+def _ground_cells(
+    image_bgr: np.ndarray,
+    first_row: int,
+    params: ForegroundParams,
+    ignore: np.ndarray | None,
+    paint: np.ndarray | None,
+) -> _Cells | None:
+    """Each pixel from ``first_row`` down: on a ground surface or not (None: nothing to learn)."""
+    height = image_bgr.shape[0]
     first_row = max(0, int(first_row))
     if height - first_row < params.min_region_rows:
-        return GroundView(surface, mask, lightness)
+        return None
     region = image_bgr[first_row:]
     lab = cv2.cvtColor(region, cv2.COLOR_BGR2Lab)
-    lightness[first_row:] = lab[..., 0]
     considered = np.ones(region.shape[:2], bool)
     if paint is not None:
         size = 2 * params.paint_grow_px + 1
@@ -136,20 +170,20 @@ def ground_view(
     counts = np.bincount(cell[considered], minlength=bins * bins)
     total = counts.sum()
     if total == 0:
-        return GroundView(surface, mask, lightness)
+        return None
     ground = _surface_cells(counts.reshape(bins, bins), total, params)[cell] != 0
-    surface[first_row:] = np.where(considered, np.where(ground, SURFACE, STANDING), UNKNOWN)
-    on_surface = lab[::2, ::2, 0][(ground & considered)[::2, ::2]]
-    lit = float(np.median(on_surface)) if len(on_surface) else 0.0
-    other = ~ground & considered
-    blobs = _standing_blobs(other.astype(np.uint8), params)
+    return _Cells(first_row, lab, considered, ground)
+
+
+def _standing(cells: _Cells, paint: np.ndarray | None, params: ForegroundParams) -> np.ndarray:
+    """The searched rows' foreground: blobs of no surface's colour, attached paint, a margin."""
+    blobs = _standing_blobs((~cells.ground & cells.considered).astype(np.uint8), params)
     if paint is not None and blobs.any():
-        blobs |= _attached_paint(paint[first_row:], blobs, params)
+        blobs |= _attached_paint(paint[cells.first_row :], blobs, params)
     if params.margin_px > 0 and blobs.any():
         size = 2 * params.margin_px + 1
         blobs = cv2.dilate(blobs.astype(np.uint8), np.ones((size, size), np.uint8)).astype(bool)
-    mask[first_row:] = blobs
-    return GroundView(surface, mask, lightness, lit)
+    return blobs
 
 
 def _surface_cells(counts: np.ndarray, total: int, params: ForegroundParams) -> np.ndarray:

@@ -99,3 +99,11 @@ def test_a_court_point_in_the_nets_shadow_judges_nothing():
     lit = net_counts(truth[None], MODEL, seen_from(truth), T_RC, K, NetParams())[0]
     shaded = net_counts(truth[None], MODEL, seen_from(truth, shadow_m=1.0), T_RC, K, NetParams())
     assert lit[0] >= 3 and shaded[0][0] == 0
+
+
+@pytest.mark.parametrize(
+    "bad", [{"spacing_m": 0.0}, {"max_range_m": float("nan")}, {"miss": 1.5}, {"full_points": 0}]
+)
+def test_a_bad_tuning_is_refused(bad):
+    with pytest.raises(ValueError, match="net|ratio|full_points"):
+        NetParams(**bad)
