@@ -3,34 +3,24 @@
 The filter: particles moved by the odometry motion model, re-weighted by Fig. 5's line
 likelihood (and, as an option, by what they expect of the net: ``net_view``), resampled
 (systematic) only when the effective sample size falls below a fraction of N, so a bimodal
-posterior is not collapsed by resampling noise while the evidence cannot yet tell its modes
-apart (the paper's "resample less frequently").
+posterior is not collapsed while the evidence cannot yet tell its modes apart.
 
-Recovery (the paper's "global initialization failures"), two mechanisms:
-
-- augmented MCL (Thrun et al., Probabilistic Robotics 8.3.5): short- and long-term averages of
-  how well the particles explain the lines (each particle's w1 + w2 over the best it could be,
-  2^J + 1 for J detected lines); when the short-term one falls below the long-term one the
-  particles have lost the robot and a share 1 - w_fast / (r w_slow) (capped; r = 0.5 leaves a
-  dead band for false detections that come and go) is replaced;
-- the replacements are drawn from the observation (sensor resetting, Lenser and Veloso 2000,
-  the proposal of Mixture MCL, Thrun et al. 2001): a detected line back-projected onto the
-  ground is laid on every court line, either way round, at places every 25 cm along it; each
-  such pose explains that line, and is scored by the whole observation and by how plausible
-  its place is given the last confident pose (a Gaussian of ``reset_radius_m / 2``, floored
-  at ``far_weight``: a slip or a knock moves the robot metres, not across the court, and
-  without that prior the court's half-turn twin of the true pose would be as likely as the
-  pose itself). Replacements are drawn in proportion to that score and take the place of the
-  lightest particles.
+Recovery: augmented MCL (Thrun et al., Probabilistic Robotics 8.3.5): when the short-term
+average of how well the particles explain the lines (w1 + w2 over the best it could be) falls
+below half the long-term one, a share of the particles is replaced, drawn from the observation
+(sensor resetting, Lenser and Veloso 2000; Mixture MCL's proposal): a detected line laid on
+every court line, either way round, every 25 cm along it, scored by the whole image and by
+how plausible the place is given the last confident pose (a Gaussian floored at
+``far_weight``: a knock moves the robot metres, not across the court to its half-turn twin).
 
 Honest confidence (``confidence.py``): ``localized`` also needs the images to agree with the
 reported pose over the last second, and a fix once lost must be earned again (held steady for
-a while). Once lost, half the particles are reset to the places the lines allow, and a trickle
-of replacements follows at every update, from anywhere within a radius that grows with the
-time lost, at any heading (a robot carried off and turned round is still where its lines
-say). The reported pose follows one mode: another replaces it only once it holds clearly more
-weight, and then the new answer must earn its fix (no silent jumps). A search from an unknown
-start has no fix to lose: it keeps its particles' history and its constant trickle.
+a while, while the robot moves); a new answer is claimed only once it leads every other place
+the lines allow over the last seconds' views (``rivals.py``), and a place that has fitted
+clearly better since some view while tracking (a kidnap) takes the fix away. Once lost, half
+the particles are reset to the places the lines allow, and a trickle of replacements follows,
+from within a radius that grows with the time lost, at any heading. The reported pose follows
+one mode: another replaces it only once clearly heavier, and must then earn its fix.
 """
 
 from __future__ import annotations
@@ -43,6 +33,7 @@ from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.confidence import Confidence
 from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
 from ballbot.localization.estimate import Mode, find_modes
+from ballbot.localization.mcl_rivals import RivalChecks
 from ballbot.localization.motion import arc_step, sample_motion
 from ballbot.localization.net_view import net_factor
 from ballbot.localization.observation import (
@@ -51,8 +42,14 @@ from ballbot.localization.observation import (
     pose_consistency,
     reliability,
 )
-from ballbot.localization.proposals import far_from, line_candidates, prior_weight
-from ballbot.localization.resampling import effective_sample_size, systematic_resample
+from ballbot.localization.proposals import (
+    draw_proposals,
+    far_from,
+    line_candidates,
+    prior_weight,
+)
+from ballbot.localization.resampling import effective_sample_size, roughened_resample
+from ballbot.localization.rivals import Rivals
 from ballbot.localization.tuning import Estimate, MclParams
 from ballbot.perception.foreground import GroundView
 
@@ -66,7 +63,7 @@ class _Averages:
 
 
 @dataclass
-class MonteCarloLocalization:
+class MonteCarloLocalization(RivalChecks):
     """The particle filter. Pure state and arithmetic; the caller brings events and images.
 
     Args:
@@ -102,9 +99,11 @@ class MonteCarloLocalization:
     _travel: tuple[float, float] = field(init=False, default=(0.0, 0.0))  # |d|, |turn| so far
     _t_s: float = field(init=False, default=0.0)
     confidence: Confidence = field(init=False)
+    _rivals: Rivals = field(init=False)
 
     def __post_init__(self) -> None:
         self.confidence = Confidence(self.params.confidence, earned=self.earned)
+        self._rivals = Rivals(self.params.rivals)
         self.particles = np.array(self.particles, dtype=float).reshape(-1, 3)
         self.particles[:, 2] = wrap_angle(self.particles[:, 2])
         n = len(self.particles)
@@ -129,6 +128,7 @@ class MonteCarloLocalization:
             self.particles, distance_m, turn_rad, self.params.motion, self.rng, gap_s
         )
         self._driven_m += abs(distance_m)
+        self._rivals.move(distance_m, turn_rad)
         self._travel = (self._travel[0] + abs(distance_m), self._travel[1] + abs(turn_rad))
         if self.last_confident is not None:  # dead-reckoned on from the fix
             self.last_confident = arc_step(self.last_confident, distance_m, turn_rad)
@@ -157,6 +157,8 @@ class MonteCarloLocalization:
         self._t_s = t_s
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
         view = _View(detected, T_robot_from_cam, intrinsics, occluders, ground)
+        if len(detected):
+            self._rivals.add(t_s, view)
         likelihood, explained = line_likelihood_terms(
             self.particles, detected, self.model, *view.camera, p.observation, occluders
         )
@@ -224,12 +226,9 @@ class MonteCarloLocalization:
     def _trickle_weight(self) -> float:
         """A replacement's weight, relative to an average particle's.
 
-        While a lost fix is being earned again, or an unknown start has found none yet, full:
-        a look-alike the images do not refute keeps its share, so an ambiguous view never lets
-        one answer hold the weight (and be claimed), and the true place, drawn a few times an
-        image, survives resampling until the views differ (at a quarter weight it did not: the
-        first look-alike to gather particles won); a refuted one fades within a few images.
-        While tracking, ``inject_weight``: a false alarm costs the fix little.
+        While a lost fix is earned again, or an unknown start has none yet, full: the true
+        place, drawn a few times an image, survives resampling until the views differ (at a
+        quarter it did not). While tracking, ``inject_weight``: a false alarm costs little.
         """
         searching = self._lost_s is not None or self.last_confident is None
         return 1.0 if searching else self.params.inject_weight
@@ -249,6 +248,11 @@ class MonteCarloLocalization:
             return injection, None
         self._unexplained_updates = 0
         candidates, score, fit = self._scored(view)
+        verdict = self._challenge(view, self._reported, change=True)
+        if verdict is not None and verdict.overtaken.max(initial=0.0) >= p.rivals.change_margin:
+            self._lose(new_answer=False)  # another place has fitted clearly better for a while
+            self._back(verdict)
+            return injection, None
         # Only a plausible place (near the last fix) counts: a look-alike across the court is
         # what the averages and the confidence, not one unexplained line, must call for.
         better = (fit >= p.better_by * explains) & (score > p.far_weight * fit)
@@ -270,37 +274,36 @@ class MonteCarloLocalization:
 
     def _resample(self) -> None:
         """Systematic resampling, roughened; with ``keep_symmetry`` half, and their twins."""
-        if self.params.keep_symmetry:
-            half = self.particles[systematic_resample(self.weights, self.rng, self.n // 2)]
-            survivors = np.vstack([half, half_turn(half)])
-            if len(survivors) < self.n:
-                survivors = np.vstack([survivors, survivors[: self.n - len(survivors)]])
-        else:
-            survivors = self.particles[systematic_resample(self.weights, self.rng)]
-        jitter = self.rng.standard_normal(survivors.shape) * np.array(
-            [self.params.roughen_m, self.params.roughen_m, self.params.roughen_rad]
+        p = self.params
+        self.particles = roughened_resample(
+            self.particles, self.weights, self.rng, (p.roughen_m, p.roughen_rad), p.keep_symmetry
         )
-        self.particles = survivors + jitter
-        self.particles[:, 2] = wrap_angle(self.particles[:, 2])
         self.weights = np.full(self.n, 1.0 / self.n)
 
     def _inject(self, proposals: np.ndarray, weight: float) -> None:
         """Replace the lightest particles with ``proposals`` (and, if symmetric, their twins).
 
         A replacement weighs ``weight`` times what an average particle does, times its prior
-        plausibility: a trickle of guesses while searching weighs little (``inject_weight``:
-        at full weight they would hold a real share whatever the images said), which the next
-        images confirm or drop.
+        plausibility; the next images confirm or drop it.
         """
-        if self.params.keep_symmetry and len(proposals):
-            half = proposals[: max(1, len(proposals) // 2)]
-            proposals = np.vstack([half, half_turn(half)])
+        proposals = self._symmetric(proposals)
         self._injected = len(proposals)
-        if not len(proposals):
+        self._place(proposals, weight * self._prior_weight(proposals) / self.n)
+
+    def _symmetric(self, poses: np.ndarray) -> np.ndarray:
+        """With ``keep_symmetry``, the first half of the poses and their twins; else the poses."""
+        if not (self.params.keep_symmetry and len(poses)):
+            return poses
+        half = poses[: max(1, len(poses) // 2)]
+        return np.vstack([half, half_turn(half)])
+
+    def _place(self, poses: np.ndarray, weights: np.ndarray) -> None:
+        """Put poses where the lightest particles were, with these weights (then normalized)."""
+        if not len(poses):
             return
-        lightest = np.argpartition(self.weights, len(proposals) - 1)[: len(proposals)]
-        self.particles[lightest] = proposals
-        self.weights[lightest] = weight * self._prior_weight(proposals) / self.n
+        lightest = np.argpartition(self.weights, len(poses) - 1)[: len(poses)]
+        self.particles[lightest] = poses
+        self.weights[lightest] = weights
         self.weights /= self.weights.sum()
 
     def _prior_weight(self, poses: np.ndarray) -> np.ndarray:
@@ -342,10 +345,16 @@ class MonteCarloLocalization:
         candidates, fit, net = view.scored
         return candidates, net * self._prior_weight(candidates), fit
 
-    def _fit(self, poses: np.ndarray, view: _View) -> np.ndarray:
-        """Fig. 5 likelihood of poses (C, 3) for the view."""
+    def _fit(self, poses: np.ndarray, view: _View, *, by_chance: bool = False) -> np.ndarray:
+        """Fig. 5 likelihood of poses (C, 3) for the view (``by_chance``: line_likelihood)."""
         return line_likelihood(
-            poses, view.detected, self.model, *view.camera, self.params.observation, view.occluders
+            poses,
+            view.detected,
+            self.model,
+            *view.camera,
+            self.params.observation,
+            view.occluders,
+            by_chance=by_chance,
         )
 
     def _net(self, poses: np.ndarray, view: _View) -> np.ndarray | float:
@@ -356,15 +365,7 @@ class MonteCarloLocalization:
 
     def _draw(self, count: int, candidates: np.ndarray, score: np.ndarray) -> np.ndarray:
         """``count`` proposals drawn in proportion to ``score``, with a little jitter."""
-        if count <= 0 or len(candidates) == 0 or not score.sum() > 0:
-            return np.zeros((0, 3))
-        picks = self.rng.choice(len(candidates), size=count, p=score / score.sum())
-        jitter = self.rng.standard_normal((count, 3)) * np.array(
-            [0.5 * self.params.proposal_step_m, 0.5 * self.params.proposal_step_m, 0.01]
-        )
-        poses = candidates[picks] + jitter
-        poses[:, 2] = wrap_angle(poses[:, 2])
-        return poses
+        return draw_proposals(self.rng, count, candidates, score, self.params.proposal_step_m)
 
     # --- the answer and its confidence ----------------------------------------------------------
 
@@ -418,6 +419,8 @@ class MonteCarloLocalization:
             best.position_std_m <= p.localize_std_m and best.heading_std_rad <= p.localize_std_rad
         )
         steady = tight and weight >= p.localize_weight and confidence.good
+        if steady and not self.localized and confidence.recovering and self._new(best.pose):
+            steady = self._unrivalled(view, best.pose)
         # Lost when the images disagree with the answer, or the particles suddenly explain them
         # much worse than usual (the averages: a kidnap) while the answer is not clearly good
         # (false lines move the averages too), or the particles no longer hold the answer.
@@ -439,6 +442,8 @@ class MonteCarloLocalization:
 
     def _lose(self, *, new_answer: bool) -> None:
         """The fix is gone: say so, and reset part of the particles at the next lines seen."""
+        if self.localized:  # the views so far may be of the place the robot was taken from
+            self._rivals.forget()
         self.localized = False
         self.confidence.lose(new_answer=new_answer)
         if self._lost_s is None and self.last_confident is not None:

@@ -275,16 +275,28 @@ def line_likelihood_terms(
     intrinsics: CameraIntrinsics,
     params: ObservationParams = ObservationParams(),
     occluders: np.ndarray | None = None,
+    *,
+    by_chance: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """((N,) the factor w1 + w2 each particle's weight is multiplied by, (N, J) max_k p_jk).
 
-    ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing).
+    ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing);
+    ``by_chance``: an expected line not seen costs by how surely the detector would have found
+    it (``detection_chance``: a far, short or hidden one little) instead of alike. Poses far
+    apart are compared so (the window test, ``rivals``): with a flat cost, a place that
+    expects fewer lines (none but the one seen) beats the true one whenever the detector
+    misses a far line.
     """
     expected = expected_lines(particles, model, T_robot_from_cam, intrinsics, params)
     detected = np.asarray(detected, float).reshape(-1, 4)
     p = match_probabilities(detected, expected.segments, params)
     hidden = None
-    if occluders is not None and occluders.any():
+    if by_chance:
+        chance = detection_chance(
+            expected.segments, T_robot_from_cam, intrinsics, params, occluders
+        )
+        hidden = 1.0 - chance
+    elif occluders is not None and occluders.any():
         hidden = covered_fraction(expected.segments, occluders)
     return fig5_weights(
         p, expected, len(detected), params.miss, reliability(detected, params), hidden
@@ -299,10 +311,19 @@ def line_likelihood(
     intrinsics: CameraIntrinsics,
     params: ObservationParams = ObservationParams(),
     occluders: np.ndarray | None = None,
+    *,
+    by_chance: bool = False,
 ) -> np.ndarray:
-    """(N,) the factor w1 + w2 each particle's weight is multiplied by."""
+    """(N,) the factor w1 + w2 each particle's weight is multiplied by (``by_chance``: above)."""
     return line_likelihood_terms(
-        particles, detected, model, T_robot_from_cam, intrinsics, params, occluders
+        particles,
+        detected,
+        model,
+        T_robot_from_cam,
+        intrinsics,
+        params,
+        occluders,
+        by_chance=by_chance,
     )[0]
 
 

@@ -95,3 +95,25 @@ def far_from(poses: np.ndarray, pose: np.ndarray, distance_m: float, turn_rad: f
     """(C,) bool: poses more than ``distance_m`` or ``turn_rad`` from ``pose`` (3,)."""
     apart = np.hypot(poses[:, 0] - pose[0], poses[:, 1] - pose[1]) > distance_m
     return apart | (np.abs(wrap_angle(poses[:, 2] - pose[2])) > turn_rad)
+
+
+def draw_proposals(
+    rng: np.random.Generator,
+    count: int,
+    candidates: np.ndarray,
+    score: np.ndarray,
+    step_m: float,
+    turn_rad: float = 0.01,
+) -> np.ndarray:
+    """``count`` poses (count, 3) drawn from the candidates in proportion to ``score``.
+
+    Each moved by Gaussian jitter of half the candidates' spacing ``step_m`` and ``turn_rad``
+    (none: an empty score, or no candidates).
+    """
+    if count <= 0 or len(candidates) == 0 or not score.sum() > 0:
+        return np.zeros((0, 3))
+    picks = rng.choice(len(candidates), size=count, p=score / score.sum())
+    jitter = rng.standard_normal((count, 3)) * np.array([0.5 * step_m, 0.5 * step_m, turn_rad])
+    poses = candidates[picks] + jitter
+    poses[:, 2] = wrap_angle(poses[:, 2])
+    return poses

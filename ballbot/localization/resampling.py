@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ballbot.localization.court_model import half_turn, wrap_angle
+
 
 def effective_sample_size(weights: np.ndarray) -> float:
     """1 / sum(w^2) of normalized weights: N for uniform weights, 1 for a single survivor."""
@@ -24,3 +26,31 @@ def systematic_resample(
     cumulative = np.cumsum(weights)
     cumulative[-1] = 1.0  # no index past the end from round-off
     return np.searchsorted(cumulative, positions, side="right").clip(0, len(weights) - 1)
+
+
+def roughened_resample(
+    particles: np.ndarray,
+    weights: np.ndarray,
+    rng: np.random.Generator,
+    roughen: tuple[float, float],
+    symmetric: bool = False,
+) -> np.ndarray:
+    """Particles (N, 3) systematically resampled, each moved by Gaussian noise.
+
+    ``roughen``: (position_m, heading_rad) standard deviations (against depletion);
+    ``symmetric``: half are drawn, and the other half are their half-turn twins.
+    """
+    n = len(particles)
+    if symmetric:
+        half = particles[systematic_resample(weights, rng, n // 2)]
+        survivors = np.vstack([half, half_turn(half)])
+        if len(survivors) < n:
+            survivors = np.vstack([survivors, survivors[: n - len(survivors)]])
+    else:
+        survivors = particles[systematic_resample(weights, rng)]
+    position_m, heading_rad = roughen
+    out = survivors + rng.standard_normal(survivors.shape) * np.array(
+        [position_m, position_m, heading_rad]
+    )
+    out[:, 2] = wrap_angle(out[:, 2])
+    return out

@@ -12,6 +12,7 @@ from ballbot.localization.estimate import Mode, ModeParams
 from ballbot.localization.motion import MotionNoise
 from ballbot.localization.net_view import NetParams
 from ballbot.localization.observation import ObservationParams
+from ballbot.localization.rivals import RivalParams
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -25,6 +26,7 @@ class MclParams:
             yet, docs/localization.md, The net).
         modes: clustering for the estimate.
         confidence: the images' agreement with the answer, and the earning of a fix.
+        rivals: the window test of the answer against other places (``rivals.py``).
         resample_below: resample when the effective sample size falls below this share of N.
         alpha_slow: long-term average's rate (per update with lines).
         alpha_fast: short-term average's rate.
@@ -81,6 +83,7 @@ class MclParams:
     net: NetParams | None = None
     modes: ModeParams = ModeParams()
     confidence: ConfidenceParams = ConfidenceParams()
+    rivals: RivalParams = RivalParams()
     resample_below: float = 0.5
     alpha_slow: float = 0.02
     alpha_fast: float = 0.25

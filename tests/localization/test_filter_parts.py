@@ -235,7 +235,9 @@ def test_a_kidnapped_filter_finds_the_robot_from_what_it_sees():
 
     The particles, now all in the wrong place, still explain the sidelines, so the averages of
     augmented MCL hardly move; the service line they keep failing to explain makes the filter
-    look for, and draw, poses near the last fix that explain the whole image.
+    look for poses that explain the window of images better, and draw them. (A look-alike
+    place 5 m back along the sideline keeps a share while the views cannot rule it out: the
+    answer is the truth's, and no wrong fix is claimed.)
     """
     rng = np.random.default_rng(6)
     start = np.array(corner_start_pose())
@@ -245,8 +247,14 @@ def test_a_kidnapped_filter_finds_the_robot_from_what_it_sees():
     truth = truth - (3.0, 0.0, 0.0)
     truth = drive(mcl, truth, 5)
     assert weight_near(mcl, truth) < 0.2  # not yet
-    truth = drive(mcl, truth, 40)
-    assert weight_near(mcl, truth) > 0.8
+    truth = drive(mcl, truth, 15)  # 2 s after the kidnap: said lost by now
+    for _ in range(5):
+        truth = drive(mcl, truth, 5)
+        estimate = mcl.estimate()
+        wrong = np.hypot(*(estimate.pose[:2] - truth[:2])) > 0.5
+        assert not (estimate.localized and wrong)
+    assert np.hypot(*(estimate.pose[:2] - truth[:2])) < 0.25
+    assert weight_near(mcl, truth) > 0.5
 
 
 def test_a_kidnap_with_a_half_turn_is_said_within_a_second_and_no_wrong_fix_claimed():
