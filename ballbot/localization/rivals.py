@@ -7,18 +7,18 @@ and a tight, heavy mode is claimed though it is wrong. So before a fix is claime
 tracking when a line stays unexplained, the filter asks the images themselves.
 
 The rivals are the observation's candidates (``proposals.line_candidates``) far from the
-answer, best first, each refined on this image by a small pattern search. Every rival and the
-answer are carried back through the last ``window_s`` of views along the odometry (the robot's
-own motion is the same whichever place it is at), and their log-likelihoods are summed (Fig. 5
-as the filter weighs an image, and the net's factor when it is on). The answer's lead over a
-rival is the difference of the sums; since a kidnap may lie inside the window, a rival's lead
-is also taken over every suffix of it (since view k), and its best (a CUSUM's statistic: a
-place that has fitted better since some moment).
+answer, best first, screened on a few views of the window. They and the answer are refined by
+a small pattern search on those views, carried back through the last ``window_s`` of views
+along the odometry (the robot's own motion is the same whichever place it is at), and their
+log-likelihoods summed (Fig. 5 with expected lines costed by the detector's chance of finding
+them, and the net's factor when it is on). The answer's lead over a rival is the difference of
+the sums; since a kidnap may lie inside the window, a rival's lead is also taken over every
+suffix of it (since view k), and its best (a CUSUM's statistic: a place that has fitted better
+since some moment).
 
 A fix is claimed only while the answer leads every rival by ``margin`` (an ambiguous place is
-never claimed, however long the robot waits: only views that differ decide), and a rival that
-leads is given particles: as heavy as the answer's mode times their likelihood ratio over the
-window, so the filter's history and the window agree on what the images said.
+never claimed, however long the robot waits: only views that differ decide); a rival that has
+led by ``change_margin`` since some view takes a tracked fix away (``mcl_rivals``).
 """
 
 from __future__ import annotations
