@@ -80,11 +80,15 @@ class RivalParams:
     max_ratio_log: float = -math.log(2.0)
 
     def __post_init__(self) -> None:
-        if not (self.window_s > 0 and self.max_views >= 1 and self.count >= 1):
+        counts = (self.max_views, self.count, self.screen, self.screen_views)
+        if not (self.window_s > 0 and self.change_s > 0 and min(counts) >= 1):
             raise ValueError(
-                f"RivalParams: window_s {self.window_s}, max_views {self.max_views} and count "
-                f"{self.count} must be positive"
+                f"RivalParams: window_s {self.window_s}, change_s {self.change_s}, max_views "
+                f"{self.max_views}, count {self.count}, screen {self.screen} and screen_views "
+                f"{self.screen_views} must be positive"
             )
+        if not self.spacing_s >= 0:
+            raise ValueError(f"RivalParams: spacing_s {self.spacing_s} must not be negative")
         if not (self.margin > 0 and self.change_margin > 0):
             raise ValueError(
                 f"RivalParams: margin {self.margin} and change_margin {self.change_margin} must "

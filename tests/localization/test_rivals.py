@@ -99,7 +99,17 @@ def test_the_half_turn_twin_is_no_rival_when_it_is_the_same_answer():
 
 @pytest.mark.parametrize(
     "bad",
-    [{"window_s": 0.0}, {"count": 0}, {"max_views": 0}, {"margin": 0.0}, {"change_margin": -1.0}],
+    [
+        {"window_s": 0.0},
+        {"count": 0},
+        {"max_views": 0},
+        {"margin": 0.0},
+        {"change_margin": -1.0},
+        {"screen_views": 0},
+        {"screen": 0},
+        {"change_s": 0.0},
+        {"spacing_s": -0.1},
+    ],
 )
 def test_a_bad_tuning_is_refused(bad):
     with pytest.raises(ValueError, match="RivalParams"):
