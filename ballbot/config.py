@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 import enum
 import math
+import unicodedata
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -47,6 +48,10 @@ class SettingError(ValueError):
     def said(self, hint: str | None) -> str:
         """The problem, with ``hint`` as the fix (a front end's own words for it)."""
         return self.problem if hint is None else f"{self.problem}; {hint}"
+
+
+def _is_control(char: str) -> bool:
+    return unicodedata.category(char) in ("Cc", "Cf", "Zl", "Zp")
 
 
 class Table:
@@ -127,11 +132,21 @@ class Table:
             raise self.error(name, f"expected true or false, got {_describe(value)}")
         return value
 
-    def string(self, name: str, default: Any = _MISSING) -> str:
-        """Read a string."""
+    def string(self, name: str, default: Any = _MISSING, *, lines: bool = False) -> str:
+        """Read a string: one line without control characters, or several with ``lines``.
+
+        A name with a newline, an escape or a NUL in it would break every table, log line and
+        file name it is printed into.
+        """
         value = self._take(name, default)
         if not isinstance(value, str):
             raise self.error(name, f"expected a string, got {_describe(value)}")
+        allowed = "\n\t" if lines else ""
+        bad = next((c for c in value if _is_control(c) and c not in allowed), None)
+        if bad is not None:
+            raise self.error(
+                name, f"control character {bad!r} at {value.index(bad)}: give printable text"
+            )
         return value
 
     def choice(

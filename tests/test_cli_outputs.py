@@ -164,6 +164,14 @@ def test_detect_refuses_a_tilt_out_of_range(tilt):
     assert caught.value.code == 2
 
 
+def test_detect_refuses_a_tilt_it_would_ignore(tmp_path, capsys):
+    """Without --calib the uncalibrated path ignores the tilt: saying so beats a silent default."""
+    image = tmp_path / "court.png"
+    cv2.imwrite(str(image), np.full((240, 320, 3), 90, np.uint8))
+    assert main(["detect", str(image), "--tilt-deg", "20"]) == 2
+    assert "--tilt-deg is the calibrated camera's tilt: give --calib too" in capsys.readouterr().err
+
+
 def test_detect_with_the_camera_looking_up_or_down_finds_nothing_and_does_not_crash(
     tmp_path, capsys
 ):

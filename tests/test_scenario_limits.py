@@ -156,6 +156,24 @@ IMPOSSIBLE = [
         'value = 1.0\nmissing = "maybe"\n"""',
         ["'criteria[0].missing'", "'fail' or 'pass'"],
     ),
+    (
+        "a filter with no images to read",
+        'value = 1.0\n"""',
+        'value = 1.0\n[localization]\nenabled = true\n[sim]\ncameras = false\n"""',
+        ["'localization.enabled'", "needs the cameras"],
+    ),
+    (
+        "a player standing on the robot",
+        'value = 1.0\n"""',
+        'value = 1.0\n[[players]]\npath = [[-7.9, -1.6], [-5.0, -1.6]]\n"""',
+        ["'players[0].path'", "would stand on the robot at its start"],
+    ),
+    (
+        "particles for a filter that is off",
+        'value = 1.0\n"""',
+        'value = 1.0\n[localization]\nparticles = 500\n"""',
+        ["'localization.particles'", "the filter is off"],
+    ),
 ]
 
 
@@ -230,6 +248,17 @@ def test_an_oversized_binary_or_nesting_file_is_refused(tmp_path):
     nested.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
     with pytest.raises(ConfigError, match="nest too deep"):
         load_scenario(nested)
+
+
+def test_a_byte_order_mark_is_read_past_and_control_characters_are_refused(tmp_path):
+    bom = tmp_path / "bom.toml"
+    bom.write_bytes(b"\xef\xbb\xbf" + GOOD.encode())  # as a Windows editor saves it
+    assert load_scenario(bom).name == load_scenario(write(tmp_path, GOOD)).name
+    named = GOOD.replace('name = "', 'name = "\\u001b[31m', 1)  # a terminal escape
+    with pytest.raises(ConfigError, match=r"'name': control character '\\x1b' at 0"):
+        load_scenario(write(tmp_path, named))
+    described = GOOD.replace("\n", '\ndescription = """two\n\tlines"""\n', 1)
+    assert load_scenario(write(tmp_path, described)).description == "two\n\tlines"
 
 
 def test_a_criterion_may_let_a_missing_metric_pass():

@@ -42,6 +42,9 @@ def cmd_detect(args: argparse.Namespace) -> int:
     """Run the detectors on image files; report each; skip (and count) the bad ones."""
     from ballbot.hal.calibration_file import load_rig_calibration  # noqa: PLC0415
 
+    if args.tilt_deg is not None and not args.calib:
+        raise CliError("--tilt-deg is the calibrated camera's tilt: give --calib too")
+    tilt_rad = math.radians(12.0 if args.tilt_deg is None else args.tilt_deg)
     try:
         calibration = load_rig_calibration(args.calib) if args.calib else None
     except ConfigError as error:
@@ -58,7 +61,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
     results: dict[str, Any] = {}
     skipped = 0
     for path, drawing in zip(files, drawings, strict=True):
-        outcome = _detect_one(path, calibration, math.radians(args.tilt_deg))
+        outcome = _detect_one(path, calibration, tilt_rad)
         if isinstance(outcome, str):
             print(f"ballbot: skipping {path}: {outcome}", file=sys.stderr)
             skipped += 1
@@ -147,8 +150,7 @@ def add_commands(commands: Any) -> None:
     detect.add_argument(
         "--tilt-deg",
         type=bounded(-90.0, 90.0),
-        default=12.0,
-        help="camera tilt for the calibrated path (default 12)",
+        help="camera tilt for the calibrated path, with --calib (default 12)",
     )
     detect.add_argument("--json", help="write detections here")
     detect.add_argument("--draw", help="write annotated images into this directory")

@@ -89,8 +89,8 @@ def _planner(args: argparse.Namespace, costmap: CostMap) -> Planner:
             allow_tight_turns=args.allow_tight_turns,
             tables=table_store(args.tables),
         )
-    for warning in caught:
-        print(f"ballbot: warning: {warning.message}", file=sys.stderr)
+    for message in dict.fromkeys(str(warning.message) for warning in caught):  # each once
+        print(f"ballbot: warning: {message}", file=sys.stderr)
     return planner
 
 

@@ -42,6 +42,24 @@ BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
 CONTROL_RATE_HZ = 100.0
 
 
+# What an honest ODOMETRY can say: the SparkFun 9DOF's gyro (ITG-3200) reads at most
+# 2000 deg/s, and no 1:10 car on a court reaches 30 m/s. A reading past either (or NaN) passed
+# the CRC but is a firmware or sensor fault: the host drops it (LinkStats.implausible).
+MAX_YAW_RATE_RADPS = math.radians(2000.0)
+MAX_SPEED_MPS = 30.0
+
+
+def odometry_problem(speed_mps: float, yaw_rate_radps: float) -> str | None:
+    """What is impossible about an ODOMETRY's readings, in words; None: nothing."""
+    if not (math.isfinite(speed_mps) and abs(speed_mps) <= MAX_SPEED_MPS):
+        return f"speed {speed_mps!r} m/s (at most {MAX_SPEED_MPS:g})"
+    if not (math.isfinite(yaw_rate_radps) and abs(yaw_rate_radps) <= MAX_YAW_RATE_RADPS):
+        return (
+            f"yaw rate {yaw_rate_radps!r} rad/s (the gyro reads at most {MAX_YAW_RATE_RADPS:.1f})"
+        )
+    return None
+
+
 class PickupCode(enum.IntEnum):
     """Roller state on the wire (DRIVE.pickup)."""
 

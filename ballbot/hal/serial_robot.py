@@ -4,8 +4,8 @@ It opens the port with pyserial, handshakes, sends DRIVE and MOUNT, and turns OD
 events on its clock. It survives a firmware reset (detected by the firmware clock restarting or
 the LINKED flag dropping) and a disconnect (the port vanishing) without a jump in odometry: the
 16-bit encoder counter and the 32-bit firmware clock are unwrapped, and the count carries on
-from where it was. Every frame that crosses the link is counted (LinkStats). Frames come from a
-CameraRig; without one the robot has no cameras.
+from where it was. Every frame that crosses the link is counted (LinkStats); odometry no sensor
+could give is dropped. Frames come from a CameraRig; without one the robot has no cameras.
 """
 
 from __future__ import annotations
@@ -135,6 +135,7 @@ class LinkStats:
     dropped_framing: int = 0
     unknown: int = 0
     lost: int = 0  # gaps in the firmware's sequence numbers
+    implausible: int = 0  # odometry with readings no sensor gives (protocol.odometry_problem)
     firmware_resets: int = 0
     reconnects: int = 0
     write_errors: int = 0
@@ -433,6 +434,9 @@ class SerialRobot:
         self._offset_s = None
 
     def _on_odometry(self, odo: protocol.Odometry) -> None:
+        if protocol.odometry_problem(odo.speed_mps, odo.yaw_rate_radps) is not None:
+            self.stats.implausible += 1  # a NaN yaw rate would poison every estimate after
+            return
         previous_us = self._fw_time.previous
         wrapped_back = previous_us is not None and (
             (odo.firmware_time_us - previous_us) % (1 << 32) > (1 << 31)
@@ -440,10 +444,9 @@ class SerialRobot:
         if wrapped_back or (self._linked and not odo.flags & protocol.Flags.LINKED):
             self._firmware_rebooted()
         firmware_s = self._fw_time.update(odo.firmware_time_us) / 1e6
-        now = self._clock.now_s()
         # The firmware's clock mapped onto ours: receipt time minus firmware time, at its
         # smallest (the least-delayed frame), per boot. Spacing stays the firmware's.
-        offset = now - firmware_s
+        offset = self._clock.now_s() - firmware_s
         self._offset_s = offset if self._offset_s is None else min(self._offset_s, offset)
         t_s = max(firmware_s + self._offset_s, self._last_t_s)
         self._last_t_s = t_s

@@ -91,7 +91,7 @@ def read_text_file(path: Path, what: str, max_bytes: int) -> str:
     if len(data) > max_bytes:
         raise ConfigError(f"{path}: too large for a {what} (at most {max_bytes} bytes)")
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # an editor's byte-order mark is not the text
     except UnicodeDecodeError as error:
         raise ConfigError(f"{path}: not UTF-8 text (byte {error.start})") from None
 
@@ -102,7 +102,7 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
     duration_s = top.number("duration_s", minimum=0.0, maximum=3600.0, exclusive_minimum=True)
     scenario = Scenario(
         name=top.string("name"),
-        description=top.string("description", ""),
+        description=top.string("description", "", lines=True),
         source=source,
         seed=top.integer("seed", 0, minimum=0, maximum=2**32 - 1),
         duration_s=duration_s,
@@ -429,8 +429,15 @@ def _criterion(table: Table) -> Criterion:
 
 
 def _check_placements(scenario: Scenario, top: Table) -> None:
-    """Balls cannot start inside the robot or inside each other."""
+    """Balls cannot start inside the robot or inside each other, nor players on the robot."""
     start = scenario.robot.pose
+    for index, player in enumerate(scenario.players):
+        if placement.player_on_robot(ROBOT, start, player.path_m[0]):
+            raise top.error(
+                f"players[{index}].path",
+                f"{list(player.path_m[0])}: the player would stand on the robot at its start "
+                f"{list(start[:2])} (a player reaches {placement.PLAYER_REACH_M:g} m)",
+            )
     for index, ball in enumerate(scenario.balls):
         if placement.ball_on_robot(ROBOT, start, BALL_RADIUS_M, ball.position_m):
             raise top.error(
@@ -448,16 +455,20 @@ def _check_placements(scenario: Scenario, top: Table) -> None:
 
 
 def _check_localization_metrics(scenario: Scenario, top: Table) -> None:
+    if scenario.localization.enabled and not scenario.sim.cameras:
+        raise top.error(
+            "localization.enabled", "the filter needs the cameras' images: set [sim] cameras"
+        )
     for index, metric in enumerate(scenario.metrics):
         if metric.kind in LOCALIZATION_METRICS and not scenario.localization.enabled:
             raise top.error(
                 f"metrics[{index}].kind",
                 f"{metric.kind.value!r} needs the stack to localize: set [localization] enabled",
             )
-        if metric.kind in LOCALIZATION_METRICS and not scenario.sim.cameras:
-            raise top.error(
-                f"metrics[{index}].kind", f"{metric.kind.value!r} needs the cameras ([sim] cameras)"
-            )
+    if scenario.localization.particles is not None and not scenario.localization.enabled:
+        raise top.error(
+            "localization.particles", "the filter is off: set [localization] enabled = true"
+        )
 
 
 def _check_criteria_refer_to_metrics(scenario: Scenario, top: Table) -> None:

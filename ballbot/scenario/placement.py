@@ -1,7 +1,8 @@
 """Where things can be put on a court: what no real court could hold is refused at load.
 
 A ball, the robot or a kidnap's drop cannot overlap the net or a post; a ball cannot start
-inside the robot or inside another ball; a player walks around the net, not through it. The
+inside the robot or inside another ball; a player does not stand on the robot at its start and
+walks around the net, not through it. The
 checks are plain geometry in the court frame (metres): the robot is its planner footprint (an
 oriented rectangle, ``Robot.footprint_m``), a ball a disc of its radius, the net a slab
 ``net_thickness_m`` thick from post to post, each post a disc. Each check returns what is
@@ -18,6 +19,9 @@ from ballbot.geometry import Court, Robot
 
 # The fastest serve on record is 263 km/h (73 m/s); nothing on a court moves faster.
 MAX_BALL_SPEED_MPS = 75.0
+# How far a standing player reaches from where they stand, on the ground: the shoes' corners
+# (models/player: 28 x 11 cm, 12 cm either side of the centre) are 0.25 m out.
+PLAYER_REACH_M = 0.26
 
 
 def footprint_corners(robot: Robot, pose: tuple[float, float, float]) -> np.ndarray:
@@ -86,6 +90,13 @@ def ball_placement_problem(court: Court, radius_m: float, xy: tuple[float, float
 def ball_on_robot(robot: Robot, pose: tuple, radius_m: float, xy: tuple[float, float]) -> bool:
     """Whether a ball at ``xy`` overlaps the robot's footprint at ``pose``."""
     return _disc_in_polygon(np.asarray(xy, dtype=float), radius_m, footprint_corners(robot, pose))
+
+
+def player_on_robot(robot: Robot, pose: tuple, xy: tuple[float, float]) -> bool:
+    """Whether a player standing at ``xy`` overlaps the robot's footprint at ``pose``."""
+    return _disc_in_polygon(
+        np.asarray(xy, dtype=float), PLAYER_REACH_M, footprint_corners(robot, pose)
+    )
 
 
 def path_crosses_net(court: Court, a: tuple[float, float], b: tuple[float, float]) -> bool:

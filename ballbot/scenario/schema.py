@@ -71,6 +71,7 @@ LINK_COUNTERS = (
     "dropped_framing",
     "unknown",
     "lost",
+    "implausible",
     "firmware_resets",
     "reconnects",
     "write_errors",

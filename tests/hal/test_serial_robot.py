@@ -222,6 +222,24 @@ def test_garbage_and_truncated_frames_from_the_device_are_counted(line):
     assert robot.linked
 
 
+def test_odometry_no_sensor_could_give_is_dropped_and_counted(line):
+    """A yaw rate past the gyro's range passes the CRC (a fault): it must not reach the filter.
+
+    (A NaN or an infinity never gets this far: the decoder drops it as a framing error.)
+    """
+    robot = line.robot()
+    drive(robot, 0.2)
+    honest = line.board.yaw_rate_radps
+    line.board.yaw_rate_radps = lambda: 1e4  # rad/s: past the ITG-3200's 2000 deg/s
+    during = drive(robot, 0.2)
+    line.board.yaw_rate_radps = honest
+    after = drive(robot, 0.4)
+    assert during == [] and robot.stats.implausible == pytest.approx(10, abs=1)
+    assert len(after) >= 8 and robot.linked  # the honest ones after them come through
+    assert all(abs(o.yaw_rate_radps) < 1.0 for o in after)
+    assert protocol.odometry_problem(45.0, 0.0) == "speed 45.0 m/s (at most 30)"
+
+
 def test_ping_round_trip_is_one_control_period_in_virtual_time(line):
     robot = line.robot()
     assert robot.ping() == pytest.approx(0.01, abs=1e-9)

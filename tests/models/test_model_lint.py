@@ -13,6 +13,7 @@ mujoco = pytest.importorskip("mujoco")
 from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball  # noqa: E402
 from ballbot.hal.calibration import ideal_rig_calibration  # noqa: E402
 from ballbot.hal.rig_frames import Side, T_robot_from_camera  # noqa: E402
+from ballbot.scenario.placement import PLAYER_REACH_M  # noqa: E402
 from sim import names  # noqa: E402
 from sim.calibration import rig_calibration  # noqa: E402
 from sim.runner import seed_streams  # noqa: E402
@@ -140,6 +141,32 @@ def test_the_planners_footprint_covers_every_part_of_the_car(full_scene):
     assert np.abs(points[:, 1]).max() <= half_width + 1e-6
     assert points[:, 0].min() == pytest.approx(rear, abs=0.01)  # and it is not much bigger
     assert points[:, 0].max() == pytest.approx(front, abs=0.01)
+
+
+def _geom_corners(m, data, geom):
+    """(8, 3) corners of a geom's bounding box, in the world frame."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    box = m.geom_aabb[geom]
+    rotation = data.geom_xmat[geom].reshape(3, 3)
+    return data.geom_xpos[geom] + (corners * box[3:] + box[:3]) @ rotation.T
+
+
+def test_a_player_reaches_no_farther_than_the_placement_checks_allow(full_scene):
+    m = full_scene
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    frame = m.body(names.player_body(0)).id
+    player = np.vstack(
+        [
+            _geom_corners(m, data, g)
+            for g in range(m.ngeom)
+            if m.body(m.geom_bodyid[g]).name.startswith(names.player_body(0))
+        ]
+    )
+    ground = player[player[:, 2] < 0.3]  # what a car, 0.3 m high, can touch
+    reach = np.hypot(*(ground[:, :2] - data.xpos[frame][:2]).T)
+    assert reach.max() <= PLAYER_REACH_M
+    assert reach.max() > PLAYER_REACH_M - 0.02  # and not much more
 
 
 def test_ackermann_polynomial_is_the_fit_to_the_geometry(full_scene):

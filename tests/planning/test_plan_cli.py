@@ -131,6 +131,7 @@ def test_tables_that_cannot_be_kept_are_warned_about_in_one_line(tmp_path, capsy
     assert main(["plan", *START, "--ball", "3,-1", "--tables", str(blocker)]) == 0
     err = capsys.readouterr().err
     assert err.startswith("ballbot: warning: cannot keep planner tables in")
+    assert err.count("cannot keep planner tables") == 1  # one line, not one per table
     assert "Traceback" not in err and "UserWarning" not in err
 
 
