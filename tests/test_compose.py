@@ -26,7 +26,8 @@ def test_a_script_brief_gets_the_scripted_driver_and_no_localizer():
 
 
 def test_a_brief_that_localizes_gets_the_localizer_listening_in():
-    brief = scenario_from({**DRIVE, "localization": {"enabled": True, "particles": 50}}).brief()
+    localizing = {"localization": {"enabled": True, "particles": 50}, "sim": {"cameras": True}}
+    brief = scenario_from({**DRIVE, **localizing}).brief()
     driver = make_driver(brief, np.random.default_rng(0))
     assert isinstance(driver, LocalizingDriver)
     assert len(driver.localizer.filter.particles) == 50

@@ -17,6 +17,7 @@ TOLD = {
     "court": {"surface": "blue", "lighting": "sunset"},
     "driver": {"steps": [{"duration_s": 2.0, "speed_mps": 0.5}]},
     "localization": {"enabled": True, "particles": 400},
+    "sim": {"cameras": True},  # the filter needs them (no run here: nothing is rendered)
 }
 
 
