@@ -26,6 +26,7 @@ from ballbot.hal.rig_frames import Side, T_robot_from_camera
 from ballbot.localization.court_model import CourtModel, court_model, half_turn
 from ballbot.localization.mcl import MclParams, MonteCarloLocalization
 from ballbot.localization.motion import OdometryIntegrator, Travel, arc_step
+from ballbot.localization.net_band import BandParams, band_segments
 from ballbot.localization.observation import expected_lines, search_top_row
 from ballbot.localization.priors import (
     StartPrior,
@@ -212,7 +213,12 @@ class Localizer:
             occluders = ground.foreground
         segments = lines_in_mask(stripes, self.line_params)
         segments = segments[gate_lines(segments, occluders, self.gate)]
-        self.filter.update(segments, camera, intrinsics, occluders, t_s=frame.t_s, ground=ground)
+        band, looked_for = None, self.filter.params.band
+        if looked_for is not None:  # the net's white band, above the horizon
+            band = band_segments(frame.left, horizon, self.line_params, looked_for)
+        self.filter.update(
+            segments, camera, intrinsics, occluders, t_s=frame.t_s, ground=ground, band=band
+        )
         self.updates += 1
         if not isinstance(self.telemetry, NullTelemetry):  # drawing the modes' lines costs
             self._publish(frame, segments, camera, calibration)
@@ -290,7 +296,9 @@ def _start_filter(
     # searches, and never lets an early fix (perhaps a look-alike place) become the
     # replacements' prior; its fix is earned, never assumed.
     params = params or (
-        MclParams(keep_symmetry=True, min_injection=0.02, trust_after_updates=10**9)
+        MclParams(
+            keep_symmetry=True, min_injection=0.02, trust_after_updates=10**9, band=BandParams()
+        )
         if unknown
         else MclParams()
     )

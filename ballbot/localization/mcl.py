@@ -35,6 +35,7 @@ from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
 from ballbot.localization.estimate import Mode, find_modes
 from ballbot.localization.mcl_rivals import RivalChecks
 from ballbot.localization.motion import arc_step, sample_motion
+from ballbot.localization.net_band import band_centreline, band_factor
 from ballbot.localization.net_view import net_factor
 from ballbot.localization.observation import (
     line_likelihood,
@@ -145,18 +146,19 @@ class MonteCarloLocalization(RivalChecks):
         *,
         t_s: float,
         ground: GroundView | None = None,
+        band: np.ndarray | None = None,
     ) -> None:
         """Re-weight by the lines detected in one image (pixel segments (J, 4)) taken at ``t_s``.
 
         ``occluders``: (H, W) bool, what stands in front of the ground (None: nothing);
-        ``ground``: what the image shows of the ground (``ground_view``), where the net is seen
-        (None: the lines alone). Then resample if the weights have degenerated, replace
-        particles if the robot is lost, and judge the answer against the image.
+        ``ground``: the image's ground (``ground_view``) where the net's mesh is seen, ``band``:
+        (B, 4) segments above the horizon (``net_band``; None: the lines alone). Then resample
+        if degenerate, replace particles if lost, and judge the answer against the image.
         """
         p = self.params
         self._t_s = t_s
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
-        view = _View(detected, T_robot_from_cam, intrinsics, occluders, ground)
+        view = _View(detected, T_robot_from_cam, intrinsics, occluders, ground, band)
         if len(detected):
             self._rivals.add(t_s, view)
         likelihood, explained = line_likelihood_terms(
@@ -358,10 +360,14 @@ class MonteCarloLocalization(RivalChecks):
         )
 
     def _net(self, poses: np.ndarray, view: _View) -> np.ndarray | float:
-        """The net's likelihood factor of poses (C, 3) for the view (1 without a ground view)."""
-        if view.ground is None or self.params.net is None:
-            return 1.0
-        return net_factor(poses, self.model, view.ground, *view.camera, self.params.net)
+        """The net's likelihood factor of poses (C, 3) for the view: its mesh, its band."""
+        p, factor = self.params, 1.0
+        if view.ground is not None and p.net is not None:
+            factor = net_factor(poses, self.model, view.ground, *view.camera, p.net)
+        if view.band is not None and p.band is not None:
+            band = band_centreline(depth_m=p.band.depth_m)
+            factor = factor * band_factor(poses, band, view.band, *view.camera, p.band)
+        return factor
 
     def _draw(self, count: int, candidates: np.ndarray, score: np.ndarray) -> np.ndarray:
         """``count`` proposals drawn in proportion to ``score``, with a little jitter."""
@@ -475,6 +481,7 @@ class _View:
     intrinsics: CameraIntrinsics
     occluders: np.ndarray | None
     ground: GroundView | None = None
+    band: np.ndarray | None = None  # segments above the horizon (net_band)
     scored: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # candidates, fit, x net
 
     @property

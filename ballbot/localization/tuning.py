@@ -10,6 +10,7 @@ import numpy as np
 from ballbot.localization.confidence import ConfidenceParams
 from ballbot.localization.estimate import Mode, ModeParams
 from ballbot.localization.motion import MotionNoise
+from ballbot.localization.net_band import BandParams
 from ballbot.localization.net_view import NetParams
 from ballbot.localization.observation import ObservationParams
 from ballbot.localization.rivals import RivalParams
@@ -24,6 +25,8 @@ class MclParams:
         observation: line likelihood.
         net: the net's likelihood (None, the default: the lines alone; measured not to help
             yet, docs/localization.md, The net).
+        band: the net's white band seen above the horizon (``net_band``; None, the default:
+            not looked for; the unknown start's filter looks for it).
         modes: clustering for the estimate.
         confidence: the images' agreement with the answer, and the earning of a fix.
         rivals: the window test of the answer against other places (``rivals.py``).
@@ -81,6 +84,7 @@ class MclParams:
     motion: MotionNoise = MotionNoise()
     observation: ObservationParams = ObservationParams()
     net: NetParams | None = None
+    band: BandParams | None = None
     modes: ModeParams = ModeParams()
     confidence: ConfidenceParams = ConfidenceParams()
     rivals: RivalParams = RivalParams()
