@@ -304,12 +304,15 @@ def ballbot_robot() -> Robot:
         min_turning_radius_m=0.70,
         rear_overhang_m=0.06,  # the deck's rear edge behind the rear axle (models/car/car.xml)
         roller_opening_m=0.24,
-        # Boxes (low and high corners) around the pickup's parts: the funnel, the rollers under
-        # their hood, the tube. What the cameras see of the robot itself (models/car/car.xml).
+        # Boxes (low and high corners) around the pickup's parts: the guides at the mouth, the
+        # rollers under their hood, the tray and its guides behind them, the tube. What the
+        # cameras see of the robot itself (models/car/car.xml); one box each, since the mask is
+        # each box's projected hull.
         pickup_boxes_m=(
             ((0.385, -0.125, 0.0), (0.475, 0.125, 0.075)),
-            ((0.285, -0.055, 0.0), (0.42, 0.055, 0.126)),
-            ((0.16, -0.052, 0.0), (0.31, 0.052, 0.132)),
+            ((0.285, -0.125, 0.0), (0.42, 0.125, 0.126)),
+            ((0.22, -0.125, 0.0), (0.31, 0.125, 0.106)),
+            ((0.16, -0.052, 0.0), (0.31, 0.052, 0.147)),
         ),
         tube_capacity=3,
         encoder_counts_per_m=204.0,

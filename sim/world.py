@@ -18,10 +18,12 @@ from sim import names
 from sim.players import player_pose
 from sim.scene import CompiledScene, distractor_model
 
-# Where a ball counts as held by the pickup, in the robot frame: inside the tube or the roller
-# pinch (between the tube's end wall and the top roller's axis), off the ground.
+# Where a ball counts as held by the pickup, in the robot frame, off the ground: between the
+# tube's end wall and the top roller's axis; within the tube's walls behind the tray, anywhere
+# across the roller opening (the pinch and the tray) ahead of it (models/car/car.xml).
 PICKUP_HOLD_X_M = (0.16, 0.39)
-PICKUP_HOLD_HALF_Y_M = 0.05
+PICKUP_TUBE_HALF_Y_M = 0.05
+PICKUP_TRAY_FROM_X_M = 0.228
 PICKUP_HOLD_MIN_Z_M = 0.045
 # Ahead of the front axle (robot frame x), where an ejected ball lands.
 BALL_IN_FRONT_X_M = 0.3
@@ -30,6 +32,107 @@ BALL_IN_FRONT_X_M = 0.3
 # the bottom roller's top both move rearwards.
 TOP_ROLLER_INTAKE_SIGN = 1.0
 BOTTOM_ROLLER_INTAKE_SIGN = -1.0
+
+
+# The four tyres, as their MJCF elements are named (models/car/car.xml): a slip joint
+# "<tyre>_tyre_slip", a patch velocimeter "<tyre>_patch_velocity", a touch sensor
+# "<tyre>_tyre_load".
+TYRES = ("front_left", "front_right", "rear_left", "rear_right")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TyreParams:
+    """The tyres' lateral law: a force proportional to the slip angle up to the friction limit.
+
+    F_y = -mu C_S F_z alpha, alpha = v_y / max(|v_x|, v_min), per tyre: the single-track tyre
+    of f1tenth_gym (CommonRoad's F_y = mu C_S F_z alpha). The court contact caps it: past
+    mu F_z, along and across together (MuJoCo's elliptic cone), the tyre slides. mu is the
+    tyre-court friction (models/car/car.xml), F_z each tyre's load.
+
+    Attributes:
+        front_cornering_stiffness_per_rad: C_S of the front tyres (f1tenth_gym's identified
+            1:10 car: C_Sf = 4.718 / rad).
+        rear_cornering_stiffness_per_rad: C_S of the rear tyres (C_Sr = 5.4562 / rad).
+        min_rolling_speed_mps: the law divides by at least this speed (f1tenth_gym switches to
+            its kinematic model below 0.1 m/s): a stopped tyre is a stiff lateral damper.
+        update_period_s: the law follows each tyre's speed and load at this period.
+    """
+
+    front_cornering_stiffness_per_rad: float = 4.718
+    rear_cornering_stiffness_per_rad: float = 5.4562
+    min_rolling_speed_mps: float = 0.1
+    update_period_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        values = (
+            self.front_cornering_stiffness_per_rad,
+            self.rear_cornering_stiffness_per_rad,
+            self.min_rolling_speed_mps,
+            self.update_period_s,
+        )
+        if not all(np.isfinite(v) and v > 0.0 for v in values):
+            raise ValueError(f"TyreParams needs positive values, got {self!r}")
+
+
+class TyreSlip:
+    """The slip-angle law on each tyre's slip joint: damping c = mu C_S F_z / |v_x|.
+
+    Each tyre hangs from its hub on a slide along the axle (models/car/car.xml). Below the
+    friction limit the tyre sticks to the court, so the slide's speed is the hub's lateral slip
+    velocity -v_y and its damper passes F_y = c v_y = mu C_S F_z alpha to the hub; past the
+    limit the contact slides and passes mu F_z. The damping is passive and integrated
+    implicitly; here it follows each tyre's rolling speed and load (the patch velocimeters and
+    touch sensors, one step old), and the slide's travel is set back to zero: the court contact
+    keeps no tangential position, so that moves nothing but the tyre's drift along its axle.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: TyreParams) -> None:
+        car = names.CAR
+        joints = [model.joint(f"{car}/{t}_tyre_slip").id for t in TYRES]
+        self._dof = model.jnt_dofadr[joints]
+        self._qpos = model.jnt_qposadr[joints]
+        _weigh_bodies_without(model, data, self._dof)
+        self._vx_adr = np.array(
+            [model.sensor_adr[model.sensor(f"{car}/{t}_patch_velocity").id] for t in TYRES]
+        )
+        self._load_adr = np.array(
+            [model.sensor_adr[model.sensor(f"{car}/{t}_tyre_load").id] for t in TYRES]
+        )
+        tyres = [model.geom(f"{car}/{t}_tyre").id for t in TYRES]
+        self.mu = model.geom_friction[tyres, 0].copy()
+        front = params.front_cornering_stiffness_per_rad
+        rear = params.rear_cornering_stiffness_per_rad
+        self._stiffness_per_n = self.mu * np.array([front, front, rear, rear])
+        self._min_speed = params.min_rolling_speed_mps
+        self.period_steps = max(1, round(params.update_period_s / model.opt.timestep))
+
+    def rear_axle_velocity_mps(self, data: mujoco.MjData) -> np.ndarray:
+        """(2,) forward and leftward speed of the rear-axle centre: its two patches' mean."""
+        rear = self._vx_adr[2:]  # TYRES: rear_left, rear_right
+        return np.array([data.sensordata[rear].mean(), data.sensordata[rear + 1].mean()])
+
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Set each slip joint's damping from its tyre's speed and load; zero its travel."""
+        rolling = np.maximum(np.abs(data.sensordata[self._vx_adr]), self._min_speed)
+        load = np.maximum(data.sensordata[self._load_adr], 0.0)
+        model.dof_damping[self._dof] = self._stiffness_per_n * load / rolling
+        data.qpos[self._qpos] = 0.0
+
+
+def _weigh_bodies_without(model: mujoco.MjModel, data: mujoco.MjData, dofs: np.ndarray) -> None:
+    """Body inverse weights as if ``dofs`` were locked.
+
+    MuJoCo scales a contact's softness by its bodies' inverse weights at qpos0. A slip joint
+    lets the 45 g tyre move alone along its axle: its weight would drop 15-fold and its court
+    contact turn soft (the car rolled 1.3% further on its wheels than over the court).
+    """
+    armature = model.dof_armature.copy()
+    model.dof_armature[dofs] = 1e6
+    mujoco.mj_setConst(model, data)
+    locked = model.body_invweight0.copy()
+    model.dof_armature[:] = armature
+    mujoco.mj_setConst(model, data)
+    model.body_invweight0[:] = locked
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -58,9 +161,13 @@ class Truth:
 class World:
     """One scenario's MuJoCo world, with named accessors and the truth."""
 
-    def __init__(self, scene: CompiledScene, scenario: Scenario) -> None:
+    def __init__(
+        self, scene: CompiledScene, scenario: Scenario, tyres: TyreParams | None = None
+    ) -> None:
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
+        self.tyres = TyreSlip(self.model, self.data, tyres or TyreParams())
+        self._steps = 0
         self.scenario = scenario
         self.distractor_positions_m = scene.distractor_positions_m
         self._robot = ballbot_robot()
@@ -98,6 +205,7 @@ class World:
             )
         self.update_players()
         mujoco.mj_forward(self.model, self.data)
+        self.tyres.update(self.model, self.data)
 
     def _start_mount(self, scenario: Scenario) -> None:
         self.place_mount(scenario.robot.pan_rad, scenario.robot.tilt_rad)
@@ -115,8 +223,20 @@ class World:
         return float(self.model.opt.timestep)
 
     def step(self, n: int = 1) -> None:
-        """Advance physics by ``n`` steps."""
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        """Advance physics by ``n`` steps.
+
+        The tyres' lateral law is refreshed every ``tyres.period_steps`` steps counted from the
+        start, whatever ``n`` the caller steps by: the physics does not depend on how it is
+        stepped (with cameras or without).
+        """
+        period = self.tyres.period_steps
+        while n > 0:
+            if self._steps % period == 0:
+                self.tyres.update(self.model, self.data)
+            chunk = min(n, period - self._steps % period)
+            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            self._steps += chunk
+            n -= chunk
 
     # --- actuators --------------------------------------------------------------------------
 
@@ -185,6 +305,14 @@ class World:
             self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._chassis, velocity, 1
         )
         return float(velocity[3])
+
+    def rear_axle_velocity_mps(self) -> tuple[float, float]:
+        """Forward and leftward speed of the rear-axle centre, in the robot frame.
+
+        The rear wheels are not steered: atan(-v_y / v_x) is the rear tyres' slip angle.
+        """
+        vx, vy = self.tyres.rear_axle_velocity_mps(self.data)
+        return float(vx), float(vy)
 
     def car_yaw_rate_radps(self) -> float:
         """Body yaw rate in the court frame."""
@@ -276,8 +404,8 @@ class World:
         return (self.ball_positions_m() - xpos) @ xmat
 
     def balls_held(self) -> np.ndarray:
-        """(N,) bool: which balls are inside the pickup (tube or roller pinch)."""
-        return _held_by_pickup(self.balls_in_robot_frame_m())
+        """(N,) bool: which balls are inside the pickup (tube, tray or roller pinch)."""
+        return _held_by_pickup(self.balls_in_robot_frame_m(), self._robot.roller_opening_m)
 
     def truth(self) -> Truth:
         """Ground truth now."""
@@ -288,7 +416,7 @@ class World:
             speed_mps=self.car_speed_mps(),
             yaw_rate_radps=self.car_yaw_rate_radps(),
             ball_positions_m=self.ball_positions_m(),
-            balls_held=_held_by_pickup(local),
+            balls_held=_held_by_pickup(local, self._robot.roller_opening_m),
             ball_in_front=local[:, 0] > BALL_IN_FRONT_X_M,
         )
 
@@ -313,14 +441,18 @@ class World:
         return regulation_ball().radius_m
 
 
-def _held_by_pickup(balls_in_robot_frame_m: np.ndarray) -> np.ndarray:
-    """(N,) bool: ball centres (N, 3, robot frame) inside the pickup's hold volume."""
-    local = balls_in_robot_frame_m
+def _held_by_pickup(balls_in_robot_frame_m: np.ndarray, opening_m: float) -> np.ndarray:
+    """(N,) bool: ball centres (N, 3, robot frame) inside the pickup's hold volume.
+
+    ``opening_m`` is the roller opening: the tray and the pinch are that wide, the tube is not.
+    """
+    x, y, z = balls_in_robot_frame_m.T
+    half_width = np.where(x >= PICKUP_TRAY_FROM_X_M, opening_m / 2.0, PICKUP_TUBE_HALF_Y_M)
     return (
-        (local[:, 0] > PICKUP_HOLD_X_M[0])
-        & (local[:, 0] < PICKUP_HOLD_X_M[1])
-        & (np.abs(local[:, 1]) < PICKUP_HOLD_HALF_Y_M)
-        & (local[:, 2] > PICKUP_HOLD_MIN_Z_M)
+        (x > PICKUP_HOLD_X_M[0])
+        & (x < PICKUP_HOLD_X_M[1])
+        & (np.abs(y) < half_width)
+        & (z > PICKUP_HOLD_MIN_Z_M)
     )
 
 

@@ -3,7 +3,8 @@
   Every number is sourced in README.md; sim/scene.py attaches this model on a freejoint.
 
   Robot frame: origin on the ground under the rear-axle centre, x forward, y left, z up.
-  Collision bits: 1 world, 2 car, 4 balls, 8 players. Car geoms never collide with each other.
+  Collision bits: 1 world, 2 car, 4 balls and loose stones, 8 players. Car geoms never collide with
+  each other.
 -->
 <mujoco model="car">
   <compiler angle="radian" autolimits="true"/>
@@ -29,6 +30,21 @@
                 conaffinity="0" group="2" mass="0"/>
         </default>
         <joint type="hinge" axis="0 1 0" damping="1e-5" frictionloss="0.002"/>
+        <!-- Each tyre's lateral slip: a slide along the axle between the hub and the tyre,
+             damped by the slip-angle law (sim/world.py sets the damping and takes the slide's
+             travel back to zero as it goes; the court contact sticks below mu F_z, slides
+             past it). -->
+        <default class="tyre_slip">
+          <joint type="slide" axis="0 1 0" damping="100" frictionloss="0" armature="0"/>
+        </default>
+        <!-- The tyre's load: a touch site around the wheel (contacts on the wheel body). -->
+        <site type="sphere" size="0.04" group="4" rgba="0 0 1 0.2"/>
+      </default>
+      <!-- Contact patches: on the ground under each wheel centre, in a frame that steers with
+           the wheel and neither spins nor slips (x rolling, y along the axle). Their
+           velocimeters give the rolling speed that scales the tyres' slip law. -->
+      <default class="patch">
+        <site type="sphere" size="0.006" group="4" rgba="1 0 1 1"/>
       </default>
       <!-- Rubber-sleeved rollers: high friction, soft enough to squeeze a ball by a few mm. -->
       <default class="roller">
@@ -81,43 +97,65 @@
             rgba="0.75 0.75 0.78 1"/>
 
       <!-- The ball tube: 10 degrees down towards the rollers, 80 mm square inside, two balls
-           deep behind the roller pinch, which holds the third. Its floor starts just behind
-           the bottom roller. -->
+           deep behind the roller pinch, which holds the third. In front of its walls, behind
+           the pinch, a tray as wide as the rollers: its two halves tip 7 degrees down to the
+           centre line and two rear guides converge from the side plates to the tube walls, so a
+           ball the rollers drive in anywhere across the 24 cm is pushed into the tube. -->
       <body name="tube" pos="0.3072 0 0.037" euler="0 0.17453293 0">
         <geom name="tube_floor" class="pickup" type="box" size="0.07 0.048 0.003"
               pos="-0.07 0 -0.003"/>
-        <geom name="tube_wall_left" class="pickup" type="box" size="0.07 0.004 0.045"
-              pos="-0.07 0.044 0.04"/>
-        <geom name="tube_wall_right" class="pickup" type="box" size="0.07 0.004 0.045"
-              pos="-0.07 -0.044 0.04"/>
+        <geom name="tube_wall_left" class="pickup" type="box" size="0.035 0.004 0.045"
+              pos="-0.105 0.044 0.04"/>
+        <geom name="tube_wall_right" class="pickup" type="box" size="0.035 0.004 0.045"
+              pos="-0.105 -0.044 0.04"/>
         <geom name="tube_roof" class="pickup" type="box" size="0.05 0.048 0.003"
               pos="-0.09 0 0.083"/>
         <geom name="tube_end" class="pickup" type="box" size="0.003 0.048 0.045"
               pos="-0.14 0 0.04"/>
+        <geom name="tray_left" class="pickup" type="box" size="0.04 0.0605 0.003"
+              pos="-0.04 0.0604 0.0044" euler="0.12217 0 0"/>
+        <geom name="tray_right" class="pickup" type="box" size="0.04 0.0605 0.003"
+              pos="-0.04 -0.0604 0.0044" euler="-0.12217 0 0"/>
+        <geom name="rear_guide_left" class="pickup" type="box" size="0.0447 0.003 0.03"
+              pos="-0.055 0.084 0.025" euler="0 0 -0.97658"/>
+        <geom name="rear_guide_right" class="pickup" type="box" size="0.0447 0.003 0.03"
+              pos="-0.055 -0.084 0.025" euler="0 0 0.97658"/>
       </body>
       <!-- Hood over the top roller, so no ball can ride over it. -->
-      <geom name="hood" class="pickup" type="box" size="0.065 0.052 0.003" pos="0.35 0 0.122"/>
-      <!-- The funnel: 24 cm between the guides at the mouth (the paper's opening), converging
-           to the 8.8 cm throat, whose side plates carry the rollers and lead into the tube. -->
-      <geom name="side_plate_left" class="pickup" type="box" size="0.045 0.003 0.05"
-            pos="0.35 0.049 0.06"/>
-      <geom name="side_plate_right" class="pickup" type="box" size="0.045 0.003 0.05"
-            pos="0.35 -0.049 0.06"/>
-      <geom name="funnel_left" class="pickup" type="box" size="0.0545 0.003 0.032"
-            pos="0.43 0.083 0.042" euler="0 0 0.747"/>
-      <geom name="funnel_right" class="pickup" type="box" size="0.0545 0.003 0.032"
-            pos="0.43 -0.083 0.042" euler="0 0 -0.747"/>
+      <geom name="hood" class="pickup" type="box" size="0.065 0.12 0.003" pos="0.35 0 0.122"/>
+      <!-- Side plates 24 cm apart (the paper's roller opening): they carry both rollers and run
+           on as straight guides to the mouth, 0.475 m ahead of the rear axle. -->
+      <geom name="side_plate_left" class="pickup" type="box" size="0.065 0.0025 0.051"
+            pos="0.355 0.1225 0.059"/>
+      <geom name="side_plate_right" class="pickup" type="box" size="0.065 0.0025 0.051"
+            pos="0.355 -0.1225 0.059"/>
+      <geom name="guide_left" class="pickup" type="box" size="0.02625 0.0025 0.031"
+            pos="0.44625 0.1225 0.039"/>
+      <geom name="guide_right" class="pickup" type="box" size="0.02625 0.0025 0.031"
+            pos="0.44625 -0.1225 0.039"/>
+      <!-- Rounded leading edges: a ball meeting one is turned in or out, not pushed ahead. -->
+      <geom name="guide_edge_left" class="pickup" type="cylinder" size="0.0025 0.031"
+            pos="0.4725 0.1225 0.039"/>
+      <geom name="guide_edge_right" class="pickup" type="cylinder" size="0.0025 0.031"
+            pos="0.4725 -0.1225 0.039"/>
 
       <body name="rear_left_wheel" pos="0 0.08 0.0325" childclass="tyre">
+        <joint name="rear_left_tyre_slip" class="tyre_slip"/>
         <joint name="rear_left_wheel" armature="1.5e-4"/>
         <geom name="rear_left_tyre"/>
+        <site name="rear_left_tyre_load"/>
         <geom name="rear_left_tyre_visual" class="tyre_visual"/>
       </body>
       <body name="rear_right_wheel" pos="0 -0.08 0.0325" childclass="tyre">
+        <joint name="rear_right_tyre_slip" class="tyre_slip"/>
         <joint name="rear_right_wheel" armature="1.5e-4"/>
         <geom name="rear_right_tyre"/>
+        <site name="rear_right_tyre_load"/>
         <geom name="rear_right_tyre_visual" class="tyre_visual"/>
       </body>
+
+      <site name="rear_left_patch" class="patch" pos="0 0.08 0"/>
+      <site name="rear_right_patch" class="patch" pos="0 -0.08 0"/>
 
       <!-- A virtual steering joint: the servo drives it; joint equalities tie each knuckle to it
            with the Ackermann polynomial (README: fit to ideal Ackermann, max error 6e-5 rad). -->
@@ -130,9 +168,12 @@
         <joint name="front_left_steer" type="hinge" axis="0 0 1" range="-0.45 0.45"
                damping="0.002"/>
         <inertial pos="0 0 0" mass="0.02" diaginertia="4e-6 4e-6 4e-6"/>
+        <site name="front_left_patch" class="patch" pos="0 0 -0.0325"/>
         <body name="front_left_wheel" childclass="tyre">
+          <joint name="front_left_tyre_slip" class="tyre_slip"/>
           <joint name="front_left_wheel"/>
           <geom name="front_left_tyre"/>
+          <site name="front_left_tyre_load"/>
           <geom name="front_left_tyre_visual" class="tyre_visual"/>
         </body>
       </body>
@@ -140,23 +181,26 @@
         <joint name="front_right_steer" type="hinge" axis="0 0 1" range="-0.45 0.45"
                damping="0.002"/>
         <inertial pos="0 0 0" mass="0.02" diaginertia="4e-6 4e-6 4e-6"/>
+        <site name="front_right_patch" class="patch" pos="0 0 -0.0325"/>
         <body name="front_right_wheel" childclass="tyre">
+          <joint name="front_right_tyre_slip" class="tyre_slip"/>
           <joint name="front_right_wheel"/>
           <geom name="front_right_tyre"/>
+          <site name="front_right_tyre_load"/>
           <geom name="front_right_tyre_visual" class="tyre_visual"/>
         </body>
       </body>
 
-      <!-- Pickup rollers across the 9.2 cm throat behind the funnel. The top one reaches forward
-           and down to wring a ball on the ground under it; the pinch between the two lifts it
-           into the tube. -->
+      <!-- Pickup rollers across the whole 24 cm opening (23.8 cm long, 1 mm clear of each side
+           plate). The top one reaches forward and down to wring a ball on the ground under it;
+           the pinch between the two (61 mm gap: a 6 mm squeeze) lifts it into the tube. -->
       <body name="bottom_roller" pos="0.31 0 0.02" childclass="roller">
         <joint name="bottom_roller"/>
-        <geom name="bottom_roller" size="0.014 0.046" mass="0.02"/>
+        <geom name="bottom_roller" size="0.014 0.119" mass="0.02"/>
       </body>
-      <body name="top_roller" pos="0.382 0 0.085" childclass="roller">
+      <body name="top_roller" pos="0.386 0 0.085" childclass="roller">
         <joint name="top_roller"/>
-        <geom name="top_roller" size="0.025 0.046" mass="0.03"/>
+        <geom name="top_roller" size="0.025 0.119" mass="0.03"/>
       </body>
 
       <!-- Pan/tilt mount: both camera centres on the tilt axis, 0.30 m above the ground. -->
@@ -232,5 +276,15 @@
          sensor noise since 3.1.4). -->
     <gyro name="imu_gyro" site="imu"/>
     <tendonpos name="rear_differential_angle" tendon="rear_differential"/>
+    <!-- What the tyres' slip law reads: each patch's velocity in its own frame (the rolling
+         speed), each tyre's load. -->
+    <velocimeter name="front_left_patch_velocity" site="front_left_patch"/>
+    <velocimeter name="front_right_patch_velocity" site="front_right_patch"/>
+    <velocimeter name="rear_left_patch_velocity" site="rear_left_patch"/>
+    <velocimeter name="rear_right_patch_velocity" site="rear_right_patch"/>
+    <touch name="front_left_tyre_load" site="front_left_tyre_load"/>
+    <touch name="front_right_tyre_load" site="front_right_tyre_load"/>
+    <touch name="rear_left_tyre_load" site="rear_left_tyre_load"/>
+    <touch name="rear_right_tyre_load" site="rear_right_tyre_load"/>
   </sensor>
 </mujoco>

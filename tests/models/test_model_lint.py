@@ -13,11 +13,13 @@ mujoco = pytest.importorskip("mujoco")
 from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball  # noqa: E402
 from ballbot.hal.calibration import ideal_rig_calibration  # noqa: E402
 from ballbot.hal.rig_frames import Side, T_robot_from_camera  # noqa: E402
+from ballbot.scenario import Distractor  # noqa: E402
 from ballbot.scenario.placement import PLAYER_REACH_M  # noqa: E402
 from sim import names  # noqa: E402
 from sim.calibration import rig_calibration  # noqa: E402
 from sim.runner import seed_streams  # noqa: E402
-from sim.scene import MODELS_DIR, compile_scene  # noqa: E402
+from sim.scene import MODELS_DIR, compile_scene, distractor_model  # noqa: E402
+from sim.world import TYRES  # noqa: E402
 from tests.conftest import scenario_from  # noqa: E402
 
 pytestmark = pytest.mark.sim
@@ -105,6 +107,20 @@ def test_every_name_the_code_uses_exists(full_scene):
             getattr(m, kind)(name)  # raises KeyError if missing
 
 
+def test_every_tyre_and_stone_name_the_world_uses_exists(full_scene):
+    """sim/world.py builds these from TYRES and sim.scene.distractor_model."""
+    m = full_scene
+    for tyre in TYRES:
+        m.joint(f"{names.CAR}/{tyre}_tyre_slip")
+        m.geom(f"{names.CAR}/{tyre}_tyre")
+        m.sensor(f"{names.CAR}/{tyre}_patch_velocity")
+        m.sensor(f"{names.CAR}/{tyre}_tyre_load")
+    for index in range(8):
+        stone = distractor_model(Distractor.STONES, index)
+        m.body(f"{stone}/")
+        m.body(f"{stone}/stone")
+
+
 def test_car_dimensions_agree_with_the_geometry(full_scene):
     m = full_scene
     rear = m.body("car/rear_left_wheel").pos
@@ -119,36 +135,38 @@ def test_car_dimensions_agree_with_the_geometry(full_scene):
     assert steering.range[1] == pytest.approx(ROBOT.max_steering_rad, abs=1e-4)
 
 
-def test_the_planners_footprint_covers_every_part_of_the_car(full_scene):
-    m = full_scene
-    data = mujoco.MjData(m)
-    mujoco.mj_forward(m, data)
-    chassis = m.body("car/chassis").id
-    origin, rotation = data.xpos[chassis], data.xmat[chassis].reshape(3, 3)
-    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
-    points = []
-    for g in range(m.ngeom):
-        if m.body_rootid[m.geom_bodyid[g]] != m.body_rootid[chassis]:
-            continue
-        box = m.geom_aabb[g]
-        world = (
-            data.geom_xpos[g] + (corners * box[3:] + box[:3]) @ data.geom_xmat[g].reshape(3, 3).T
-        )
-        points.append((world - origin) @ rotation)
-    points = np.vstack(points)
-    rear, front, half_width = ROBOT.footprint_m
-    assert points[:, 0].min() >= rear - 1e-6 and points[:, 0].max() <= front + 1e-6
-    assert np.abs(points[:, 1]).max() <= half_width + 1e-6
-    assert points[:, 0].min() == pytest.approx(rear, abs=0.01)  # and it is not much bigger
-    assert points[:, 0].max() == pytest.approx(front, abs=0.01)
-
-
 def _geom_corners(m, data, geom):
     """(8, 3) corners of a geom's bounding box, in the world frame."""
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
     box = m.geom_aabb[geom]
     rotation = data.geom_xmat[geom].reshape(3, 3)
     return data.geom_xpos[geom] + (corners * box[3:] + box[:3]) @ rotation.T
+
+
+def _car_geom_corners_in_robot_frame(m, data, geom):
+    """(8, 3) corners of a geom's bounding box, in the robot frame."""
+    chassis = m.body("car/chassis").id
+    origin, rotation = data.xpos[chassis], data.xmat[chassis].reshape(3, 3)
+    return (_geom_corners(m, data, geom) - origin) @ rotation
+
+
+def test_the_planners_footprint_covers_every_part_of_the_car(full_scene):
+    m = full_scene
+    data = mujoco.MjData(m)
+    mujoco.mj_forward(m, data)
+    chassis = m.body("car/chassis").id
+    points = np.vstack(
+        [
+            _car_geom_corners_in_robot_frame(m, data, g)
+            for g in range(m.ngeom)
+            if m.body_rootid[m.geom_bodyid[g]] == m.body_rootid[chassis]
+        ]
+    )
+    rear, front, half_width = ROBOT.footprint_m
+    assert points[:, 0].min() >= rear - 1e-6 and points[:, 0].max() <= front + 1e-6
+    assert np.abs(points[:, 1]).max() <= half_width + 1e-6
+    assert points[:, 0].min() == pytest.approx(rear, abs=0.01)  # and it is not much bigger
+    assert points[:, 0].max() == pytest.approx(front, abs=0.01)
 
 
 def test_a_player_reaches_no_farther_than_the_placement_checks_allow(full_scene):
@@ -182,17 +200,39 @@ def test_ackermann_polynomial_is_the_fit_to_the_geometry(full_scene):
 
 
 def test_pickup_opening_is_the_papers_24_cm(full_scene):
+    """The side plates are 24 cm apart (paper §II-A2) and both rollers span the gap."""
+    m = full_scene
+    inner_y = [
+        abs(m.geom(f"car/side_plate_{side}").pos[1]) - m.geom(f"car/side_plate_{side}").size[1]
+        for side in ("left", "right")
+    ]
+    assert sum(inner_y) == pytest.approx(ROBOT.roller_opening_m, abs=1e-6)
+    for roller in ("car/top_roller", "car/bottom_roller"):
+        length_m = 2 * m.geom(roller).size[1]
+        assert ROBOT.roller_opening_m - 0.005 < length_m < ROBOT.roller_opening_m
+
+
+def test_the_self_mask_boxes_hold_every_part_of_the_pickup(full_scene):
+    """Each pickup geom lies inside one of ROBOT.pickup_boxes_m (what the cameras mask)."""
     m = full_scene
     data = mujoco.MjData(m)
     mujoco.mj_forward(m, data)
-    mouth_y = []
-    for name in ("car/funnel_left", "car/funnel_right"):
-        geom = m.geom(name)
-        half_length = geom.size[0]
-        direction = data.geom_xmat[geom.id].reshape(3, 3)[:, 0]
-        tip = data.geom_xpos[geom.id] + half_length * np.sign(direction[0]) * direction
-        mouth_y.append(tip[1])
-    assert abs(mouth_y[0] - mouth_y[1]) == pytest.approx(ROBOT.roller_opening_m, abs=0.01)
+    pickup = [
+        g
+        for g in range(m.ngeom)
+        if m.geom(g).name.startswith(
+            ("car/tube", "car/tray", "car/rear_guide", "car/hood", "car/side_plate", "car/guide")
+        )
+        or m.geom(g).name in ("car/top_roller", "car/bottom_roller")
+    ]
+    assert len(pickup) >= 17
+    for g in pickup:
+        points = _car_geom_corners_in_robot_frame(m, data, g)
+        inside = [
+            bool(((points >= np.array(low) - 2e-3) & (points <= np.array(high) + 2e-3)).all())
+            for low, high in ROBOT.pickup_boxes_m
+        ]
+        assert any(inside), f"{m.geom(g).name} is outside every pickup box"
 
 
 def test_cameras_match_the_designed_rig(full_scene):

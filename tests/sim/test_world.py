@@ -26,7 +26,7 @@ def test_a_player_standing_in_the_way_stops_the_car(make_sim):
         }
     )
     drive_for(robot, 6.0, DriveCommand(speed_mps=0.5, steering_rad=0.0))
-    # The funnel's mouth is 0.47 m ahead of the rear axle; the shoes reach 0.18 m behind x=-6.5.
+    # The pickup's mouth is 0.475 m ahead of the rear axle; the shoes reach 0.18 m behind x=-6.5.
     assert world.car_pose()[0] < -6.5 - 0.18 - 0.45
 
 
@@ -53,7 +53,7 @@ def test_the_net_stops_a_fast_ball_and_the_car(make_sim):
     world.place_ball(0, (-2.0, -2.0, 0.5), (15.0, 0.0, 0.0))  # a hard shot into the net
     drive_for(robot, 4.0, DriveCommand(speed_mps=0.5, steering_rad=0.0))
     assert world.ball_positions_m()[0, 0] < 0.0
-    assert world.car_pose()[0] < -0.4  # the funnel's mouth is 0.47 m ahead of the rear axle
+    assert world.car_pose()[0] < -0.4  # the pickup's mouth is 0.475 m ahead of the rear axle
 
 
 STONE_ON_THE_PATH = {
@@ -62,7 +62,7 @@ STONE_ON_THE_PATH = {
 }
 
 
-@pytest.mark.parametrize("offset_y_m", [0.0, 0.12], ids=["centre", "off_centre"])
+@pytest.mark.parametrize("offset_y_m", [0.0, 0.12], ids=["centre", "at_the_guide"])
 def test_a_stone_in_the_cars_way_is_pushed_not_a_wall(make_sim, offset_y_m):
     """Stones are loose (0.22 kg): the car pushes one on at its commanded speed."""
     world, robot = make_sim(STONE_ON_THE_PATH)
@@ -79,3 +79,17 @@ def test_loose_stones_stay_where_they_were_placed(make_sim):
     assert len(start) == 8
     drive_for(robot, 2.0, DriveCommand(speed_mps=0.0, steering_rad=0.0))
     assert world.stone_positions_m() == pytest.approx(start, abs=1e-3)
+
+
+def test_the_physics_does_not_depend_on_how_it_is_stepped(make_sim):
+    """The tyres' slip law is refreshed on a fixed schedule, not once per caller's step."""
+    states = []
+    for chunks in ([40], [1] * 40, [3, 7, 13, 17]):
+        world, _ = make_sim({"robot": {"start": [-9.0, 0.0, 0.0]}})
+        world.set_drive_duty(0.3)
+        world.set_steering(0.3)
+        for n in chunks:
+            world.step(n)
+        states.append(world.data.qpos.copy())
+    assert states[1] == pytest.approx(states[0], abs=1e-12)
+    assert states[2] == pytest.approx(states[0], abs=1e-12)
