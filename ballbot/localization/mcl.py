@@ -175,7 +175,10 @@ class MonteCarloLocalization(RivalChecks):
         self.weights = (
             weights / total if total > 0 and np.isfinite(total) else np.full(self.n, 1.0 / self.n)
         )
-        unexplained = bool(np.any(self.weights @ explained < p.unexplained_below))
+        # A short segment (a piece of a blurred near line, a speck near the horizon) is weak
+        # evidence: it is not a reason to suspect a kidnap.
+        whole = reliability(detected, p.observation) >= 1.0
+        unexplained = bool(np.any((self.weights @ explained < p.unexplained_below) & whole))
         self._unexplained_updates = self._unexplained_updates + 1 if unexplained else 0
         self._ess = effective_sample_size(self.weights)
         if self._ess < p.resample_below * self.n:

@@ -57,8 +57,9 @@ class MclParams:
             rarely turns it round: the court's many local look-alikes facing the other way
             would otherwise be as good).
         far_weight: the least prior weight of a replacement, relative to a survivor.
-        unexplained_below: a detected line is unexplained when the particles' weighted mean
-            of its best match (max_k p_jk) is below this.
+        unexplained_below: a detected line at least ``observation.full_length_px`` long is
+            unexplained when the particles' weighted mean of its best match (max_k p_jk) is
+            below this (a shorter one never is).
         check_after_updates: while tracking (localized ``trust_after_updates`` in a row), a
             detected line unexplained this many updates in a row makes the filter look for a
             better explanation among the observation's candidates ...
