@@ -94,6 +94,7 @@ class MonteCarloLocalization(RivalChecks):
     _ess: float = field(init=False)
     _injected: int = field(init=False, default=0)
     _modes: list[Mode] | None = field(init=False, default=None)
+    _judged_modes: list[Mode] = field(init=False, default_factory=list)  # the last update's
     _reported: np.ndarray | None = field(init=False, default=None)  # the mode followed
     _lost_s: float | None = field(init=False, default=None)  # when the fix was lost
     _reset_due: bool = field(init=False, default=False)
@@ -315,7 +316,8 @@ class MonteCarloLocalization(RivalChecks):
         """How plausible each replacement's place is, given the last confident pose (0-1].
 
         The spread grows by the distance driven since that fix (the longer ago, the less it
-        says) and, while lost, with the time lost, and the heading prior widens.
+        says) and, while lost, with the time lost, and the heading prior widens; while lost,
+        a place near one of the particles' modes is plausible too (``mode_radius_m``).
         """
         p = self.params
         sigma = 0.5 * p.reset_radius_m + self._driven_m
@@ -324,7 +326,14 @@ class MonteCarloLocalization(RivalChecks):
             sigma += p.lost_growth_mps * max(0.0, self._t_s - self._lost_s)
             sigma = min(sigma, p.lost_radius_m)
             turn = p.lost_turn_rad
-        return prior_weight(poses, self.last_confident, sigma, turn, p.far_weight)
+        weight = prior_weight(poses, self.last_confident, sigma, turn, p.far_weight)
+        if self._lost_s is not None:
+            # Lost after a fix, the particles' own modes are plausible places too (the last
+            # update's, three at most).
+            for mode in self._judged_modes[:3]:
+                near = prior_weight(poses, mode.pose, p.mode_radius_m, p.mode_turn_rad, 0.0)
+                weight = np.maximum(weight, mode.weight * near)
+        return weight
 
     def _scored(self, view: _View) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Candidate poses from the observation, each scored.
@@ -399,7 +408,7 @@ class MonteCarloLocalization(RivalChecks):
     def _judge(self, view: _View) -> None:
         """Follow a mode, judge it against the image, and say whether the robot is localized."""
         p = self.params
-        self._modes = find_modes(self.particles, self.weights, p.modes)
+        self._modes = self._judged_modes = find_modes(self.particles, self.weights, p.modes)
         best = self._followed(self._modes)
         if (
             best is not None

@@ -43,6 +43,11 @@ class MclParams:
             place, tens of metres off, stays implausible); and the heading prior widens to
         lost_turn_rad: (a robot carried off may be turned any way; turned round is less likely,
             and a view of one line looks much the same from either way along it).
+        mode_radius_m: while lost, a replacement within about this of one of the particles'
+            modes (a Gaussian's sigma; weighted by the mode's weight) is as plausible as one
+            near the last fix: a mode a line just come into view places a little off (along a
+            sideline, where nothing else fixes the position) is corrected by its neighbours ...
+        mode_turn_rad: ... and within about this of its heading.
         switch_ratio: the reported mode gives way to another only once that one is this many
             times heavier.
         inject_weight: a replacement's weight while tracking, relative to an average
@@ -98,6 +103,8 @@ class MclParams:
     lost_growth_mps: float = 1.0
     lost_radius_m: float = 8.0
     lost_turn_rad: float = math.radians(120.0)
+    mode_radius_m: float = 0.5
+    mode_turn_rad: float = math.radians(10.0)
     switch_ratio: float = 2.0
     inject_weight: float = 0.25
     reset_share: float = 0.5
