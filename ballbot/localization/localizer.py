@@ -213,9 +213,9 @@ class Localizer:
             occluders = ground.foreground
         segments = lines_in_mask(stripes, self.line_params)
         segments = segments[gate_lines(segments, occluders, self.gate)]
-        band, looked_for = None, self.filter.params.band
-        if looked_for is not None:  # the net's white band, above the horizon
-            band = band_segments(frame.left, horizon, self.line_params, looked_for)
+        band = None
+        if self.filter.looks_for_band:  # the net's white band, above the horizon
+            band = band_segments(frame.left, horizon, self.line_params, self.filter.params.band)
         self.filter.update(
             segments, camera, intrinsics, occluders, t_s=frame.t_s, ground=ground, band=band
         )
@@ -300,7 +300,7 @@ def _start_filter(
             keep_symmetry=True, min_injection=0.02, trust_after_updates=10**9, band=BandParams()
         )
         if unknown
-        else MclParams()
+        else MclParams(band=BandParams(while_tracking=False))
     )
     initial = draw(count, rng)
     if params.keep_symmetry:

@@ -1,26 +1,25 @@
 """Monte Carlo localization on court lines (paper §IV-B), with the paper's open problem closed.
 
 The filter: particles moved by the odometry motion model, re-weighted by Fig. 5's line
-likelihood (and, as an option, by what they expect of the net: ``net_view``), resampled
-(systematic) only when the effective sample size falls below a fraction of N, so a bimodal
-posterior is not collapsed while the evidence cannot yet tell its modes apart.
+likelihood (and by the net's band while searching, ``net_band``; as an option by its mesh,
+``net_view``), resampled (systematic) only when the effective sample size falls below a
+fraction of N, so a bimodal posterior is not collapsed while the evidence cannot yet tell its
+modes apart.
 
 Recovery: augmented MCL (Thrun et al., Probabilistic Robotics 8.3.5): when the short-term
-average of how well the particles explain the lines (w1 + w2 over the best it could be) falls
-below half the long-term one, a share of the particles is replaced, drawn from the observation
-(sensor resetting, Lenser and Veloso 2000; Mixture MCL's proposal): a detected line laid on
-every court line, either way round, every 25 cm along it, scored by the whole image and by
-how plausible the place is given the last confident pose (a Gaussian floored at
-``far_weight``: a knock moves the robot metres, not across the court to its half-turn twin).
+average of how well the particles explain the lines falls below half the long-term one, a share
+of the particles is replaced, drawn from the observation (sensor resetting, Lenser and Veloso
+2000; Mixture MCL's proposal): a detected line laid on every court line, either way round,
+every 25 cm along it, scored by the whole image and by how plausible the place is given the
+last confident pose (a Gaussian floored at ``far_weight``) and, while lost, the modes.
 
 Honest confidence (``confidence.py``): ``localized`` also needs the images to agree with the
-reported pose over the last second, and a fix once lost must be earned again (held steady for
-a while, while the robot moves); a new answer is claimed only once it leads every other place
-the lines allow over the last seconds' views (``rivals.py``), and a place that has fitted
-clearly better since some view while tracking (a kidnap) takes the fix away. Once lost, half
-the particles are reset to the places the lines allow, and a trickle of replacements follows,
-from within a radius that grows with the time lost, at any heading. The reported pose follows
-one mode: another replaces it only once clearly heavier, and must then earn its fix.
+reported pose over the last second, and a lost fix must be earned again; a new answer is
+claimed only once it leads every other place the lines allow over the last seconds' views
+(``rivals.py``), and a place that has fitted clearly better since some view while tracking (a
+kidnap) takes the fix away. Once lost, half the particles are reset to the places the lines
+allow, and a trickle follows. The reported pose follows one mode: another replaces it only once
+clearly heavier, and must then earn its fix.
 """
 
 from __future__ import annotations
@@ -47,11 +46,13 @@ from ballbot.localization.proposals import (
     draw_proposals,
     far_from,
     line_candidates,
+    near_modes,
     prior_weight,
 )
 from ballbot.localization.resampling import effective_sample_size, roughened_resample
 from ballbot.localization.rivals import Rivals
 from ballbot.localization.tuning import Estimate, MclParams
+from ballbot.localization.view import View
 from ballbot.perception.foreground import GroundView
 
 __all__ = ["Estimate", "MclParams", "MonteCarloLocalization"]
@@ -159,7 +160,7 @@ class MonteCarloLocalization(RivalChecks):
         p = self.params
         self._t_s = t_s
         detected = np.asarray(detected, dtype=float).reshape(-1, 4)
-        view = _View(detected, T_robot_from_cam, intrinsics, occluders, ground, band)
+        view = View(detected, T_robot_from_cam, intrinsics, occluders, ground, band)
         if len(detected):
             self._rivals.add(t_s, view)
         likelihood, explained = line_likelihood_terms(
@@ -176,11 +177,7 @@ class MonteCarloLocalization(RivalChecks):
         self.weights = (
             weights / total if total > 0 and np.isfinite(total) else np.full(self.n, 1.0 / self.n)
         )
-        # A short segment (a piece of a blurred near line, a speck near the horizon) is weak
-        # evidence: it is not a reason to suspect a kidnap.
-        whole = reliability(detected, p.observation) >= 1.0
-        unexplained = bool(np.any((self.weights @ explained < p.unexplained_below) & whole))
-        self._unexplained_updates = self._unexplained_updates + 1 if unexplained else 0
+        self._count_unexplained(detected, explained)
         self._ess = effective_sample_size(self.weights)
         if self._ess < p.resample_below * self.n:
             self._resample()
@@ -201,6 +198,17 @@ class MonteCarloLocalization(RivalChecks):
             drawn = self._draw(count, candidates, score)
         self._inject(drawn, weight)
         self._judge(view)
+
+    def _count_unexplained(self, detected: np.ndarray, explained: np.ndarray) -> None:
+        """Count the updates in a row with a whole line the weighted particles do not explain.
+
+        A short segment (a piece of a blurred near line, a speck near the horizon) is weak
+        evidence: it is not a reason to suspect a kidnap.
+        """
+        p = self.params
+        whole = reliability(detected, p.observation) >= 1.0
+        unexplained = bool(np.any((self.weights @ explained < p.unexplained_below) & whole))
+        self._unexplained_updates = self._unexplained_updates + 1 if unexplained else 0
 
     def estimate(self) -> Estimate:
         """The modes and the one followed."""
@@ -236,11 +244,15 @@ class MonteCarloLocalization(RivalChecks):
         place, drawn a few times an image, survives resampling until the views differ (at a
         quarter it did not). While tracking, ``inject_weight``: a false alarm costs little.
         """
-        searching = self._lost_s is not None or self.last_confident is None
-        return 1.0 if searching else self.params.inject_weight
+        return 1.0 if self._searching else self.params.inject_weight
+
+    @property
+    def _searching(self) -> bool:
+        """A lost fix, or none yet (an unknown start)."""
+        return self._lost_s is not None or self.last_confident is None
 
     def _check_unexplained(
-        self, view: _View, explains: float, injection: float
+        self, view: View, explains: float, injection: float
     ) -> tuple[float, tuple[np.ndarray, np.ndarray] | None]:
         """Tracking, a line the particles keep failing to explain: is there a better pose?
 
@@ -327,15 +339,18 @@ class MonteCarloLocalization(RivalChecks):
             sigma = min(sigma, p.lost_radius_m)
             turn = p.lost_turn_rad
         weight = prior_weight(poses, self.last_confident, sigma, turn, p.far_weight)
-        if self._lost_s is not None:
-            # Lost after a fix, the particles' own modes are plausible places too (the last
-            # update's, three at most).
-            for mode in self._judged_modes[:3]:
-                near = prior_weight(poses, mode.pose, p.mode_radius_m, p.mode_turn_rad, 0.0)
-                weight = np.maximum(weight, mode.weight * near)
+        if self._lost_s is not None:  # the last update's three heaviest modes, too
+            modes = self._judged_modes[:3]
+            weight = np.maximum(weight, near_modes(poses, modes, p.mode_radius_m, p.mode_turn_rad))
         return weight
 
-    def _scored(self, view: _View) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    @property
+    def looks_for_band(self) -> bool:
+        """Whether the next image's band is wanted: always, or only while searching."""
+        band = self.params.band
+        return band is not None and (band.while_tracking or self._searching)
+
+    def _scored(self, view: View) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Candidate poses from the observation, each scored.
 
         Returns:
@@ -359,7 +374,7 @@ class MonteCarloLocalization(RivalChecks):
         candidates, fit, net = view.scored
         return candidates, net * self._prior_weight(candidates), fit
 
-    def _fit(self, poses: np.ndarray, view: _View, *, by_chance: bool = False) -> np.ndarray:
+    def _fit(self, poses: np.ndarray, view: View, *, by_chance: bool = False) -> np.ndarray:
         """Fig. 5 likelihood of poses (C, 3) for the view (``by_chance``: line_likelihood)."""
         return line_likelihood(
             poses,
@@ -371,7 +386,7 @@ class MonteCarloLocalization(RivalChecks):
             by_chance=by_chance,
         )
 
-    def _net(self, poses: np.ndarray, view: _View) -> np.ndarray | float:
+    def _net(self, poses: np.ndarray, view: View) -> np.ndarray | float:
         """The net's likelihood factor of poses (C, 3) for the view: its mesh, its band."""
         p, factor = self.params, 1.0
         if view.ground is not None and p.net is not None:
@@ -405,7 +420,7 @@ class MonteCarloLocalization(RivalChecks):
         poses = np.vstack([b, half_turn(b)]) if self.params.keep_symmetry else b[None]
         return not far_from(poses, a, c.same_distance_m, c.same_turn_rad).all()
 
-    def _judge(self, view: _View) -> None:
+    def _judge(self, view: View) -> None:
         """Follow a mode, judge it against the image, and say whether the robot is localized."""
         p = self.params
         self._modes = self._judged_modes = find_modes(self.particles, self.weights, p.modes)
@@ -482,21 +497,3 @@ class MonteCarloLocalization(RivalChecks):
         if trusted and best is not None and explained:
             self.last_confident = best.pose.copy()
             self._driven_m = 0.0
-
-
-@dataclass(slots=True)
-class _View:
-    """One image's detections and camera, and what has been computed from them this update."""
-
-    detected: np.ndarray
-    T_robot_from_cam: np.ndarray
-    intrinsics: CameraIntrinsics
-    occluders: np.ndarray | None
-    ground: GroundView | None = None
-    band: np.ndarray | None = None  # segments above the horizon (net_band)
-    scored: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # candidates, fit, x net
-
-    @property
-    def camera(self) -> tuple[np.ndarray, CameraIntrinsics]:
-        """(T_robot_from_cam, intrinsics)."""
-        return self.T_robot_from_cam, self.intrinsics

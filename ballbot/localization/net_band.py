@@ -61,6 +61,8 @@ class BandParams:
         min_angle_rad: detected segments steeper than this from the image's rows are not the
             band (a post, a leg, the centre strap: upright; the band itself, seen from beside
             the net, slants by up to 40 degrees).
+        while_tracking: looked for at every image; False: only while the filter searches (a
+            lost fix, or none yet), where a look-alike must be told from the truth.
     """
 
     depth_m: float = 0.06
@@ -70,6 +72,7 @@ class BandParams:
     miss: float = 0.6
     min_length_px: float = 12.0
     min_angle_rad: float = math.radians(50.0)
+    while_tracking: bool = True
 
     def __post_init__(self) -> None:
         values = (self.depth_m, self.max_range_m, self.sigma_px, self.sigma_angle_rad)

@@ -91,6 +91,19 @@ def prior_weight(
     return np.maximum(np.exp(-exponent), floor)
 
 
+def near_modes(poses: np.ndarray, modes: list, radius_m: float, turn_rad: float) -> np.ndarray:
+    """(C,) how plausible each pose (C, 3) is by the particles' modes (each a ``Mode``).
+
+    A Gaussian of ``radius_m`` and ``turn_rad`` about each mode's pose, scaled by its weight;
+    the best of them (0 with no modes).
+    """
+    weight = np.zeros(len(poses))
+    for mode in modes:
+        near = prior_weight(poses, mode.pose, radius_m, turn_rad, 0.0)
+        weight = np.maximum(weight, mode.weight * near)
+    return weight
+
+
 def far_from(poses: np.ndarray, pose: np.ndarray, distance_m: float, turn_rad: float) -> np.ndarray:
     """(C,) bool: poses more than ``distance_m`` or ``turn_rad`` from ``pose`` (3,)."""
     apart = np.hypot(poses[:, 0] - pose[0], poses[:, 1] - pose[1]) > distance_m

@@ -82,11 +82,16 @@ def test_band_segments_finds_a_thin_light_stripe_above_the_horizon_only():
     assert np.all(found[:, [0, 2]].max(axis=1) < 290)
 
 
-def test_the_unknown_start_looks_for_the_band_and_a_known_start_does_not():
+def test_the_unknown_start_looks_for_the_band_and_a_known_start_only_once_lost():
     rng = np.random.default_rng(0)
     unknown = Localizer(StartPrior.UNKNOWN, rng, particles=100)
-    assert unknown.filter.params.band == BandParams()
-    assert Localizer(StartPrior.CORNER, rng).filter.params.band is None
+    assert unknown.filter.params.band == BandParams() and unknown.filter.looks_for_band
+    known = Localizer(StartPrior.CORNER, rng).filter
+    assert known.params.band == BandParams(while_tracking=False)
+    assert not known.looks_for_band  # tracking the corner start: a player's kit is no band
+    known.update(np.zeros((0, 4)), T_RC, K, t_s=0.0)
+    known._lose(new_answer=False)  # as a kidnap does
+    assert known.looks_for_band
 
 
 def test_the_filter_weighs_particles_by_the_band_seen():
