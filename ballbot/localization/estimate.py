@@ -94,7 +94,7 @@ def find_modes(
     modes = []
     for s in range(len(centres)):
         members = joined & (nearest == s)
-        mode = _mode(particles[members], weights[members])
+        mode = mode_of(particles[members], weights[members])
         if mode is not None and mode.weight >= params.min_weight:
             modes.append(mode)
     return sorted(modes, key=lambda m: -m.weight)
@@ -118,7 +118,8 @@ def _cell_distance(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> float:
     return float(np.linalg.norm(delta / scale))
 
 
-def _mode(particles: np.ndarray, weights: np.ndarray) -> Mode | None:
+def mode_of(particles: np.ndarray, weights: np.ndarray) -> Mode | None:
+    """The mode these particles make (weights: shares of the whole set); None if weightless."""
     total = float(weights.sum())
     if total <= 0.0:
         return None

@@ -32,6 +32,7 @@ from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.confidence import Confidence
 from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
 from ballbot.localization.estimate import Mode, find_modes
+from ballbot.localization.mcl_modes import ModeFollowing
 from ballbot.localization.mcl_rivals import RivalChecks
 from ballbot.localization.motion import arc_step, sample_motion
 from ballbot.localization.net_band import band_centreline, band_factor
@@ -44,7 +45,6 @@ from ballbot.localization.observation import (
 )
 from ballbot.localization.proposals import (
     draw_proposals,
-    far_from,
     line_candidates,
     near_modes,
     prior_weight,
@@ -65,7 +65,7 @@ class _Averages:
 
 
 @dataclass
-class MonteCarloLocalization(RivalChecks):
+class MonteCarloLocalization(RivalChecks, ModeFollowing):
     """The particle filter. Pure state and arithmetic; the caller brings events and images.
 
     Args:
@@ -401,24 +401,6 @@ class MonteCarloLocalization(RivalChecks):
         return draw_proposals(self.rng, count, candidates, score, self.params.proposal_step_m)
 
     # --- the answer and its confidence ----------------------------------------------------------
-
-    def _followed(self, modes: tuple[Mode, ...] | list[Mode]) -> Mode | None:
-        """The mode reported: the one followed so far while it holds its own, else the heaviest."""
-        if not modes:
-            return None
-        if self._reported is not None:
-            for mode in modes:
-                if self._same_place(mode.pose, self._reported):
-                    if self.params.switch_ratio * mode.weight >= modes[0].weight:
-                        return mode
-                    break
-        return modes[0]
-
-    def _same_place(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Whether two poses are one answer (with ``keep_symmetry``, a pose and its twin are)."""
-        c = self.params.confidence
-        poses = np.vstack([b, half_turn(b)]) if self.params.keep_symmetry else b[None]
-        return not far_from(poses, a, c.same_distance_m, c.same_turn_rad).all()
 
     def _judge(self, view: View) -> None:
         """Follow a mode, judge it against the image, and say whether the robot is localized."""
