@@ -97,7 +97,7 @@ def approach_ball(
     """Stop with the ball between the rollers, from any of the lattice's headings."""
     robot = robot or ballbot_robot()
     lattice = lattice or Lattice()
-    ahead = robot.footprint_m[1] - robot.roller_opening_m / 4  # the ball just inside the funnel
+    ahead = robot.footprint_m[1] - robot.roller_opening_m / 4  # the ball just inside the mouth
     headings = np.array(lattice.headings_rad)
     poses = np.column_stack(
         [
