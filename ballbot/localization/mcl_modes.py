@@ -29,6 +29,8 @@ class ModeFollowing:
         if not modes or self._reported is None:
             return modes[0] if modes else None
         here = next((m for m in modes if self._same_place(m.pose, self._reported)), None)
+        if here is not None and self._same_place(here.pose, modes[0].pose):
+            return here  # the heaviest answer already (tracking: no weighing over the set)
         if here is None:  # too light to count as a mode (a spell with nothing in view)
             here = mode_of(*self._near(self._reported, twins=False))
         held = self._near(self._reported)[1].sum() * self.params.switch_ratio
