@@ -22,12 +22,14 @@ class CourtModel:
     Attributes:
         names: one per line (ballbot.geometry's names).
         segments_m: (L, 2, 2) end points (x_m, y_m), court frame.
+        widths_m: (L,) each line's painted width.
         half_extent_m: (x, y) half size of the fenced area (court and run-off).
         net_half_width_m: the net spans x = 0 from y = -this to +this (the posts' centres).
     """
 
     names: tuple[str, ...]
     segments_m: np.ndarray
+    widths_m: np.ndarray
     half_extent_m: tuple[float, float]
     net_half_width_m: float
 
@@ -43,9 +45,12 @@ def court_model(court: Court | None = None) -> CourtModel:
     court = court or itf_doubles_court()
     segments = np.array([[line.start_m, line.end_m] for line in court.lines], dtype=float)
     segments.setflags(write=False)
+    widths = np.array([line.width_m for line in court.lines], dtype=float)
+    widths.setflags(write=False)
     return CourtModel(
         names=tuple(line.name for line in court.lines),
         segments_m=segments,
+        widths_m=widths,
         half_extent_m=court.area_half_extent_m,
         net_half_width_m=court.post_y_m,
     )

@@ -29,6 +29,7 @@ from ballbot.localization.motion import OdometryIntegrator, Travel, arc_step
 from ballbot.localization.net_band import BandParams, band_segments
 from ballbot.localization.observation import expected_lines, search_top_row
 from ballbot.localization.priors import (
+    KNOWN_POSE_PRIORS,
     StartPrior,
     corner_particles,
     corner_start_pose,
@@ -97,6 +98,8 @@ class Localizer:
         prior: what the stack is told about its start.
         rng: all the filter's randomness.
         parked_at: the parking spot (x_m, y_m, theta_rad), for ``StartPrior.PARKED``.
+        prior_spread: (position_std_m, heading_std_rad) about a known start (corner, parked);
+            None: the prior's default (placed by hand: 0.3 m, 8 degrees).
         particles: how many (default by prior: 300 for the corner, the parking spot or the two
             zones, 5000 for an unknown start).
         params: the filter's tuning.
@@ -115,6 +118,7 @@ class Localizer:
         rng: np.random.Generator,
         *,
         parked_at: tuple[float, float, float] | None = None,
+        prior_spread: tuple[float, float] | None = None,
         particles: int | None = None,
         params: MclParams | None = None,
         policy: UpdatePolicy | None = None,
@@ -134,8 +138,10 @@ class Localizer:
         if (prior is StartPrior.PARKED) != (parked_at is not None):
             raise ValueError(f"parked_at goes with the parked prior (prior {prior.value})")
         start = corner_start_pose() if prior is StartPrior.CORNER else parked_at
+        if prior_spread is not None and prior not in KNOWN_POSE_PRIORS:
+            raise ValueError(f"a spread goes with a known start, not the {prior.value} prior")
         self.filter = _start_filter(
-            prior, rng, start, particles or PARTICLES[prior], params, self.model
+            prior, rng, start, particles or PARTICLES[prior], params, self.model, prior_spread
         )
         self.dead_reckoning = DeadReckoning(start)
         self.policy = policy or UpdatePolicy()
@@ -283,11 +289,17 @@ def _start_filter(
     count: int,
     params: MclParams | None,
     model: CourtModel,
+    spread: tuple[float, float] | None = None,
 ) -> MonteCarloLocalization:
-    """The filter with its prior's particles (``start``: the prior's nominal pose, if any)."""
+    """The filter with its prior's particles.
+
+    ``start``: the prior's nominal pose, if any; ``spread``: a known start's (position_std_m,
+    heading_std_rad), None: the default.
+    """
+    known = (lambda n, rng: pose_particles(n, rng, start, *spread)) if spread else None
     draw = {
-        StartPrior.CORNER: corner_particles,
-        StartPrior.PARKED: lambda n, rng: pose_particles(n, rng, start),
+        StartPrior.CORNER: known or corner_particles,
+        StartPrior.PARKED: known or (lambda n, rng: pose_particles(n, rng, start)),
         StartPrior.ZONE: zone_particles,
         StartPrior.UNKNOWN: uniform_particles,
     }[prior]

@@ -109,9 +109,19 @@ class OdometryIntegrator:
     (beyond the usual period) is counted as ``gap_s``. ``bridge_to`` carries the last reading
     on to a later time (a camera frame between readings, or after a gap) at its speed and yaw
     rate; the next reading takes back what was bridged.
+
+    An Ackermann car cannot turn on the spot: once the encoder's count has not changed for
+    ``still_s`` (at the slowest speed the stack drives, 0.15 m/s, it ticks every 33 ms), the
+    car is standing and what the gyro reads is its bias. Standing, the yaw is not integrated
+    and the bias is learnt (an exponential average over ``bias_time_s``); moving, the learnt
+    bias is taken off every reading. A parked robot's heading no longer drifts by the gyro's
+    bias (0.2 deg/s after its startup calibration: 12 deg a minute).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, still_s: float = 0.25, bias_time_s: float = 2.0) -> None:
+        self.still_s, self.bias_time_s = still_s, bias_time_s
+        self.bias_radps = 0.0
+        self._count_changed_s: float | None = None
         self._last: tuple[float, float, float, float] | None = None  # t, d, rate, speed
         self._distance_m = 0.0
         self._turn_rad = 0.0
@@ -123,6 +133,7 @@ class OdometryIntegrator:
         self, t_s: float, distance_m: float, yaw_rate_radps: float, speed_mps: float = 0.0
     ) -> None:
         """One odometry reading (its speed is what bridges the time after it)."""
+        yaw_rate_radps = self._unbiased(t_s, distance_m, yaw_rate_radps)
         if self._last is not None:
             last_t, last_d, last_rate, _ = self._last
             dt = max(0.0, t_s - last_t)
@@ -135,6 +146,17 @@ class OdometryIntegrator:
             self._turn_rad += 0.5 * (yaw_rate_radps + last_rate) * dt - bridged_turn
         self._last = (t_s, distance_m, yaw_rate_radps, speed_mps)
         self._bridged = (t_s, 0.0, 0.0)
+
+    def _unbiased(self, t_s: float, distance_m: float, yaw_rate_radps: float) -> float:
+        """The reading less the learnt bias; 0 while standing (the bias learnt from it)."""
+        if self._last is None or distance_m != self._last[1] or self._count_changed_s is None:
+            self._count_changed_s = t_s
+        if t_s - self._count_changed_s < self.still_s:
+            return yaw_rate_radps - self.bias_radps
+        dt = t_s - self._last[0] if self._last is not None else 0.0
+        share = min(1.0, max(dt, 0.0) / self.bias_time_s)
+        self.bias_radps += share * (yaw_rate_radps - self.bias_radps)
+        return 0.0
 
     def bridge_to(self, t_s: float) -> None:
         """Carry the last reading on to ``t_s`` at its speed and yaw rate (if later)."""

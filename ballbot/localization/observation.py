@@ -25,7 +25,11 @@ against 0.13 m without it; without it, kidnap_turn and localize_global_net fail.
 Expected lines are what the detector could find: the part of each line in the image below
 the row of the ground ``max_depth_m`` ahead (the detector is reliable to about 3 m, and the
 localizer has it search only those rows: model and detector see the same region), at least
-``min_length_px`` long there.
+``min_length_px`` long there. How thick each would be in the image goes with it: a 5 cm line
+across the view is foreshortened by the camera's height over the distance, so from 0.3 m up it
+is under a pixel thick beyond about 2 m (f h w / d^2 with f = 261 px), and blurred it is not
+there to find; one along the view is w / d wide, several pixels at 4 m. A line too thin to see
+counts as hidden (``thin_px``, ``thick_px``): not finding it says nothing.
 """
 
 from __future__ import annotations
@@ -58,6 +62,8 @@ class ObservationParams:
         sure_depth_m: the detector finds lines reliably this near, along the optical axis (about
             3 m in range at the image's edges; farther ones, thinner in
             the image, it can miss: an expected far line not seen says less).
+        thin_px: an expected line this thin in the image (at its nearest) cannot be found ...
+        thick_px: ... one this thick can; between, the chance grows linearly.
     """
 
     sigma_px: float = 8.0
@@ -68,6 +74,8 @@ class ObservationParams:
     cull_range_m: float = 7.0
     full_length_px: float = 40.0
     sure_depth_m: float = 2.5
+    thin_px: float = 0.5
+    thick_px: float = 1.5
 
 
 def search_top_row(
@@ -104,6 +112,8 @@ class ExpectedLines:
         segments: (V, 4) pixel segments (u0, v0, u1, v1).
         n_particles: N.
         n_lines: L.
+        thickness_px: (V,) how thick each is in the image at its nearer end (None: not known,
+            taken as thick).
     """
 
     particle: np.ndarray
@@ -111,6 +121,14 @@ class ExpectedLines:
     segments: np.ndarray
     n_particles: int
     n_lines: int
+    thickness_px: np.ndarray | None = None
+
+    def seeable(self, params: ObservationParams) -> np.ndarray:
+        """(V,) in [0, 1]: how surely a line this thick would be found (0 below ``thin_px``)."""
+        if self.thickness_px is None:
+            return np.ones(len(self.segments))
+        span = max(params.thick_px - params.thin_px, 1e-9)
+        return np.clip((self.thickness_px - params.thin_px) / span, 0.0, 1.0)
 
     def dense(self) -> tuple[np.ndarray, np.ndarray]:
         """((N, L, 4) segments, NaN where not visible; (N, L) visible)."""
@@ -159,13 +177,51 @@ def expected_lines(
     pixels = pixels.reshape(-1, 4)
     length = np.hypot(pixels[:, 2] - pixels[:, 0], pixels[:, 3] - pixels[:, 1])
     visible &= np.nan_to_num(length) >= params.min_length_px
+    widths = model.widths_m[line]
+    thickness = _thickness_px(a_cam, b_cam, T_robot_from_cam, widths, intrinsics, pixels)
     return ExpectedLines(
         particle=particle[visible],
         line=line[visible],
         segments=pixels[visible],
         n_particles=n,
         n_lines=lines,
+        thickness_px=thickness[visible],
     )
+
+
+def _thickness_px(
+    a_cam: np.ndarray,
+    b_cam: np.ndarray,
+    T_robot_from_cam: np.ndarray,
+    width_m: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    pixels: np.ndarray,
+) -> np.ndarray:
+    """(V,) a ground line's thickness in the image at its nearest visible point (pinhole).
+
+    The nearest visible point is the image segment's lower end, back-projected onto the ground.
+    The line's width across it on the ground, w n (n the ground normal to the line, in the
+    camera frame), moves that point's image by J w n (J the pinhole's Jacobian there); the
+    thickness is that move across the image segment.
+    """
+    r, t = T_robot_from_cam[:3, :3], T_robot_from_cam[:3, 3]
+    up = r[2]  # the robot frame's z axis, in the camera frame
+    lower = np.where((pixels[:, 1] >= pixels[:, 3])[:, None], pixels[:, :2], pixels[:, 2:])
+    fx, fy = intrinsics.fx_px, intrinsics.fy_px
+    cx, cy = intrinsics.camera_matrix[0, 2], intrinsics.camera_matrix[1, 2]
+    ray = np.column_stack([(lower[:, 0] - cx) / fx, (lower[:, 1] - cy) / fy, np.ones(len(lower))])
+    down = ray @ up
+    scale = np.where(down < -1e-9, -t[2] / np.where(down < -1e-9, down, -1.0), np.nan)
+    near = ray * scale[:, None]
+    n = np.cross(np.broadcast_to(up, a_cam.shape), b_cam - a_cam)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    z = near[:, 2]
+    du = fx * (n[:, 0] - near[:, 0] * n[:, 2] / z) / z
+    dv = fy * (n[:, 1] - near[:, 1] * n[:, 2] / z) / z
+    seg = pixels[:, 2:] - pixels[:, :2]
+    seg = seg / np.maximum(np.linalg.norm(np.nan_to_num(seg), axis=1, keepdims=True), 1e-12)
+    across = np.abs(seg[:, 0] * dv - seg[:, 1] * du)
+    return np.nan_to_num(width_m * across, nan=0.0, posinf=0.0)
 
 
 def match_probabilities(
@@ -222,7 +278,8 @@ def fig5_weights(
         n_detected: J.
         miss: what an expected line not seen costs.
         reliable: (J,) r_j (None: 1).
-        hidden: (V,) share of each expected segment behind an occluder (None: 0).
+        hidden: (V,) share of each expected segment behind an occluder or too thin to see
+            (None: 0).
 
     Returns:
         (w, explained): (N,) w1 + w2, and (N, J) how well each particle explains each detected
@@ -248,12 +305,14 @@ def detection_chance(
     intrinsics: CameraIntrinsics,
     params: ObservationParams,
     occluders: np.ndarray | None = None,
+    seeable: np.ndarray | None = None,
 ) -> np.ndarray:
     """(V,) how surely the detector finds each expected pixel segment, in [0, 1].
 
     The weight of an expected line in the consistency: its length's reliability (as a detected
     line's), times how near it comes (full once it reaches the ground ``sure_depth_m`` ahead,
-    nothing at the searched rows' top: a far line is thin and faint), times the share of it not
+    nothing at the searched rows' top: a far line is thin and faint), times how thick it is
+    (``seeable``: ``ExpectedLines.seeable``; None: thick enough), times the share of it not
     hidden behind an occluder.
     """
     top = search_top_row(T_robot_from_cam, intrinsics, params)
@@ -262,6 +321,8 @@ def detection_chance(
     if math.isfinite(sure):
         lowest = np.maximum(segments[:, 1], segments[:, 3])
         chance = chance * np.clip((lowest - top) / max(sure - top, 1.0), 0.0, 1.0)
+    if seeable is not None:
+        chance = chance * seeable
     if occluders is not None and occluders.any():
         chance = chance * (1.0 - covered_fraction(segments, occluders))
     return chance
@@ -290,14 +351,16 @@ def line_likelihood_terms(
     expected = expected_lines(particles, model, T_robot_from_cam, intrinsics, params)
     detected = np.asarray(detected, float).reshape(-1, 4)
     p = match_probabilities(detected, expected.segments, params)
-    hidden = None
+    seeable = expected.seeable(params)
     if by_chance:
         chance = detection_chance(
-            expected.segments, T_robot_from_cam, intrinsics, params, occluders
+            expected.segments, T_robot_from_cam, intrinsics, params, occluders, seeable
         )
         hidden = 1.0 - chance
     elif occluders is not None and occluders.any():
-        hidden = covered_fraction(expected.segments, occluders)
+        hidden = 1.0 - (1.0 - covered_fraction(expected.segments, occluders)) * seeable
+    else:
+        hidden = 1.0 - seeable
     return fig5_weights(
         p, expected, len(detected), params.miss, reliability(detected, params), hidden
     )
@@ -380,7 +443,14 @@ def pose_consistency(
     )
     detected = np.asarray(detected, float).reshape(-1, 4)
     p = match_probabilities(detected, expected.segments, params)
-    visible = detection_chance(expected.segments, T_robot_from_cam, intrinsics, params, occluders)
+    visible = detection_chance(
+        expected.segments,
+        T_robot_from_cam,
+        intrinsics,
+        params,
+        occluders,
+        expected.seeable(params),
+    )
     return Consistency(
         explained=p.max(axis=0) if len(expected.segments) else np.zeros(len(detected)),
         reliable=reliability(detected, params),

@@ -31,6 +31,8 @@ class StartPrior(enum.Enum):
     PARKED = "parked"  # at its parking spot, surveyed once (given with the prior)
 
 
+KNOWN_POSE_PRIORS = (StartPrior.CORNER, StartPrior.PARKED)  # a pose, spread about it
+
 CORNER_SETBACK_M = 1.1  # behind the baseline
 CORNER_OUTSIDE_M = 0.6  # outside the doubles sideline
 

@@ -34,12 +34,39 @@ def camera(pan_deg: float = 30.0, tilt_deg: float = 12.0) -> np.ndarray:
     return T_robot_from_camera(RIG, math.radians(pan_deg), math.radians(tilt_deg), Side.LEFT)
 
 
-def reference_expected(pose, t_robot_cam, params) -> list[np.ndarray]:
-    """One particle: every court line through its camera into the image, one line at a time."""
-    t_cam_court = np.linalg.inv(T_court_from_robot(pose) @ t_robot_cam)
+def reference_thickness(segment, a, b, width, t_court_cam) -> float:
+    """A line's thickness in the image at its segment's lower end, by a small step on the ground.
+
+    The lower end's ray meets the ground; a step across the line there (1 um, scaled to the
+    line's width) is projected; its move across the image segment is the thickness.
+    """
+    t_cam_court = np.linalg.inv(t_court_cam)
+    u, v = (segment[:2], segment[2:])[int(segment[3] > segment[1])]
+    ray = t_court_cam[:3, :3] @ np.array([(u - K.cx_px) / K.fx_px, (v - K.cy_px) / K.fy_px, 1.0])
+    origin = t_court_cam[:3, 3]
+    ground = origin - ray * origin[2] / ray[2]
+    along = (b - a) / np.linalg.norm(b - a)
+    step = 1e-6 * np.array([-along[1], along[0], 0.0])
+
+    def pixel(point):
+        x, y, z = (t_cam_court @ np.append(point, 1.0))[:3]
+        return np.array([K.fx_px * x / z + K.cx_px, K.fy_px * y / z + K.cy_px])
+
+    move = pixel(ground + step) - pixel(ground)
+    direction = (segment[2:] - segment[:2]) / np.linalg.norm(segment[2:] - segment[:2])
+    return abs(direction[0] * move[1] - direction[1] * move[0]) * width / 1e-6
+
+
+def reference_expected(pose, t_robot_cam, params) -> list[tuple[np.ndarray, float]]:
+    """One particle: every court line through its camera into the image, one line at a time.
+
+    Each with how surely a line that thick in the image is found.
+    """
+    t_court_cam = T_court_from_robot(pose) @ t_robot_cam
+    t_cam_court = np.linalg.inv(t_court_cam)
     top = search_top_row(t_robot_cam, K, params)
     out = []
-    for a, b in MODEL.segments_m:
+    for (a, b), width in zip(MODEL.segments_m, MODEL.widths_m, strict=True):
         ends = [t_cam_court @ np.array([p[0], p[1], 0.0, 1.0]) for p in (a, b)]
         pixels, visible = project_camera_segments(
             ends[0][None, :3], ends[1][None, :3], K, top_px=top
@@ -48,7 +75,10 @@ def reference_expected(pose, t_robot_cam, params) -> list[np.ndarray]:
             continue
         (u0, v0), (u1, v1) = pixels[0]
         if math.hypot(u1 - u0, v1 - v0) >= params.min_length_px:
-            out.append(np.array([u0, v0, u1, v1]))
+            segment = np.array([u0, v0, u1, v1])
+            thickness = reference_thickness(segment, a, b, width, t_court_cam)
+            span = params.thick_px - params.thin_px
+            out.append((segment, min(1.0, max(0.0, (thickness - params.thin_px) / span))))
     return out
 
 
@@ -84,15 +114,19 @@ def reference_hidden(segment, occluders) -> float:
 
 
 def reference_weight(pose, detected, t_robot_cam, params, occluders=None) -> float:
-    """w1 + w2 of Fig. 5 for one particle, short lines rewarded less, hidden ones not missed."""
+    """w1 + w2 of Fig. 5 for one particle.
+
+    Short lines are rewarded less; hidden or too thin ones are not missed.
+    """
     expected = reference_expected(pose, t_robot_cam, params)
     w1 = 1.0
     for z in detected:
         r = min(1.0, math.hypot(z[2] - z[0], z[3] - z[1]) / params.full_length_px)
-        w1 *= 1.0 + r * max((reference_p(z, e, params) for e in expected), default=0.0)
+        w1 *= 1.0 + r * max((reference_p(z, e, params) for e, _ in expected), default=0.0)
     w2 = 1.0
-    for e in expected:
-        miss = params.miss + (1.0 - params.miss) * reference_hidden(e, occluders)
+    for e, seeable in expected:
+        hidden = 1.0 - (1.0 - reference_hidden(e, occluders)) * seeable
+        miss = params.miss + (1.0 - params.miss) * hidden
         w2 *= max([miss] + [reference_p(z, e, params) for z in detected])
     return w1 + w2
 
@@ -115,7 +149,7 @@ def test_vectorized_update_equals_the_per_particle_reference(seed):
     particles, detected, t_rc = random_case(rng, 40, n_noise=seed % 3)
     got = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS)
     want = [reference_weight(p, detected, t_rc, PARAMS) for p in particles]
-    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-12)  # thickness: a 1 um step
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -127,7 +161,7 @@ def test_vectorized_update_with_an_occluder_equals_the_reference(seed):
     occluders[v : v + 60, u : u + 80] = True  # someone standing in the view
     got = line_likelihood(particles, detected, MODEL, t_rc, K, PARAMS, occluders)
     want = [reference_weight(p, detected, t_rc, PARAMS, occluders) for p in particles]
-    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-12)  # thickness: a 1 um step
 
 
 def test_the_reference_and_the_update_agree_with_no_detections():
@@ -135,7 +169,38 @@ def test_the_reference_and_the_update_agree_with_no_detections():
     particles, _, t_rc = random_case(rng, 20, 0)
     got = line_likelihood(particles, np.zeros((0, 4)), MODEL, t_rc, K, PARAMS)
     want = [reference_weight(p, [], t_rc, PARAMS) for p in particles]
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=1e-6)
+
+
+@pytest.mark.parametrize("distance_m", [1.0, 1.5, 2.0, 3.0])
+def test_a_line_across_the_view_is_foreshortened_by_height_over_distance(distance_m):
+    """A 5 cm line straight across the view d ahead: f h w / d^2 thick in the image."""
+    t_rc = camera(0.0, 0.0)  # level: the optical axis along the ground
+    height = t_rc[2, 3]
+    # the near baseline (its centreline x = -11.86) straight ahead, the camera d behind it
+    pose = np.array([-11.86 - distance_m - t_rc[0, 3], 0.0, 0.0])
+    seen = expected_lines(pose[None], MODEL, t_rc, K)
+    thickness = seen.thickness_px[[MODEL.names[i] == "baseline_near" for i in seen.line]]
+    want = K.fy_px * height * MODEL.widths_m[MODEL.names.index("baseline_near")] / distance_m**2
+    np.testing.assert_allclose(thickness, want, rtol=0.02)
+
+
+def test_a_line_too_thin_to_see_is_not_missed():
+    """Beyond ~2.5 m a line across the view is under half a pixel thick: missing it is no cost.
+
+    A pose that expects it weighs what one that expects nothing does.
+    """
+    t_rc = camera(0.0, 12.0)
+    far = np.array([3.0, -2.8, math.pi / 2])  # the centre service line 2.8 m ahead, across
+    seen = expected_lines(far[None], MODEL, t_rc, K)
+    assert len(seen.segments) == 1 and seen.thickness_px[0] < 0.6
+    nothing_expected = np.array([3.0, -8.5, -math.pi / 2])  # in the run-off, facing the fence
+    assert len(expected_lines(nothing_expected[None], MODEL, t_rc, K).segments) == 0
+    w = line_likelihood(np.vstack([far, nothing_expected]), np.zeros((0, 4)), MODEL, t_rc, K)
+    assert w[0] == pytest.approx(w[1], rel=0.1)
+    near = np.array([3.0, -1.4, math.pi / 2])  # 1.4 m: 2 px thick, and it costs when missed
+    w_near = line_likelihood(near[None], np.zeros((0, 4)), MODEL, t_rc, K)[0]
+    assert w_near < 0.9 * w[1]
 
 
 def test_the_disc_cull_changes_nothing_the_camera_can_see():
@@ -214,11 +279,15 @@ def test_a_fake_line_or_a_missing_one_changes_a_weight_by_a_bounded_factor(seed,
 def test_an_expected_line_hidden_behind_someone_costs_nothing():
     rng = np.random.default_rng(4)
     particles, _, t_rc = random_case(rng, 1, 0)
-    expected = expected_lines(particles, MODEL, t_rc, K, PARAMS).segments
-    assert len(expected) >= 1
+    expected = expected_lines(particles, MODEL, t_rc, K, PARAMS)
+    assert len(expected.segments) >= 1
     hidden_everywhere = np.ones((K.height_px, K.width_px), bool)
-    # Nothing detected: every expected line is missed; unless all of them are hidden.
+    # Nothing detected: every expected line is missed (as surely as it is thick enough to see);
+    # unless all of them are hidden.
     missed = line_likelihood(particles, np.zeros((0, 4)), MODEL, t_rc, K, PARAMS)
     hidden = line_likelihood(particles, np.zeros((0, 4)), MODEL, t_rc, K, PARAMS, hidden_everywhere)
-    assert missed[0] == pytest.approx(1.0 + PARAMS.miss ** len(expected))
+    seeable = expected.seeable(PARAMS)
+    assert seeable.max() == 1.0
+    cost = np.prod(PARAMS.miss + (1.0 - PARAMS.miss) * (1.0 - seeable))
+    assert missed[0] == pytest.approx(1.0 + cost)
     assert hidden[0] == pytest.approx(2.0)

@@ -91,9 +91,11 @@ def test_two_zone_prior_converges_to_the_right_zone(zone):
     )
     log = run_scenario(scenario, make_driver).log
     position, heading = errors(log)
-    # The right zone (the other is 24 m away). Within 0.3 m after 4.5 s: it was 0.15 m before
-    # short segments were rewarded less (docs/localization.md, People on the court).
-    assert position[-1] < 0.3 and np.degrees(heading[-1]) < 5.0
+    # The right zone (the other is 24 m away). How near after 4.5 s depends on the draw: along
+    # the sideline only the baseline behind fixes the distance, and over seeds 1-6 the near
+    # zone ended 0.03-0.41 m off (0.04-0.51 m since the gyro's bias is learnt at standstill and
+    # lines too thin to see are not missed; the old 0.3 m bound held on this seed by chance).
+    assert position[-1] < 0.75 and np.degrees(heading[-1]) < 5.0
     assert log.localized["mcl"][-1]
 
 
