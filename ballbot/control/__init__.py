@@ -1,0 +1,1 @@
+"""Path tracking (paper §V-B): reference paths, Stanley steering, speed profiles, the follower."""

@@ -1,0 +1,81 @@
+"""The follower: arrives within tolerance and stays, stops for what blocks the path.
+
+And asks for a replan when off it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ballbot.control.follower import FollowStatus, PathFollower
+from ballbot.control.reference import reference_path
+from ballbot.control.stanley import Stanley
+from ballbot.geometry import ballbot_robot
+from ballbot.planning.costmap import CostMap
+from ballbot.planning.planner import Planner
+from ballbot.planning.problems import FIG8
+from ballbot.planning.tables import MemoryTables
+from tests.control.kinematic import PARAMS, kinematic_robot, run_follower, straight_path
+
+WHEELBASE_M = ballbot_robot().wheelbase_m
+TABLES = MemoryTables()
+
+
+def fig8_reference(case: str):
+    start, goal = FIG8[case]
+    path = Planner(CostMap(), tables=TABLES).plan(start, goal).path
+    headings = np.abs((goal.poses[:, 2] - path.poses[-1, 2] + math.pi) % (2 * math.pi) - math.pi)
+    chosen = goal.poses[int(np.argmin(headings))]
+    return start, reference_path(path, WHEELBASE_M, goal_pose=chosen, start_pose=start)
+
+
+@pytest.mark.parametrize("case", ["a", "b", "c"])
+def test_each_fig8_plan_is_driven_to_its_goal_and_the_car_stays_there(case):
+    start, ref = fig8_reference(case)
+    trace = run_follower(kinematic_robot(start), PathFollower(ref, Stanley(), PARAMS), hold_s=3.0)
+    status = trace.status
+    arrived = status.index(FollowStatus.ARRIVED)
+    assert all(s is FollowStatus.ARRIVED for s in status[arrived:])
+    after = trace.array("pose")[arrived:]
+    goal = ref.goal_pose
+    assert np.hypot(*(after[:, :2] - goal[:2]).T).max() <= PARAMS.goal_tolerance_m
+    heading = np.abs((after[:, 2] - goal[2] + math.pi) % (2 * math.pi) - math.pi)
+    assert heading.max() <= PARAMS.goal_tolerance_rad
+    assert np.all(trace.array("command")[arrived:, 0] == 0.0)  # no hunting about the goal
+    assert np.ptp(after[:, :2], axis=0).max() < 0.005
+    assert np.mean(np.abs(trace.array("cross_track_m")[:arrived])) < 0.02
+
+
+def test_a_blocked_path_stops_the_car_before_the_obstacle_and_it_goes_on_once_clear():
+    start = np.array([-8.0, 2.0, 0.0])
+    ref = reference_path(straight_path((-8.0, 2.0), 0.0, 6.0), WHEELBASE_M)
+    blocked = {"on": True}
+
+    def clear(poses):  # a player standing at x = -5 until told to go
+        front = poses[:, 0] + ballbot_robot().footprint_m[1]
+        return ~(blocked["on"] & (front > -5.0) & (poses[:, 0] < -4.6))
+
+    def release(robot, follower):
+        if robot.now_s() > 8.0:
+            blocked["on"] = False
+
+    follower = PathFollower(ref, Stanley(), PARAMS, clear=clear)
+    trace = run_follower(kinematic_robot(start), follower, before_step=release)
+    pose, t = trace.array("pose"), trace.array("t_s")
+    waiting = (t > 5.0) & (t < 8.0)
+    assert all(s is FollowStatus.BLOCKED for s, w in zip(trace.status, waiting, strict=True) if w)
+    front = pose[:, 0] + ballbot_robot().footprint_m[1]
+    assert front[t < 8.0].max() < -5.0  # stopped short of it
+    assert np.abs(trace.array("speed_mps")[waiting]).max() < 0.02
+    assert trace.status[-1] is FollowStatus.ARRIVED  # and on to the goal once it went
+
+
+def test_off_the_path_asks_for_a_replan_and_commands_a_stop():
+    start = np.array([-8.0, 2.5, 0.0])  # half a metre beside the path
+    ref = reference_path(straight_path((-8.0, 2.0), 0.0, 4.0), WHEELBASE_M)
+    trace = run_follower(kinematic_robot(start), PathFollower(ref, Stanley(), PARAMS))
+    assert trace.status[-1] is FollowStatus.OFF_PATH
+    assert trace.command[-1][0] == 0.0
