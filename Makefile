@@ -25,6 +25,7 @@ bench: setup
 	$(BIN)/python benchmarks/perception.py --json out/bench/perception.json
 	$(BIN)/python benchmarks/localization.py --json out/bench/localization.json
 	$(BIN)/python benchmarks/planning.py --json out/bench/planning.json
+	$(BIN)/python benchmarks/tracking.py --json out/bench/tracking.json
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

@@ -237,6 +237,7 @@ class Robot:
     roller_opening_m: float
     pickup_boxes_m: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
     tube_capacity: int
+    intake_x_m: float
     encoder_counts_per_m: float
     mount_position_m: tuple[float, float, float]
     stereo_baseline_m: float
@@ -315,6 +316,12 @@ def ballbot_robot() -> Robot:
             ((0.16, -0.052, 0.0), (0.31, 0.052, 0.147)),
         ),
         tube_capacity=3,
+        # Where a ball goto stops, the ball centred this far ahead of the rear axle: 9 cm past
+        # the top roller's axis (x 0.386 m, radius 25 mm, 85 mm up; models/car/car.xml), which
+        # first touches a ball centred at 0.414 m and has it once the centre passes 0.39 m. A
+        # car that stops up to 11 cm short (its pose estimate's error, 4-6 cm, and its own)
+        # still leaves the ball in the rollers' reach; the intake pulls it in from there.
+        intake_x_m=0.30,
         encoder_counts_per_m=204.0,
         mount_position_m=(0.10, 0.0, 0.30),
         stereo_baseline_m=0.162,

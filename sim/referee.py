@@ -13,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from ballbot.geometry import ballbot_robot
 from ballbot.hal.messages import PoseEstimate
+from ballbot.mission.driver import Tracking
 from ballbot.scenario import Criterion, MetricConfig, MetricKind
 from sim.world import Truth
 
@@ -36,6 +38,10 @@ class TruthLog:
         estimates: per stack estimator ("mcl", "odometry"), (N, 3) poses, NaN where it had none.
         localized: per estimator, (N,) whether it said it was localized.
         link: the serial link's counters at the end (None without a serial link).
+        tracking_id: (N,) the stack's path in force at each sample (``Tracking.path_id``; -1:
+            none).
+        tracking_arrived: (N,) whether the stack said it had arrived.
+        paths: ``path_id`` -> the last ``Tracking`` the stack gave for that path.
     """
 
     t_s: np.ndarray
@@ -51,6 +57,9 @@ class TruthLog:
     estimates: dict[str, np.ndarray] = field(default_factory=dict)
     localized: dict[str, np.ndarray] = field(default_factory=dict)
     link: dict[str, Any] | None = None
+    tracking_id: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    tracking_arrived: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    paths: dict[int, Tracking] = field(default_factory=dict)
 
 
 class TruthRecorder:
@@ -60,6 +69,8 @@ class TruthRecorder:
         self._n_balls = n_balls
         self._rows: list[tuple[Truth, float, float]] = []
         self._estimates: list[dict[str, PoseEstimate]] = []
+        self._tracking: list[tuple[int, bool]] = []
+        self._paths: dict[int, Tracking] = {}
 
     def record(
         self,
@@ -68,10 +79,16 @@ class TruthRecorder:
         commanded_speed_mps: float,
         encoder_distance_m: float,
         estimates: dict[str, PoseEstimate] | None = None,
+        tracking: Tracking | None = None,
     ) -> None:
-        """Add one sample (with what the stack's estimators said at the time, if anything)."""
+        """Add one sample, with what the stack's estimators said and the path it followed."""
         self._rows.append((truth, commanded_speed_mps, encoder_distance_m))
         self._estimates.append(estimates or {})
+        if tracking is None:
+            self._tracking.append((-1, False))
+        else:
+            self._tracking.append((tracking.path_id, tracking.arrived))
+            self._paths[tracking.path_id] = tracking
 
     def log(
         self,
@@ -102,6 +119,9 @@ class TruthRecorder:
                 )
                 for name in self._names()
             },
+            tracking_id=np.array([row[0] for row in self._tracking], dtype=int),
+            tracking_arrived=np.array([row[1] for row in self._tracking], dtype=bool),
+            paths=dict(self._paths),
         )
 
     def _names(self) -> list[str]:
@@ -135,6 +155,8 @@ def _last(mask: np.ndarray) -> int:
     return int(indices[-1]) if indices.size else -1
 
 
+WHEELBASE_M = ballbot_robot().wheelbase_m
+INTAKE_X_M = ballbot_robot().intake_x_m  # where a ball goto puts the ball, ahead of the rear axle
 MIN_TURN_FOR_RADIUS_RAD = math.pi / 2.0  # less of a circle than this is no circle to fit
 
 
@@ -304,6 +326,94 @@ def _link_counter(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
     return float(log.link[metric.counter])
 
 
+def _cross_track(log: TruthLog, w: np.ndarray) -> np.ndarray:
+    """The true tracked point's distance to the stack's path at each sample it drove one.
+
+    Going forwards the true front axle against the path's front-axle trace; reversing, the true
+    rear axle against the rear axle's path (each against the path's parts driven that way).
+    Samples with no path, standing still (under 0.05 m/s), or after arrival are left out.
+    """
+    ids = log.tracking_id
+    driving = w & (ids >= 0) & (np.abs(log.speed_mps) >= 0.05) & ~log.tracking_arrived
+    errors = []
+    for path_id in np.unique(ids[driving]):
+        tracking = log.paths[int(path_id)]
+        rows = driving & (ids == path_id)
+        pose = log.pose[rows]
+        forward = log.speed_mps[rows] > 0.0
+        front = pose[:, :2] + WHEELBASE_M * np.column_stack(
+            [np.cos(pose[:, 2]), np.sin(pose[:, 2])]
+        )
+        point = np.where(forward[:, None], front, pose[:, :2])
+        for ahead, trace in ((True, tracking.front), (False, tracking.poses[:, :2])):
+            use = forward == ahead
+            steps = tracking.reverse[:-1] != ahead
+            if use.any() and steps.any():
+                errors.append(_to_polyline(point[use], trace, steps))
+            elif use.any():
+                errors.append(_to_polyline(point[use], trace, np.ones(len(trace) - 1, dtype=bool)))
+    return np.concatenate(errors) if errors else np.zeros(0)
+
+
+def _to_polyline(points: np.ndarray, vertices: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """(M,) distance from each point to the polyline's segments chosen by ``steps`` (K - 1,)."""
+    a, b = vertices[:-1][steps], vertices[1:][steps]
+    d = b - a
+    length2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
+    out = np.empty(len(points))
+    for start in range(0, len(points), 256):  # (256, K) at a time
+        p = points[start : start + 256, None, :]
+        t = np.clip(np.einsum("mki,ki->mk", p - a, d) / length2, 0.0, 1.0)
+        gap = p - (a + t[..., None] * d)
+        out[start : start + 256] = np.sqrt(np.min(np.einsum("mki,mki->mk", gap, gap), axis=1))
+    return out
+
+
+def _cross_track_mean(log: TruthLog, w: np.ndarray) -> float:
+    errors = _cross_track(log, w)
+    return float(np.mean(errors)) if errors.size else math.nan
+
+
+def _cross_track_max(log: TruthLog, w: np.ndarray) -> float:
+    errors = _cross_track(log, w)
+    return float(np.max(errors)) if errors.size else math.nan
+
+
+def _goal_errors(log: TruthLog, w: np.ndarray) -> tuple[float, float]:
+    """The true rear axle against the goal of the last path, at the window's end.
+
+    A ball's goal is where the true ball puts it: the pose, at the goal's heading, with the ball
+    (the one nearest where the stack aimed, where it lay at the start) in the rollers' pinch.
+    """
+    end = _last(w & (log.tracking_id >= 0))
+    if end < 0:
+        return math.nan, math.nan
+    tracking = log.paths[int(log.tracking_id[end])]
+    goal = tracking.goal_pose.copy()
+    if tracking.ball_m is not None and log.balls_m.shape[1]:
+        balls = log.balls_m[0][:, :2]
+        ball = balls[int(np.argmin(np.hypot(*(balls - tracking.ball_m).T)))]
+        goal[:2] = ball - INTAKE_X_M * np.array([math.cos(goal[2]), math.sin(goal[2])])
+    last = _last(w)
+    pose = log.pose[last]
+    heading = abs((pose[2] - goal[2] + math.pi) % (2 * math.pi) - math.pi)
+    return float(np.hypot(*(pose[:2] - goal[:2]))), float(heading)
+
+
+def _goal_position_error(log: TruthLog, w: np.ndarray) -> float:
+    return _goal_errors(log, w)[0]
+
+
+def _goal_heading_error(log: TruthLog, w: np.ndarray) -> float:
+    return _goal_errors(log, w)[1]
+
+
+def _arrived(log: TruthLog, w: np.ndarray) -> float:
+    """1 if the stack said it had arrived by the window's end, else 0."""
+    end = _last(w)
+    return float(log.tracking_arrived[end]) if end >= 0 else math.nan
+
+
 ESTIMATE_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig], float]] = {
     MetricKind.POSITION_RMS: _position_rms,
     MetricKind.HEADING_RMS: _heading_rms,
@@ -325,6 +435,11 @@ METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
     MetricKind.BALLS_EJECTED: _balls_ejected,
     MetricKind.WATCHDOG_TRIP_AFTER: _watchdog_trip_after,
     MetricKind.STOPPED_AFTER: _stopped_after,
+    MetricKind.CROSS_TRACK_MEAN: _cross_track_mean,
+    MetricKind.CROSS_TRACK_MAX: _cross_track_max,
+    MetricKind.GOAL_POSITION_ERROR: _goal_position_error,
+    MetricKind.GOAL_HEADING_ERROR: _goal_heading_error,
+    MetricKind.ARRIVED: _arrived,
 }
 
 

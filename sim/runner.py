@@ -25,6 +25,7 @@ from ballbot.mission.brief import Brief
 from ballbot.mission.driver import Driver, LoopHooks, LoopResult, run_driver
 from ballbot.scenario import MAX_LINK_CORRUPTION, Scenario
 from ballbot.telemetry import NullTelemetry, Telemetry
+from sim.mocap import MocapModel, MocapRobot
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
 from sim.scene import compile_scene
 from sim.sensors import ImageModel
@@ -260,6 +261,7 @@ class _Referee(LoopHooks):
                 encoder_distance_m=self._encoder_m,
                 commanded_speed_mps=self.driver.last_command.speed_mps,
                 estimates=self.driver.estimates(),
+                tracking=self.driver.tracking(),
             )
             self._next_truth_s += self.period_s
         if self._progress is None:
@@ -340,6 +342,18 @@ def prepare_scenario(
     return scenario
 
 
+def with_mocap(robot: Robot, world: World, scenario: Scenario, rng: np.random.Generator) -> Robot:
+    """The backend's robot, with the twin's motion capture added when the scenario asks."""
+    if not scenario.sim.mocap:
+        return robot
+    mocap = MocapModel(
+        rate_hz=scenario.sim.mocap_rate_hz,
+        noise_m=scenario.sim.mocap_noise_m,
+        noise_rad=scenario.sim.mocap_noise_rad,
+    )
+    return MocapRobot(robot, world, mocap, rng.spawn(1)[0])
+
+
 def run_scenario(
     scenario: Scenario,
     make_driver: Callable[[Brief, np.random.Generator], Driver],
@@ -372,13 +386,14 @@ def run_scenario(
     wall_start = time.perf_counter()
     world = World(compile_scene(scenario, rngs[0]), scenario)
     backend = HALS[hal](world, scenario, rngs)
+    robot = with_mocap(backend.robot, world, scenario, rngs[1])
     driver = make_driver(scenario.brief(), rngs[2])
     referee = _Referee(scenario, world, driver, telemetry or NullTelemetry())
     if progress is not None:
         referee.report_progress(progress, progress_interval_s, wall_start)
     try:
         seen = run_driver(
-            backend.robot,
+            robot,
             driver,
             poll_s=min(referee.period_s, MAX_POLL_S),
             until_s=scenario.duration_s,

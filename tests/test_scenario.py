@@ -50,6 +50,7 @@ def test_required_scenarios_are_shipped():
     names = {p.stem for p in SCENARIOS}
     assert {"default", "drive_circle", "drive_square", "pickup_straight", "pickup_three"} <= names
     assert {"localize_players", "kidnap_turn", "localize_global_net", "localize_lap_link"} <= names
+    assert {"track_fig8a", "track_fig8b", "track_fig8c"} <= names
 
 
 def test_a_good_file_loads_into_si_units(tmp_path):
@@ -250,8 +251,10 @@ def test_a_misspelt_optional_key_is_named_with_the_key_it_meant(overrides, key, 
 
 
 def test_an_unknown_driver_kind_is_refused_by_name():
-    with pytest.raises(ConfigError, match="unknown driver 'goto'; expected one of script"):
-        scenario_from({"driver": {"kind": "goto"}})
+    with pytest.raises(
+        ConfigError, match="unknown driver 'ball_boy'; expected one of script, goto"
+    ):
+        scenario_from({"driver": {"kind": "ball_boy"}})
 
 
 JUDGED = """

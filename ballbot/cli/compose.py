@@ -5,9 +5,10 @@ keyed by name, never by ``if`` chains or environment variables read at import:
 
 - ``DRIVERS``: the ``[driver] kind`` of a Brief -> the stack's driver for it, built from the
   brief and its ``DriverParts`` (the localizer, listening in when the Brief says so; the
-  telemetry; the start time). A new kind (``goto``, ``ball_boy``) adds its task dataclass to
+  telemetry; the start time). A new kind (``ball_boy``) adds its task dataclass to
   ``ballbot.mission.brief.Task``, a reader to ``ballbot.scenario.TASK_READERS`` and a factory
   here.
+- ``STEERING_LAWS``: a goto's ``controller`` -> its steering law (Stanley, pure pursuit).
 - ``make_planner``: the lattice planner with its primitives and a table store.
 - ``rerun_telemetry``: the rerun backend (the ``viz`` extra), or a CliError saying how to get
   it.
@@ -17,6 +18,7 @@ The twin's runner and the robot's runtime both get their driver from ``make_driv
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,10 +28,15 @@ import numpy as np
 
 from ballbot.cli.errors import CliError, setting_error
 from ballbot.config import SettingError
+from ballbot.control.pure_pursuit import PurePursuit
+from ballbot.control.stanley import Stanley
+from ballbot.control.steering import SteeringLaw
 from ballbot.localization.court_model import court_model
 from ballbot.localization.localizer import Localizer
+from ballbot.localization.priors import StartPrior
 from ballbot.mission.brief import Brief
 from ballbot.mission.driver import Driver
+from ballbot.mission.goto import GotoDriver, GotoParts, GotoTask, PoseSource
 from ballbot.mission.localizing import LocalizingDriver
 from ballbot.mission.script import ScriptedDriver, ScriptTask
 from ballbot.planning.costmap import CostMap
@@ -37,7 +44,7 @@ from ballbot.planning.mprim import MprimError, load_mprim
 from ballbot.planning.params import PlannerParams
 from ballbot.planning.planner import Planner
 from ballbot.planning.primitives import Lattice
-from ballbot.planning.tables import TableStore
+from ballbot.planning.tables import CachedTables, MemoryTables, TableStore
 from ballbot.table_files import TableFiles
 from ballbot.telemetry import Telemetry
 
@@ -66,9 +73,49 @@ def script_driver(brief: Brief, parts: DriverParts) -> Driver:
     return ScriptedDriver(brief.task.steps, start_s=parts.start_s)
 
 
+# [driver] controller -> the steering law a goto follows its path with.
+STEERING_LAWS: dict[str, Callable[[], SteeringLaw]] = {
+    Stanley.name: Stanley,
+    PurePursuit.name: PurePursuit,
+}
+
+
+def goto_driver(brief: Brief, parts: DriverParts) -> Driver:
+    """The goto driver: the lattice planner over the court's map, the task's steering law.
+
+    Raises:
+        SettingError: the task names no known steering law, or follows the particle filter's
+            pose without localizing (key ``driver``).
+    """
+    task = brief.task
+    assert isinstance(task, GotoTask)
+    if task.controller not in STEERING_LAWS:
+        raise SettingError(
+            f"no steering law {task.controller!r}",
+            key="driver.controller",
+            hint=f"expected one of {', '.join(STEERING_LAWS)}",
+        )
+    if task.pose is PoseSource.MCL and parts.localizer is None:
+        raise SettingError(
+            "a goto on the particle filter's pose needs the stack to localize",
+            key="driver.pose",
+            hint="set [localization] enabled = true, or pose = 'mocap' in the twin",
+        )
+    planner = make_planner(CostMap(brief.court), tables=shared_tables())
+    goto_parts = GotoParts(
+        planner=planner,
+        law=STEERING_LAWS[task.controller](),
+        localizer=parts.localizer,
+        telemetry=parts.telemetry,
+        known_start=brief.prior in (StartPrior.PARKED, StartPrior.CORNER),
+    )
+    return GotoDriver(task, goto_parts)
+
+
 # [driver] kind -> the driver of that task.
 DRIVERS: dict[str, Callable[[Brief, DriverParts], Driver]] = {
     ScriptTask.kind: script_driver,
+    GotoTask.kind: goto_driver,
 }
 
 
@@ -104,12 +151,20 @@ def make_driver(
             brief.prior,
             rng,
             parked_at=brief.parked_at,
+            prior_spread=brief.prior_spread,
             particles=brief.localization.particles,
             model=court_model(brief.court),
             telemetry=telemetry,
         )
     driver = factory(brief, DriverParts(localizer=localizer, telemetry=telemetry, start_s=start_s))
     return driver if localizer is None else LocalizingDriver(driver, localizer)
+
+
+@functools.cache
+def shared_tables() -> TableStore:
+    """The planner's tables for the drivers of this process: the default store, read once."""
+    files = table_store(None)
+    return MemoryTables() if files is None else CachedTables(files)
 
 
 def table_store(folder: str | None) -> TableStore | None:

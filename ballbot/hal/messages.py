@@ -130,7 +130,26 @@ class StereoFrame:
             )
 
 
-Event = Odometry | StereoFrame
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MocapPose:
+    """A pose from an external motion-capture system (the paper's Vicon, §V-C), at its rate.
+
+    Only the twin makes these (``[sim] mocap``): a real robot has no such system on a tennis
+    court. A driver uses them only when told to; the localization ignores them.
+
+    Attributes:
+        t_s: HAL-clock time of the measurement.
+        pose: (x_m, y_m, theta_rad) of the rear-axle centre, with the system's noise.
+    """
+
+    t_s: float
+    pose: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        _require_finite(self, t_s=self.t_s, x=self.pose[0], y=self.pose[1], theta=self.pose[2])
+
+
+Event = Odometry | StereoFrame | MocapPose
 """What a Robot delivers, in time order."""
 
 

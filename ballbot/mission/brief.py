@@ -16,11 +16,12 @@ from dataclasses import dataclass, field
 from ballbot.court_raster import SurfaceColours
 from ballbot.geometry import Court, itf_doubles_court
 from ballbot.localization.priors import StartPrior
+from ballbot.mission.goto import GotoTask
 from ballbot.mission.script import ScriptTask
 
 # What the stack can be told to do: one frozen dataclass per ``[driver] kind``, each with a
 # ``kind`` class attribute. New kinds join the union and the composition's registry.
-Task = ScriptTask
+Task = ScriptTask | GotoTask
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -43,6 +44,9 @@ class Brief:
         prior: what the stack knows of where it starts.
         parked_at: the surveyed parking spot (x_m, y_m, theta_rad), with ``StartPrior.PARKED``
             only.
+        prior_spread: (position_std_m, heading_std_rad) of a known start (the corner, the
+            parking spot) when it is known better or worse than the prior's default (placed by
+            hand: 0.3 m, 8 degrees); None: the default.
         court: the court's geometry (ITF lines, net, posts).
         surface: the court's, run-off's and lines' colours.
         mount_rad: the camera mount's setpoint at start (pan_rad, tilt_rad); the twin starts the
@@ -53,6 +57,7 @@ class Brief:
 
     prior: StartPrior
     parked_at: tuple[float, float, float] | None = None
+    prior_spread: tuple[float, float] | None = None
     court: Court = field(default_factory=itf_doubles_court)
     surface: SurfaceColours
     mount_rad: tuple[float, float]
@@ -65,5 +70,8 @@ class Brief:
                 f"a parking spot goes with the parked prior and only with it (prior "
                 f"{self.prior.value}, parked_at {self.parked_at})"
             )
-        if not all(math.isfinite(v) for v in (*self.mount_rad, *(self.parked_at or ()))):
+        if self.prior_spread is not None and not all(v > 0.0 for v in self.prior_spread):
+            raise ValueError(f"a prior's spread is positive, got {self.prior_spread}")
+        values = (*self.mount_rad, *(self.parked_at or ()), *(self.prior_spread or ()))
+        if not all(math.isfinite(v) for v in values):
             raise ValueError(f"a Brief needs finite numbers, got {self!r}")

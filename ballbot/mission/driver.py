@@ -20,6 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import (
     DriveCommand,
@@ -28,8 +30,39 @@ from ballbot.hal.messages import (
     MountCommand,
     Odometry,
     PoseEstimate,
+    StereoFrame,
 )
 from ballbot.hal.robot import CommandLimits, Robot, RobotCommands
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Tracking:
+    """What a path-following driver is doing: the path it tracks and how far it got.
+
+    Produced on request (``Driver.tracking``) for whoever runs the stack: the twin's referee
+    measures the true car against it, telemetry draws it. Never read back by the stack.
+
+    Attributes:
+        path_id: which plan (a new one each time the driver plans or replans).
+        poses: (K, 3) the rear axle's reference poses (x_m, y_m, theta_rad).
+        reverse: (K,) whether each sample is driven backwards.
+        front: (K, 2) the front axle's trace (the forward parts' reference, Stanley's).
+        goal_pose: (3,) where the rear axle should stop.
+        status: the follower's (``ballbot.control.follower.FollowStatus`` values), or
+            ``waiting`` / ``failed``.
+        arrived: whether it has arrived (and stays).
+        ball_m: (2,) the ball it drives into, where it believes the ball is (None: a pose goal);
+            the goal pose is the car's with that ball in its rollers' pinch.
+    """
+
+    path_id: int
+    poses: np.ndarray
+    reverse: np.ndarray
+    front: np.ndarray
+    goal_pose: np.ndarray
+    status: str
+    arrived: bool
+    ball_m: np.ndarray | None = None
 
 
 class Driver(Protocol):
@@ -61,6 +94,10 @@ class Driver(Protocol):
 
     def estimates(self) -> dict[Estimator, PoseEstimate]:
         """What the driver's pose estimators believe now (empty if it does not localize)."""
+        ...
+
+    def tracking(self) -> Tracking | None:
+        """The path it follows now and how far it got (None: it follows none)."""
         ...
 
 
@@ -117,7 +154,7 @@ class LoopHooks:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class LoopResult:
-    """What the loop saw: events by kind, and the robot's time when it stopped."""
+    """What the loop saw: odometry and stereo frames, and the robot's time when it stopped."""
 
     odometry: int
     frames: int
@@ -169,7 +206,7 @@ def run_driver(
         if event is not None:
             if isinstance(event, Odometry):
                 odometry += 1
-            else:
+            elif isinstance(event, StereoFrame):
                 frames += 1
             driver.on_event(event, port)
             hooks.after_event(event)

@@ -6,7 +6,7 @@ from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import DriveCommand, Estimator, Event, PoseEstimate
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-from ballbot.mission.driver import Driver
+from ballbot.mission.driver import Driver, Tracking
 
 
 class LocalizingDriver:
@@ -41,3 +41,7 @@ class LocalizingDriver:
     def estimates(self) -> dict[Estimator, PoseEstimate]:
         """The localizer's."""
         return self.localizer.estimates()
+
+    def tracking(self) -> Tracking | None:
+        """The wrapped driver's."""
+        return self.driver.tracking()

@@ -118,6 +118,10 @@ class ScriptedDriver:
         """A script knows nothing of where it is."""
         return {}
 
+    def tracking(self) -> None:
+        """A script follows no path."""
+        return None
+
     def on_event(self, event: Event, robot: RobotCommands) -> None:
         """Refresh the drive command (at the event's time); a frame shows where the mount is."""
         if isinstance(event, StereoFrame) and self._mount is not None:

@@ -80,6 +80,24 @@ class MemoryTables:
         return len(self._kept)
 
 
+class CachedTables:
+    """A ``MemoryTables`` in front of another store: each table is read (or computed) once.
+
+    For the planners one process makes run after run (a benchmark's, a sweep worker's): the
+    first reads the files, the rest share what it read.
+    """
+
+    def __init__(self, backing: TableStore) -> None:
+        self._memory = MemoryTables()
+        self._backing = backing
+
+    def get(self, kind: str, key: tuple, compute: Callable[[], Arrays], check: Check) -> Arrays:
+        """From memory; the first time, from the backing store (which checks and computes)."""
+        return self._memory.get(
+            kind, key, lambda: self._backing.get(kind, key, compute, check), check
+        )
+
+
 def most_a_path_costs(moves: tuple, states: int) -> float:
     """An upper bound on any table value: a cheapest path visits no state twice."""
     return states * max((float(np.float32(m[4])) for m in moves), default=0.0)

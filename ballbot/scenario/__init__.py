@@ -4,7 +4,7 @@
 (the CLI, the twin, benchmarks and tests) imports this package: the stack gets a ``Brief``.
 """
 
-from ballbot.scenario.loader import TASK_READERS, load_scenario, parse_scenario
+from ballbot.scenario.loader import load_scenario, parse_scenario
 from ballbot.scenario.schema import (
     LINK_COUNTERS,
     LOCALIZATION_METRICS,
@@ -25,6 +25,7 @@ from ballbot.scenario.schema import (
     Scenario,
     SimConfig,
 )
+from ballbot.scenario.tasks import TASK_READERS
 
 __all__ = [
     "LINK_COUNTERS",

@@ -12,18 +12,16 @@ from __future__ import annotations
 import math
 import stat
 import tomllib
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from ballbot.config import ConfigError, Table
 from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
-from ballbot.hal.messages import Estimator, Pickup
+from ballbot.hal.messages import Estimator
 from ballbot.hal.protocol import CONTROL_RATE_HZ
-from ballbot.localization.priors import StartPrior
-from ballbot.mission.brief import LocalizationConfig, Task
-from ballbot.mission.script import ScriptStep, ScriptTask
+from ballbot.localization.priors import KNOWN_POSE_PRIORS, StartPrior
+from ballbot.mission.brief import LocalizationConfig
 from ballbot.scenario import placement
 from ballbot.scenario.schema import (
     LINK_COUNTERS,
@@ -45,6 +43,7 @@ from ballbot.scenario.schema import (
     Scenario,
     SimConfig,
 )
+from ballbot.scenario.tasks import check_goto, read_task
 
 
 def load_scenario(path: Path | str) -> Scenario:
@@ -110,7 +109,7 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         robot=_robot(top.table("robot")),
         balls=top.tables("balls", _ball, max_count=MAX_BALLS),
         players=top.tables("players", _player, max_count=MAX_PLAYERS),
-        driver=_task(top.table("driver", {})),
+        driver=read_task(top.table("driver", {})),
         sim=_sim(top.table("sim", {})),
         link=_link(top.table("link", {}), duration_s),
         localization=_localization(top.table("localization", {})),
@@ -122,6 +121,7 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
     _check_placements(scenario, top)
     _check_criteria_refer_to_metrics(scenario, top)
     _check_localization_metrics(scenario, top)
+    check_goto(scenario, top)
     return scenario
 
 
@@ -205,11 +205,27 @@ def _robot(table: Table) -> RobotStart:
         pose=(x_m, y_m, math.radians(heading_deg)),
         prior=prior,
         parked_at=parked_at,
+        prior_spread=_prior_spread(table, prior),
         pan_rad=math.radians(table.number("pan_deg", 0.0, minimum=-90.0, maximum=90.0)),
         tilt_rad=math.radians(table.number("tilt_deg", 12.0, minimum=-90.0, maximum=90.0)),
     )
     table.finish()
     return start
+
+
+def _prior_spread(table: Table, prior: StartPrior) -> tuple[float, float] | None:
+    """``prior_std_m`` and ``prior_std_deg``: how well a known start is known (both or none)."""
+    given = [name for name in ("prior_std_m", "prior_std_deg") if table.has(name)]
+    if not given:
+        return None
+    if prior not in KNOWN_POSE_PRIORS:
+        raise table.error(given[0], f"only for a known start (corner, parked), not {prior.value!r}")
+    if len(given) == 1:
+        raise table.error(given[0], "set prior_std_m and prior_std_deg together")
+    return (
+        table.number("prior_std_m", minimum=0.005, maximum=2.0),
+        math.radians(table.number("prior_std_deg", minimum=0.1, maximum=45.0)),
+    )
 
 
 def _ball(table: Table) -> BallConfig:
@@ -249,38 +265,6 @@ def _player(table: Table) -> PlayerConfig:
     )
 
 
-def _task(table: Table) -> Task:
-    """The ``[driver]`` table: its ``kind`` picks the reader of the rest."""
-    kind = table.string("kind", "script")
-    if kind not in TASK_READERS:
-        raise table.error(
-            "kind", f"unknown driver {kind!r}; expected one of {', '.join(TASK_READERS)}"
-        )
-    task = TASK_READERS[kind](table)
-    table.finish()
-    return task
-
-
-def _script(table: Table) -> ScriptTask:
-    return ScriptTask(steps=table.tables("steps", _step, max_count=10_000))
-
-
-def _step(table: Table) -> ScriptStep:
-    pan = table.number("pan_deg", minimum=-90.0, maximum=90.0) if table.has("pan_deg") else None
-    tilt = table.number("tilt_deg", minimum=-90.0, maximum=90.0) if table.has("tilt_deg") else None
-    if (pan is None) != (tilt is None):
-        raise table.error(
-            "pan_deg" if pan is None else "tilt_deg", "set pan_deg and tilt_deg together"
-        )
-    return ScriptStep(
-        duration_s=table.number("duration_s", minimum=0.0, exclusive_minimum=True),
-        speed_mps=table.number("speed_mps", 0.0, minimum=-3.0, maximum=3.0),
-        steering_rad=math.radians(table.number("steering_deg", 0.0, minimum=-45.0, maximum=45.0)),
-        pickup=table.choice("pickup", Pickup, "off", what="pickup state"),
-        mount_rad=None if pan is None else (math.radians(pan), math.radians(tilt)),
-    )
-
-
 def _divides(table: Table, name: str, value: float, whole: float, what: str) -> float:
     """Refuse ``value`` unless ``whole / value`` is a whole number (``what`` says of what)."""
     ratio = whole / value
@@ -314,6 +298,12 @@ def _sim(table: Table) -> SimConfig:
         cameras=table.boolean("cameras", True),
         image_blur_px=table.number("image_blur_px", 0.6, minimum=0.0, maximum=5.0),
         image_noise_dn=table.number("image_noise_dn", 2.0, minimum=0.0, maximum=50.0),
+        mocap=table.boolean("mocap", False),
+        mocap_rate_hz=table.number("mocap_rate_hz", 50.0, minimum=1.0, maximum=500.0),
+        mocap_noise_m=table.number("mocap_noise_m", 0.001, minimum=0.0, maximum=1.0),
+        mocap_noise_rad=math.radians(
+            table.number("mocap_noise_deg", 0.1, minimum=0.0, maximum=45.0)
+        ),
     )
     table.finish()
     return config
@@ -492,6 +482,3 @@ MAX_PLAYERS = 8  # doubles, and a coach or two
 
 # The backends a scenario may name (``[link] hal``); the twin's runner holds them.
 HAL_NAMES = ("direct", "serial")
-
-# ``[driver] kind`` -> the reader of the rest of the table (``kind`` itself is read already).
-TASK_READERS: dict[str, Callable[[Table], Task]] = {ScriptTask.kind: _script}

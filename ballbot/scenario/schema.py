@@ -53,6 +53,11 @@ class MetricKind(enum.Enum):
     FALSE_CONFIDENCE = "false_confidence"
     LOCALIZED_FRACTION = "localized_fraction"
     LINK_COUNTER = "link_counter"
+    CROSS_TRACK_MEAN = "cross_track_mean"
+    CROSS_TRACK_MAX = "cross_track_max"
+    GOAL_POSITION_ERROR = "goal_position_error"
+    GOAL_HEADING_ERROR = "goal_heading_error"
+    ARRIVED = "arrived"
 
 
 LOCALIZATION_METRICS = (
@@ -61,6 +66,15 @@ LOCALIZATION_METRICS = (
     MetricKind.TIME_TO_LOCALIZE,
     MetricKind.FALSE_CONFIDENCE,
     MetricKind.LOCALIZED_FRACTION,
+)
+
+# What a path-following driver must be there to be measured against.
+TRACKING_METRICS = (
+    MetricKind.CROSS_TRACK_MEAN,
+    MetricKind.CROSS_TRACK_MAX,
+    MetricKind.GOAL_POSITION_ERROR,
+    MetricKind.GOAL_HEADING_ERROR,
+    MetricKind.ARRIVED,
 )
 
 # The serial link's counters a ``link_counter`` metric may name (the report's ``link`` keys).
@@ -125,6 +139,7 @@ class RobotStart:
     pose: tuple[float, float, float]  # x_m, y_m, theta_rad of the rear-axle centre
     prior: StartPrior
     parked_at: tuple[float, float, float] | None = None  # what the stack is told, for PARKED
+    prior_spread: tuple[float, float] | None = None  # (position_std_m, heading_std_rad) told
     pan_rad: float
     tilt_rad: float
 
@@ -157,6 +172,10 @@ class SimConfig:
     cameras: bool  # render the stereo cameras at the camera rate
     image_blur_px: float  # the camera's lens blur (Gaussian sigma)
     image_noise_dn: float  # its sensor noise (standard deviation, 0-255)
+    mocap: bool = False  # motion-capture poses for the stack (a goto's pose = "mocap")
+    mocap_rate_hz: float = 50.0
+    mocap_noise_m: float = 0.001  # per position coordinate (standard deviation)
+    mocap_noise_rad: float = 0.0017  # heading (standard deviation)
 
 
 # Above this a HELLO and its HELLO_ACK rarely both arrive whole, odometry mostly does not, and
@@ -263,6 +282,7 @@ class Scenario:
         return Brief(
             prior=self.robot.prior,
             parked_at=self.robot.parked_at,
+            prior_spread=self.robot.prior_spread,
             surface=SurfaceColours(
                 court_rgb=court.court_rgb, runoff_rgb=court.runoff_rgb, line_rgb=court.line_rgb
             ),

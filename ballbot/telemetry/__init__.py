@@ -2,9 +2,9 @@
 
 Backends: ``NullTelemetry`` (nothing, the default), ``ballbot.telemetry.rerun_backend`` (a rerun
 recording; the ``viz`` extra). Names mirror frames: poses (``truth``, ``mcl``, ``odometry``),
-the particles and the court lines are in the court frame (the rerun backend puts them under
-``court/``); images and what is drawn on them are named ``camera/left[/...]``; scalars
-``series/<name>``. The time is the HAL clock's.
+the particles, the court lines, paths and points are in the court frame (the rerun backend
+puts them under ``court/``); images and what is drawn on them are named
+``camera/left[/...]``; scalars ``series/<name>``. The time is the HAL clock's.
 """
 
 from __future__ import annotations
@@ -31,6 +31,14 @@ class Telemetry(Protocol):
 
     def particles(self, particles: np.ndarray, weights: np.ndarray) -> None:
         """The particle set (N, 3) and its normalized weights (N,)."""
+        ...
+
+    def line(self, name: str, points_m: np.ndarray) -> None:
+        """A line strip (K >= 2, 2) in the court frame, named (``plan``: the path followed)."""
+        ...
+
+    def point(self, name: str, xy_m: np.ndarray) -> None:
+        """A point (2,) in the court frame, named (``lookahead``: the steering law's aim)."""
         ...
 
     def image(self, name: str, image_bgr: np.ndarray) -> None:
@@ -65,6 +73,12 @@ class NullTelemetry:
         """Nothing."""
 
     def particles(self, particles: np.ndarray, weights: np.ndarray) -> None:
+        """Nothing."""
+
+    def line(self, name: str, points_m: np.ndarray) -> None:
+        """Nothing."""
+
+    def point(self, name: str, xy_m: np.ndarray) -> None:
         """Nothing."""
 
     def image(self, name: str, image_bgr: np.ndarray) -> None:

@@ -2,10 +2,12 @@
 
 Entity paths mirror frames: ``court/...`` is the court frame (metres, z up): its lines and the
 net, ``court/particles`` (coloured and sized by weight), ``court/robot/<name>`` each pose (truth,
-mcl, odometry) as an arrow with its path, ``court/robot/mcl/covariance`` the 2-sigma position
-ellipse; ``camera/left`` is the left image (JPEG) with the detected lines and the lines the best
-modes expect drawn on it; ``series/...`` are scalars; ``log`` the text lines. The timeline is
-``sim_time`` (the HAL clock: sim time in the twin, the robot's clock on the robot).
+mcl, odometry) as an arrow with its path (the driven path), ``court/robot/mcl/covariance`` the
+2-sigma position ellipse, ``court/paths/plan`` the path being followed and
+``court/points/lookahead`` the steering law's aim point; ``camera/left`` is the left image (JPEG)
+with the detected lines and the lines the best modes expect drawn on it; ``series/...`` are
+scalars; ``log`` the text lines. The timeline is ``sim_time`` (the HAL clock: sim time in the
+twin, the robot's clock on the robot).
 
 Rerun has no wheel for 32-bit ARM: the robot records HAL events, a laptop renders them.
 """
@@ -27,6 +29,7 @@ POSE_RGB = {
     "mcl": (255, 140, 0),
     "odometry": (200, 60, 200),
 }
+PATH_RGB = {"plan": (60, 120, 255), "lookahead": (255, 40, 40)}
 TRAIL_EVERY = 5  # a path is re-logged every this many poses (each log carries the whole path)
 TRAIL_MAX = 4000  # points kept per path
 ARROW_M = 0.45
@@ -158,6 +161,21 @@ class RerunTelemetry:
         positions = np.column_stack([p[:, 0], p[:, 1], np.full(len(p), 0.02)])
         self._rec.log(
             "court/particles", rr.Points3D(positions, colors=weight_colours(w), radii=radii)
+        )
+
+    def line(self, name: str, points_m: np.ndarray) -> None:
+        """A path on the ground (``court/paths/<name>``), replacing the one of that name."""
+        xy = np.asarray(points_m, dtype=float).reshape(-1, 2)
+        strip = np.column_stack([xy, np.full(len(xy), 0.03)])
+        colour = PATH_RGB.get(name, (0, 160, 255))
+        self._rec.log(f"court/paths/{name}", rr.LineStrips3D([strip], colors=colour, radii=0.02))
+
+    def point(self, name: str, xy_m: np.ndarray) -> None:
+        """A point on the ground (``court/points/<name>``)."""
+        x, y = (float(v) for v in np.asarray(xy_m, dtype=float)[:2])
+        colour = PATH_RGB.get(name, (0, 160, 255))
+        self._rec.log(
+            f"court/points/{name}", rr.Points3D([[x, y, 0.05]], colors=colour, radii=0.05)
         )
 
     def image(self, name: str, image_bgr: np.ndarray) -> None:

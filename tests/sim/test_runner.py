@@ -94,6 +94,10 @@ class Recorder:
         """It does not localize."""
         return {}
 
+    def tracking(self):
+        """It follows no path."""
+        return None
+
 
 def test_a_failed_criterion_makes_the_run_fail():
     scenario = scenario_from(

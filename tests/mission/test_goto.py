@@ -1,0 +1,194 @@
+"""The goto driver on the kinematic car: plans from its pose, follows, arrives, replans."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from ballbot.control.stanley import Stanley
+from ballbot.hal.kinematic_robot import KinematicRobot, KinematicRobotConfig
+from ballbot.hal.messages import MocapPose, Pickup
+from ballbot.mission.driver import LoopHooks, run_driver
+from ballbot.mission.goto import GotoDriver, GotoParts, GotoTask, Phase, PoseSource
+from ballbot.perception.ball_sighting import Sighting
+from ballbot.planning.costmap import Circle, CostMap
+from ballbot.planning.planner import Planner
+from ballbot.planning.tables import MemoryTables
+from tests.control.kinematic import PARAMS
+
+TABLES = MemoryTables()
+
+
+class Mocap(KinematicRobot):
+    """The kinematic car with motion-capture poses of its truth after every odometry event."""
+
+    def __init__(self, config: KinematicRobotConfig) -> None:
+        super().__init__(config)
+        self._pending: MocapPose | None = None
+
+    def next_event(self, timeout_s: float):
+        if self._pending is not None:
+            event, self._pending = self._pending, None
+            return event
+        event = super().next_event(timeout_s)
+        if event is not None and not isinstance(event, MocapPose):
+            self._pending = MocapPose(t_s=self.now_s(), pose=tuple(float(v) for v in self.pose()))
+        return event
+
+
+def goto(task: GotoTask, costmap: CostMap | None = None) -> GotoDriver:
+    planner = Planner(costmap or CostMap(), tables=TABLES)
+    parts = GotoParts(planner=planner, law=Stanley(), localizer=None, follower=PARAMS)
+    return GotoDriver(task, parts)
+
+
+def drive(driver: GotoDriver, start, until_s: float, hooks: LoopHooks | None = None) -> Mocap:
+    robot = Mocap(KinematicRobotConfig(start_pose=tuple(start), cameras=False))
+    run_driver(robot, driver, poll_s=0.02, until_s=until_s, hooks=hooks)
+    return robot
+
+
+def test_it_drives_to_a_pose_and_says_it_arrived():
+    task = GotoTask(goal=(-10.0, 2.0, math.pi / 2), pose=PoseSource.MOCAP)
+    driver = goto(task)
+    robot = drive(driver, (-6.0, -2.0, 0.0), until_s=25.0)
+    assert driver.phase is Phase.ARRIVED
+    pose = robot.pose()
+    assert math.hypot(pose[0] + 10.0, pose[1] - 2.0) < task.tolerance_m
+    assert abs(pose[2] - math.pi / 2) < task.tolerance_rad
+    tracking = driver.tracking()
+    assert tracking is not None and tracking.arrived and tracking.status == "arrived"
+    assert tracking.goal_pose == pytest.approx([-10.0, 2.0, math.pi / 2])
+
+
+def test_a_ball_is_driven_into_with_the_rollers_on():
+    task = GotoTask(ball=(-6.0, -2.5), pose=PoseSource.MOCAP)
+    driver = goto(task)
+    pickups = []
+
+    class Rollers(LoopHooks):
+        def after_event(self, event) -> None:
+            pickups.append((event.t_s, driver.last_command.pickup))
+
+    robot = drive(driver, (-9.0, -3.0, 0.0), until_s=15.0, hooks=Rollers())
+    assert driver.phase is Phase.ARRIVED
+    pose = robot.pose()
+    # the ball sits in the rollers' pinch, straight ahead
+    ahead = np.array([math.cos(pose[2]), math.sin(pose[2])])
+    to_ball = np.array([-6.0, -2.5]) - pose[:2]
+    assert to_ball @ ahead == pytest.approx(driver.parts.robot.intake_x_m, abs=0.03)
+    assert abs(ahead[0] * to_ball[1] - ahead[1] * to_ball[0]) < 0.03
+    arrived_s = next(t for t, p in pickups if p is Pickup.INTAKE)
+    assert any(p is Pickup.INTAKE for t, p in pickups if t > arrived_s)
+    assert pickups[-1][1] is Pickup.OFF  # off again a while after arrival
+
+
+def test_it_stands_still_until_it_has_a_pose():
+    driver = goto(GotoTask(goal=(-10.0, 2.0, math.pi / 2), pose=PoseSource.MOCAP))
+    robot = KinematicRobot(KinematicRobotConfig(start_pose=(-6.0, -2.0, 0.0), cameras=False))
+    run_driver(robot, driver, poll_s=0.02, until_s=2.0)  # no motion capture: no pose
+    assert driver.phase is Phase.WAITING and driver.tracking() is None
+    assert robot.pose() == pytest.approx([-6.0, -2.0, 0.0])
+
+
+def test_carried_off_its_path_it_replans_from_where_it_is_and_still_arrives():
+    class Kidnap(LoopHooks):
+        def __init__(self, robot_box) -> None:
+            self.robot_box, self.done = robot_box, False
+
+        def before_poll(self, now_s: float) -> None:
+            robot = self.robot_box[0]
+            if not self.done and now_s >= 3.0:
+                self.done = True
+                robot._pose = robot.pose() + np.array([0.0, 0.8, 0.0])  # pushed aside
+
+    task = GotoTask(goal=(-10.0, 2.0, math.pi / 2), pose=PoseSource.MOCAP)
+    driver = goto(task)
+    robot = Mocap(KinematicRobotConfig(start_pose=(-6.0, -2.0, 0.0), cameras=False))
+    run_driver(robot, driver, poll_s=0.02, until_s=30.0, hooks=Kidnap([robot]))
+    assert driver.replans >= 1 and driver.plans >= 2
+    assert driver.phase is Phase.ARRIVED
+
+
+def test_no_way_to_the_goal_ends_in_failure_and_a_stop():
+    costmap = CostMap()
+    costmap.add("wall", Circle((-10.0, 2.0), 1.0))  # on the goal
+    task = GotoTask(goal=(-10.0, 2.0, math.pi / 2), pose=PoseSource.MOCAP, max_replans=2)
+    driver = goto(task, costmap)
+    robot = drive(driver, (-6.0, -2.0, 0.0), until_s=5.0)
+    assert driver.phase is Phase.FAILED
+    assert robot.pose() == pytest.approx([-6.0, -2.0, 0.0])
+
+
+def test_a_task_needs_exactly_one_goal():
+    with pytest.raises(ValueError, match="one of them"):
+        GotoTask()
+    with pytest.raises(ValueError, match="one of them"):
+        GotoTask(goal=(0.0, 0.0, 0.0), ball=(1.0, 1.0))
+    with pytest.raises(ValueError, match="localizer"):
+        goto(GotoTask(goal=(-10.0, 2.0, 0.0)))  # the filter's pose, and no filter
+
+
+def test_put_down_on_its_goal_it_has_arrived_and_near_it_says_it_can_do_no_better():
+    goal = (-10.0, 2.0, math.pi / 2)
+    there = goto(GotoTask(goal=goal, pose=PoseSource.MOCAP))
+    robot = drive(there, (-10.01, 2.01, math.pi / 2 + 0.01), until_s=2.0)
+    assert there.phase is Phase.ARRIVED
+    assert robot.pose()[:2] == pytest.approx([-10.01, 2.01])
+    # 8 degrees off: inside the planner's goal region (10 deg), outside the task's 5
+    near = goto(GotoTask(goal=goal, pose=PoseSource.MOCAP))
+    drive(near, (-10.0, 2.0, math.pi / 2 + math.radians(8.0)), until_s=2.0)
+    assert near.phase is Phase.FAILED
+
+
+class Biased(Mocap):
+    """Motion capture 8 cm off to the left of the car: a pose estimate with an error."""
+
+    def next_event(self, timeout_s: float):
+        event = super().next_event(timeout_s)
+        if isinstance(event, MocapPose):
+            x, y, theta = event.pose
+            event = MocapPose(
+                t_s=event.t_s,
+                pose=(x - 0.08 * math.sin(theta), y + 0.08 * math.cos(theta), theta),
+            )
+        return event
+
+
+class TrueSighter:
+    """Sees the ball where it truly is, relative to the car (the frames' job, without renders)."""
+
+    def __init__(self, robot_box, ball) -> None:
+        self.robot_box, self.ball, self.calls = robot_box, np.array(ball), 0
+
+    def sight(self, frame, rig):
+        self.calls += 1
+        x, y, theta = self.robot_box[0].pose()
+        d = self.ball - (x, y)
+        c, s = math.cos(theta), math.sin(theta)
+        here = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+        return [Sighting(t_s=frame.t_s, position_robot_m=here, range_m=1.0, score=1.0)]
+
+
+@pytest.mark.parametrize("looking", [False, True])
+def test_the_frames_put_the_rollers_on_the_ball_whatever_the_pose_error(looking):
+    ball = (-6.0, -2.5)
+    config = KinematicRobotConfig(start_pose=(-9.0, -3.0, 0.0), cameras=True)
+    robot = Biased(config)
+    sighter = TrueSighter([robot], ball) if looking else None
+    planner = Planner(CostMap(), tables=TABLES)
+    parts = GotoParts(planner=planner, law=Stanley(), localizer=None, follower=PARAMS)
+    parts = dataclasses.replace(parts, sighter=sighter)
+    driver = GotoDriver(GotoTask(ball=ball, pose=PoseSource.MOCAP), parts)
+    run_driver(robot, driver, poll_s=0.02, until_s=15.0)
+    assert driver.phase is Phase.ARRIVED
+    x, y, theta = robot.pose()
+    d = np.array(ball) - (x, y)
+    lateral = abs(-math.sin(theta) * d[0] + math.cos(theta) * d[1])
+    if looking:
+        assert sighter.calls > 5 and lateral < 0.02  # steered onto the ball
+    else:
+        assert lateral > 0.06  # the estimate's 8 cm, blind
