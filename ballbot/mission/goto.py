@@ -204,15 +204,15 @@ class GotoDriver:
 
     # --- the work ----------------------------------------------------------------------------
 
-    def pose(self) -> np.ndarray | None:
-        """The pose source's estimate now, if it is to be driven on.
+    def _pose_now(self) -> np.ndarray | None:
+        """The pose source's estimate now, if it is to be driven on (and the fix's bookkeeping).
 
         The filter's while it says it is localized. Before that, from a surveyed start (the
         parking spot, the corner), its one-mode estimate: the survey, carried on by odometry
-        until the lines in view confirm it (standing still, or with only lines along the
-        heading in view, the filter has nothing to earn its trust with). A fix lost on the way
-        is ridden out on the estimate (odometry since the fix) for ``GotoParts.coast_m`` of
-        travel, a few centimetres of drift; past that the car stops until it is found again.
+        and the lines in view until they confirm it (standing still, or with only lines along
+        the heading in view, the filter has nothing to earn its trust with). Unconfirmed, or a
+        fix lost on the way, it is driven on for ``GotoParts.coast_m`` of travel (odometry
+        drifts centimetres in that); past that the car stops until a fix is found.
         """
         if self.task.pose is PoseSource.MOCAP:
             return None if self._mocap is None else np.array(self._mocap.pose)
@@ -220,21 +220,21 @@ class GotoDriver:
         estimate = self.parts.localizer.estimates().get(Estimator.MCL)
         if estimate is None or estimate.pose is None:
             return None
+        pose = np.array(estimate.pose)
         if estimate.localized:
             self._fix_m = self._travel_m
-        surveyed = self.parts.known_start and estimate.n_modes == 1
-        if self._fix_m is None:
-            coasting = surveyed
-        else:
-            coasting = self._travel_m - self._fix_m <= self.parts.coast_m
-        return np.array(estimate.pose) if estimate.localized or coasting else None
+            return pose
+        if estimate.n_modes != 1 or (self._fix_m is None and not self.parts.known_start):
+            return None  # two answers, or an unknown start not yet found: no pose to drive on
+        since_fix_m = self._travel_m - (self._fix_m if self._fix_m is not None else 0.0)
+        return pose if since_fix_m <= self.parts.coast_m else None
 
     def _control(self, odometry: Odometry, robot: RobotCommands) -> None:
         t_s = odometry.t_s
         if self._distance_m is not None:
             self._travel_m += abs(odometry.distance_m - self._distance_m)
         self._distance_m = odometry.distance_m
-        pose = self.pose()
+        pose = self._pose_now()
         if self.phase in (Phase.ARRIVED, Phase.FAILED):
             self._send(t_s, robot, self._stopped(t_s))
             return
@@ -319,7 +319,7 @@ class GotoDriver:
         if self._ball is None or follower is None or sighter is None or self._ref is None:
             return
         remaining = self._ref.length_m - follower.progress_m
-        pose = self.pose()
+        pose = self._pose_now()
         if pose is None or follower.segment.reverse or not SIGHT_WITHIN_M[0] < remaining:
             return
         if remaining > SIGHT_WITHIN_M[1]:

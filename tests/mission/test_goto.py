@@ -192,3 +192,55 @@ def test_the_frames_put_the_rollers_on_the_ball_whatever_the_pose_error(looking)
         assert sighter.calls > 5 and lateral < 0.02  # steered onto the ball
     else:
         assert lateral > 0.06  # the estimate's 8 cm, blind
+
+
+class ScriptedFilter:
+    """A localizer whose estimate is the car's true pose.
+
+    Its ``localized`` and ``n_modes`` are scripted by the distance the car has driven.
+    """
+
+    def __init__(self, robot_box, localized_until_m=None, modes_from_m=None) -> None:
+        self.robot_box = robot_box
+        self.localized_until_m, self.modes_from_m = localized_until_m, modes_from_m
+
+    def estimates(self):
+        from ballbot.hal.messages import Estimator, PoseEstimate
+
+        robot = self.robot_box[0]
+        travelled = robot._distance_m
+        localized = self.localized_until_m is not None and travelled < self.localized_until_m
+        modes = 2 if self.modes_from_m is not None and travelled >= self.modes_from_m else 1
+        pose = tuple(float(v) for v in robot.pose())
+        return {Estimator.MCL: PoseEstimate(t_s=0.0, pose=pose, localized=localized, n_modes=modes)}
+
+
+@pytest.mark.parametrize(
+    ("known_start", "localized_until_m", "modes_from_m", "stops_after_m"),
+    [
+        (True, None, None, 6.0),  # a surveyed start never confirmed: driven on for coast_m
+        (False, None, None, 0.0),  # an unknown start not yet found: not at all
+        (False, 1.0, None, 7.0),  # a fix lost after 1 m: ridden out for coast_m more
+        (True, 1.0, 2.0, 2.0),  # lost at 1 m, then two answers at 2 m: stop there
+    ],
+    ids=["surveyed", "unknown", "lost", "two-modes"],
+)
+def test_it_drives_on_the_filter_only_while_it_may(
+    known_start, localized_until_m, modes_from_m, stops_after_m
+):
+    box = []
+    robot = KinematicRobot(KinematicRobotConfig(start_pose=(-11.0, 0.0, 0.0), cameras=False))
+    box.append(robot)
+    planner = Planner(CostMap(), tables=TABLES)
+    localizer = ScriptedFilter(box, localized_until_m, modes_from_m)
+    parts = GotoParts(
+        planner=planner,
+        law=Stanley(),
+        localizer=localizer,
+        follower=PARAMS,
+        known_start=known_start,
+        coast_m=6.0,
+    )
+    driver = GotoDriver(GotoTask(goal=(9.0, 0.0, 0.0)), parts)  # 20 m straight down the court
+    run_driver(robot, driver, poll_s=0.02, until_s=25.0)
+    assert robot._distance_m == pytest.approx(stops_after_m, abs=0.4)
