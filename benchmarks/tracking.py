@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 from report import print_table, write_json  # noqa: E402
 
 from ballbot.config import ConfigError  # noqa: E402
-from ballbot.mission.goto import PoseSource  # noqa: E402
+from ballbot.mission.goto_task import PoseSource  # noqa: E402
 from ballbot.scenario import Lighting, load_scenario, parse_scenario  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

@@ -77,20 +77,23 @@ class MocapRobot:
         return self._robot.send_mount(cmd)
 
     def next_event(self, timeout_s: float) -> Event | None:
-        """The robot's next event, with a motion-capture pose queued whenever one is due."""
+        """The robot's next event; a motion-capture pose first whenever one is due.
+
+        The pose is of the car now, when the robot's event is handed over: a driver that steers
+        at the event has the pose of that instant.
+        """
         if self._queue:
             return self._queue.popleft()
         event = self._robot.next_event(timeout_s)
         now_s = self.now_s()
-        if now_s >= self._next_s - 1e-9:
-            self._queue.append(self._measure())
-            self.poses_sent += 1
-            self._next_s = (
-                math.floor(now_s * self._model.rate_hz + 1e-6) + 1
-            ) / self._model.rate_hz
-        if event is not None:
+        if now_s < self._next_s - 1e-9:
             return event
-        return self._queue.popleft() if self._queue else None
+        self.poses_sent += 1
+        rate = self._model.rate_hz
+        self._next_s = (math.floor(now_s * rate + 1e-6) + 1) / rate
+        if event is not None:
+            self._queue.append(event)
+        return self._measure()
 
     def close(self) -> None:
         """Close the robot."""

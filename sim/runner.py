@@ -112,7 +112,16 @@ class RunResult:
             "events": {"odometry": self.odometry_events, "frames": self.frames},
             "link": self.link,
             "failure": self.failure,
+            "tracking": self._tracking(),
         }
+
+    def _tracking(self) -> dict[str, Any] | None:
+        """What a path-following driver said last: its status and why it stopped."""
+        ids = self.log.tracking_id
+        if not len(ids) or ids[-1] < 0:
+            return None
+        last = self.log.paths[int(ids[-1])]
+        return {"status": last.status, "note": last.note, "arrived": bool(last.arrived)}
 
 
 def _json_number(value: float) -> float | None:

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from ballbot.config import ConfigError
-from ballbot.mission.goto import GotoTask, PoseSource
+from ballbot.mission.goto_task import GotoTask, PoseSource
 from tests.conftest import scenario_from
 
 MOCAP = {"sim": {"cameras": False, "mocap": True}}
@@ -33,18 +33,28 @@ def test_a_goto_loads_into_si_units():
     ("driver", "tables", "fragment"),
     [
         ({}, {}, "a goto needs a goal = [x, y, heading_deg] or a ball = [x, y]"),
-        ({"goal": [0, 0, 0], "ball": [1, 1]}, {}, "a goto needs a goal"),
+        ({"goal": [0, 0, 0], "ball": [1, 1]}, {}, "a goto has a goal or a ball, not both"),
+        ({"goal": [0.0, 1.0, 90.0]}, {}, "overlaps the net"),
+        ({"goal": [25.0, 0.0, 0.0]}, {}, "outside the fenced area"),
+        ({"goal": [-6.0, 1.0, 1e308]}, {}, "give one in [-360, 360]"),
+        ({"ball": [0.0, 2.0]}, {}, "the ball would be inside the net"),
+        ({"ball": [-20.0, 0.0]}, {}, "outside the fenced area"),
         ({"goal": [0, 0]}, {}, "expected an array of 3 numbers"),
         ({"ball": [1, 1], "controller": "pid"}, {}, "unknown controller 'pid'"),
         ({"ball": [1, 1], "pose": "gps"}, {}, "unknown pose source 'gps'"),
         ({"ball": [1, 1], "cruise_mps": 5.0}, {}, "cruise_mps"),
         ({"ball": [1, 1], "pose": "mocap"}, {"sim": {"cameras": False}}, "set [sim] mocap"),
-        ({"ball": [1, 1]}, {}, "set [localization] enabled = true"),
+        ({"ball": [-5, 1]}, {}, "set [localization] enabled = true"),
         ({"ball": [1, 1], "pose": "mocap", "tolernce_m": 0.1}, {}, "did you mean 'tolerance_m'"),
     ],
     ids=[
         "nothing",
         "both",
+        "goal-in-net",
+        "goal-past-fence",
+        "goal-heading",
+        "ball-in-net",
+        "ball-past-fence",
         "short-goal",
         "controller",
         "pose",

@@ -28,7 +28,7 @@ import numpy as np
 
 from ballbot.cli.errors import CliError, setting_error
 from ballbot.config import SettingError
-from ballbot.control.pure_pursuit import PurePursuit
+from ballbot.control.pure_pursuit import PurePursuit, PurePursuitParams
 from ballbot.control.stanley import Stanley
 from ballbot.control.steering import SteeringLaw
 from ballbot.localization.court_model import court_model
@@ -36,7 +36,8 @@ from ballbot.localization.localizer import Localizer
 from ballbot.localization.priors import StartPrior
 from ballbot.mission.brief import Brief
 from ballbot.mission.driver import Driver
-from ballbot.mission.goto import GotoDriver, GotoParts, GotoTask, PoseSource
+from ballbot.mission.goto import GotoDriver, GotoParts
+from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.localizing import LocalizingDriver
 from ballbot.mission.script import ScriptedDriver, ScriptTask
 from ballbot.planning.costmap import CostMap
@@ -73,10 +74,10 @@ def script_driver(brief: Brief, parts: DriverParts) -> Driver:
     return ScriptedDriver(brief.task.steps, start_s=parts.start_s)
 
 
-# [driver] controller -> the steering law a goto follows its path with.
-STEERING_LAWS: dict[str, Callable[[], SteeringLaw]] = {
-    Stanley.name: Stanley,
-    PurePursuit.name: PurePursuit,
+# [driver] controller -> the steering law a goto follows its path with, made for its task.
+STEERING_LAWS: dict[str, Callable[[GotoTask], SteeringLaw]] = {
+    Stanley.name: lambda task: Stanley(),
+    PurePursuit.name: lambda task: PurePursuit(PurePursuitParams(cruise_mps=task.cruise_mps)),
 }
 
 
@@ -104,7 +105,7 @@ def goto_driver(brief: Brief, parts: DriverParts) -> Driver:
     planner = make_planner(CostMap(brief.court), tables=shared_tables())
     goto_parts = GotoParts(
         planner=planner,
-        law=STEERING_LAWS[task.controller](),
+        law=STEERING_LAWS[task.controller](task),
         localizer=parts.localizer,
         telemetry=parts.telemetry,
         known_start=brief.prior in (StartPrior.PARKED, StartPrior.CORNER),

@@ -81,6 +81,9 @@ def summary(report: dict[str, Any]) -> str:
             f"  [{'pass' if c['passed'] else 'FAIL'}] {c['name']}  (got {fmt(c['value'])})"
             for c in report["criteria"]
         ]
+    tracking = report.get("tracking")
+    if tracking:
+        lines.append(f"driver    {tracking['status']}: {tracking['note'] or 'driving'}")
     pose = report["truth"]["final_pose"]
     lines.append(
         f"final     x {pose[0]:.3f} m  y {pose[1]:.3f} m  heading {math.degrees(pose[2]):.1f} deg"

@@ -59,7 +59,8 @@ class FollowerParams:
         lag_s: ... with what the car covers at its measured speed in this time added (the speed
             loop's lag behind its command: it goes on for about this long after a stop).
         stopped_mps: slower than this is standing still.
-        settle_s: stand still this long before arrival is judged.
+        settle_s: stand still this long before arrival is judged ...
+        stand_s: ... or hold the stop this long, however the speed reading flickers.
         goal_tolerance_m: arrival: the rear axle this near the goal ...
         goal_tolerance_rad: ... and its heading this near.
         nudges: creeps allowed after settling when only the distance along the path is off.
@@ -76,6 +77,7 @@ class FollowerParams:
     lag_s: float = 0.08
     stopped_mps: float = 0.03
     settle_s: float = 0.3
+    stand_s: float = 1.5
     goal_tolerance_m: float = 0.05
     goal_tolerance_rad: float = math.radians(5.0)
     nudges: int = 2
@@ -147,6 +149,7 @@ class PathFollower:
         self._still_since: float | None = None
         self._nudges = 0
         self._final = False  # the segment's end is reached: stop (cusp) or settle (goal)
+        self._stop_s = math.inf  # when the stop at the segment's end was first commanded
         self.status = FollowStatus.FOLLOWING
         self._profile = self._make_profile(abs(start_speed_mps))
 
@@ -180,7 +183,7 @@ class PathFollower:
             self.ref.curvature[span],
             seg.reverse,
             self.params.limits,
-            start_mps=max(start_mps, self.params.creep_mps),
+            start_mps=max(start_mps, self._creep_mps),
             clearance_m=clearance,
             contact_s_m=contact,
         )
@@ -203,12 +206,15 @@ class PathFollower:
         if self.status is FollowStatus.ARRIVED:
             return self._command(0.0, self._steering, steer, rear.s_m)
         still = abs(speed_mps) < self.params.stopped_mps
-        self._still_since = (self._still_since or t_s) if still else None
+        if not still:
+            self._still_since = None
+        elif self._still_since is None:
+            self._still_since = t_s
         if abs(steer.cross_track_m) > self.params.off_path_m:
             self.status = FollowStatus.OFF_PATH
             return self._command(0.0, self._steering, steer, rear.s_m)
-        if remaining <= self.params.stop_m + coast:
-            self._final = True  # latched: stop now, then settle (or take the next segment)
+        if remaining <= self.params.stop_m + coast and not self._final:
+            self._final, self._stop_s = True, t_s  # latched: stop, then settle (or go on)
         if self._final and self._last_segment:
             return self._settle(t_s, pose, rear.s_m, remaining, steer, dt)
         if self._final:
@@ -232,19 +238,36 @@ class PathFollower:
         s = self.ref.s_m[seg.start : seg.end + 1]
         profile = float(np.interp(rear.s_m, s, self._profile))
         stopping = math.sqrt(2.0 * p.limits.decel_mps2 * max(remaining - p.stop_m, 0.0))
-        speed = max(min(profile, stopping, cap), p.creep_mps)
+        speed = max(min(profile, stopping, cap), self._creep_mps)
         return -speed if seg.reverse else speed
+
+    @property
+    def _creep_mps(self) -> float:
+        """The creep, never above the segment's own top speed."""
+        limits = self.params.limits
+        top = limits.reverse_mps if self.segment.reverse else limits.cruise_mps
+        return min(self.params.creep_mps, top)
 
     def _coast_m(self, speed_mps: float) -> float:
         """How far the car goes after a stop is commanded now, at ``speed_mps``."""
         return abs(speed_mps) * self.params.lag_s
 
+    def _stood(self, t_s: float, hold_s: float) -> bool:
+        """Whether the car has stood still ``hold_s`` (or the stop has been held ``stand_s``).
+
+        The second: stopped on an encoder count's edge, the count flickers and the speed
+        reading with it (0.07 m/s every 60 ms), though the car does not move.
+        """
+        if self._still_since is not None and t_s - self._still_since >= hold_s - 1e-9:
+            return True
+        return t_s - self._stop_s >= self.params.stand_s - 1e-9
+
     def _cusp(self, t_s: float, steer: Steer, progress_m: float) -> FollowCommand:
         """Stop; once stopped, take the next segment (from standstill)."""
         self.status = FollowStatus.CUSP
-        if self._still_since is not None:
+        if self._stood(t_s, 0.0):
             self._k += 1
-            self._final = False
+            self._final, self._stop_s = False, math.inf
             self._around = self._rear = self.segment.start
             self._profile = self._make_profile(0.0)
             self.status = FollowStatus.FOLLOWING
@@ -262,7 +285,7 @@ class PathFollower:
         """At the goal: stand still, then judge; creep a little if only the distance is off."""
         p = self.params
         self.status = FollowStatus.SETTLING
-        if self._still_since is None or t_s - self._still_since < p.settle_s - 1e-9:
+        if not self._stood(t_s, p.settle_s):
             return self._command(0.0, self._steering, steer, progress_m)
         goal = self.ref.goal_pose
         distance = math.hypot(*(pose[:2] - goal[:2]))
@@ -273,8 +296,8 @@ class PathFollower:
         short = remaining > p.stop_m and abs(steer.cross_track_m) < p.goal_tolerance_m
         if short and self._nudges < p.nudges:
             self._nudges += 1
-            self._final = False  # stopped short: creep on along the path, settle again
-            speed = -p.creep_mps if self.segment.reverse else p.creep_mps
+            self._final, self._stop_s = False, math.inf  # stopped short: creep on, settle again
+            speed = -self._creep_mps if self.segment.reverse else self._creep_mps
             self.status = FollowStatus.FOLLOWING
             return self._command(speed, self._slewed(steer.steering_rad, dt), steer, progress_m)
         self.status = FollowStatus.OFF_PATH

@@ -179,12 +179,12 @@ def reference_path(
     Args:
         path: the planner's.
         wheelbase_m: the car's (the front axle's trace).
-        goal_pose: (3,) where the rear axle should end (None: the path's own end); only its
-            position is reached by bending, its heading is the path's.
+        goal_pose: (3,) where the rear axle should end, and its heading (None: the path's own
+            end); the last segment's end is bent onto both (``bend_span_m`` of it).
         start_pose: (3,) where the rear axle is (None: the path's own start): the first
-            segment's start is bent onto its position the same way.
+            segment's start is bent onto its position (over ``blend_m``).
         run_in_m: a straight forward run appended after the path's end (0: none).
-        blend_m: the bend spans this much of the last segment's end.
+        blend_m: the least span of a bend.
 
     A path of one pose (the start already in the goal region) with no run-in gives a reference
     of that pose twice: nothing to follow (``Reference.length_m`` 0).
@@ -198,13 +198,30 @@ def reference_path(
     if len(poses) < 2:
         return _reference(np.vstack([poses, poses]), np.append(reverse, reverse), wheelbase_m)
     if goal_pose is not None:
-        poses = _bent(poses, reverse, np.asarray(goal_pose, dtype=float)[:2], blend_m)
+        goal = np.asarray(goal_pose, dtype=float)
+        turn = float(wrap(goal[2] - poses[-1, 2]))
+        span = bend_span_m(float(np.hypot(*(goal[:2] - poses[-1, :2]))), turn, blend_m)
+        poses = _bent(poses, reverse, goal[:2], span, turn)
     if start_pose is not None:
-        flipped = _bent(
-            poses[::-1], reverse[::-1], np.asarray(start_pose, dtype=float)[:2], blend_m
-        )
-        poses = flipped[::-1].copy()
+        start = np.asarray(start_pose, dtype=float)[:2]
+        poses = _bent(poses[::-1], reverse[::-1], start, blend_m, 0.0)[::-1].copy()
     return _reference(poses, reverse, wheelbase_m)
+
+
+def straight_reference(pose: np.ndarray, to_xy: np.ndarray, wheelbase_m: float) -> Reference:
+    """A straight line from the rear axle at ``pose`` to ``to_xy``, at the car's heading.
+
+    Forwards if ``to_xy`` is ahead, in reverse if behind (its projection on the heading: a
+    point beside the line is reached only to within that offset).
+    """
+    x, y, theta = (float(v) for v in pose)
+    ahead = (to_xy[0] - x) * math.cos(theta) + (to_xy[1] - y) * math.sin(theta)
+    n = max(1, math.ceil(abs(ahead) / SAMPLE_M))
+    s = np.linspace(0.0, ahead, n + 1)
+    poses = np.column_stack(
+        [x + s * math.cos(theta), y + s * math.sin(theta), np.full(n + 1, theta)]
+    )
+    return _reference(poses, np.full(n + 1, ahead < 0.0), wheelbase_m)
 
 
 def _with_run_in(poses: np.ndarray, reverse: np.ndarray, run_in_m: float) -> tuple:
@@ -230,10 +247,33 @@ def _without_repeats(poses: np.ndarray, reverse: np.ndarray) -> tuple:
     return poses[keep], keep_reverse[keep]
 
 
-def _bent(poses: np.ndarray, reverse: np.ndarray, goal_xy: np.ndarray, blend_m: float):
-    """The last segment shifted towards ``goal_xy`` by a smoothstep in arc length.
+BEND_CURVATURE = 0.7  # 1/m: the most a bend adds to the path's curvature (full lock: 1.43)
 
-    Each heading turns by as much as its step's direction did (the bend's slope).
+
+def bend_span_m(shift_m: float, turn_rad: float, least_m: float) -> float:
+    """How much of the path a bend by ``shift_m`` and ``turn_rad`` at its end spans.
+
+    The cubic blend's curvature at the end is about 6 shift / L^2 + 4 tan(turn) / L: long
+    enough that neither term passes ``BEND_CURVATURE``, and at least ``least_m``.
+    """
+    by_shift = math.sqrt(6.0 * shift_m / BEND_CURVATURE)
+    by_turn = 4.0 * math.tan(min(abs(turn_rad), 1.2)) / BEND_CURVATURE
+    return max(least_m, by_shift, by_turn)
+
+
+def _bent(
+    poses: np.ndarray,
+    reverse: np.ndarray,
+    goal_xy: np.ndarray,
+    blend_m: float,
+    turn_rad: float,
+) -> np.ndarray:
+    """The last segment bent so it ends on ``goal_xy`` turned by ``turn_rad``.
+
+    A cubic Hermite blend over the last ``blend_m`` (within the segment) in arc length u: the
+    shift to the goal times 3u^2 - 2u^3 (flat at both ends) plus, across the end's direction
+    of travel, L tan(turn) (u^3 - u^2), whose slope at the end turns the path by ``turn_rad``.
+    Each heading turns by as much as its step's direction did.
     """
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
     flips = np.nonzero(reverse[1:-1] != reverse[:-2])[0] + 1
@@ -246,8 +286,13 @@ def _bent(poses: np.ndarray, reverse: np.ndarray, goal_xy: np.ndarray, blend_m: 
     weight = u * u * (3.0 - 2.0 * u)
     bent = poses.copy()
     bent[:, :2] += weight[:, None] * (goal_xy - poses[-1, :2])
+    if turn_rad != 0.0:
+        travel = poses[-1, 2] + (math.pi if reverse[-1] else 0.0)
+        normal = np.array([-math.sin(travel), math.cos(travel)])
+        bent[:, :2] += (span * math.tan(turn_rad) * (u**3 - u**2))[:, None] * normal
     turn = wrap(_travel(bent) - _travel(poses))
-    bent[:-1, 2] += turn  # the end keeps its heading: the smoothstep is flat there
+    bent[:-1, 2] += turn
+    bent[-1, 2] += turn_rad  # the smoothstep is flat at the end: only the turn turns it
     return bent
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from ballbot.court_raster import SurfaceColours
 from ballbot.geometry import Court, itf_doubles_court
 from ballbot.localization.priors import StartPrior
-from ballbot.mission.goto import GotoTask
+from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.script import ScriptTask
 
 # What the stack can be told to do: one frozen dataclass per ``[driver] kind``, each with a

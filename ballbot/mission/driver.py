@@ -53,6 +53,7 @@ class Tracking:
         arrived: whether it has arrived (and stays).
         ball_m: (2,) the ball it drives into, where it believes the ball is (None: a pose goal);
             the goal pose is the car's with that ball in its rollers' pinch.
+        note: why it stopped (arrived, or what made it give up), in words; "" while driving.
     """
 
     path_id: int
@@ -63,6 +64,7 @@ class Tracking:
     status: str
     arrived: bool
     ball_m: np.ndarray | None = None
+    note: str = ""
 
 
 class Driver(Protocol):

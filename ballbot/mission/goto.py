@@ -18,13 +18,12 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field, replace
-from typing import ClassVar
 
 import numpy as np
 
 from ballbot.control.clearance import footprint_clearance_m, footprint_free
 from ballbot.control.follower import FollowCommand, FollowerParams, FollowStatus, PathFollower
-from ballbot.control.reference import Reference, reference_path
+from ballbot.control.reference import Reference, reference_path, straight_reference
 from ballbot.control.steering import SteeringLaw
 from ballbot.geometry import Robot, ballbot_robot, regulation_ball
 from ballbot.hal.messages import (
@@ -40,14 +39,22 @@ from ballbot.hal.messages import (
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
 from ballbot.mission.driver import Tracking
+from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.perception.ball_sighting import BallSighter, nearest_to
+from ballbot.planning.costmap import Circle
 from ballbot.planning.goals import Goal, pose_goal
 from ballbot.planning.planner import Planner
-from ballbot.planning.results import Path
+from ballbot.planning.results import Path, PlanResult
 from ballbot.telemetry import NullTelemetry, Telemetry
 
 RUN_IN_M = 0.35  # a ball's final straight approach
 PLAN_RETRY_S = 0.5  # after a failed plan, try again this much later
+# A pose goal is planned to the lattice states this near (every point of the 0.175 m lattice is
+# within 0.124 m of one, every heading within 22.5 deg of one of the 8); the plan's end is then
+# bent onto the goal itself (``reference_path``).
+GOAL_REGION_M, GOAL_REGION_RAD = 0.13, math.radians(23.0)
+GOOD_QUALITY = 0.7  # an unclaimed estimate the images agree with this well is driven on
+LOST_TIMEOUT_S = 10.0  # with no pose to drive on this long, mid-route, the goto gives up
 # A ball is looked for while this much of the approach is left (m): from where the detector sees
 # it well (4 m from the camera) to where the pickup hides it; a sighting more than SIGHT_GATE_M
 # from where it is expected is another ball (or none); the median of the last SIGHTINGS is the
@@ -57,50 +64,8 @@ SIGHT_GATE_M = 0.5
 SIGHTINGS = 5
 SIGHT_MOVE_M = 0.01
 BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
+BALL_OBSTACLE = "goto_ball"  # the ball's name in the cost map while a plan is searched
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
-
-
-class PoseSource(enum.Enum):
-    """Where the goto driver's pose comes from."""
-
-    MCL = "mcl"
-    MOCAP = "mocap"
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class GotoTask:
-    """Drive to a pose, or into a ball (exactly one of ``goal`` and ``ball``).
-
-    Attributes:
-        goal: (x_m, y_m, theta_rad) where the rear axle should stop.
-        ball: (x_m, y_m) of a ball to pick up.
-        controller: the steering law's name (the composition's registry).
-        pose: where the pose comes from.
-        cruise_mps: the speed on straight, clear path.
-        tolerance_m: arrival: the rear axle this near the goal ...
-        tolerance_rad: ... and this near its heading.
-        max_replans: give up after this many replans.
-    """
-
-    kind: ClassVar[str] = "goto"
-    goal: tuple[float, float, float] | None = None
-    ball: tuple[float, float] | None = None
-    controller: str = "stanley"
-    pose: PoseSource = PoseSource.MCL
-    cruise_mps: float = 1.0
-    tolerance_m: float = 0.05
-    tolerance_rad: float = math.radians(5.0)
-    max_replans: int = 5
-
-    def __post_init__(self) -> None:
-        if (self.goal is None) == (self.ball is None):
-            raise ValueError("a goto task has a goal pose or a ball, one of them")
-        if not all(math.isfinite(v) for v in (*(self.goal or ()), *(self.ball or ()))):
-            raise ValueError(f"a goto task needs finite numbers, got {self!r}")
-        if not (0.05 <= self.cruise_mps <= 2.0):
-            raise ValueError(f"cruise_mps must be in [0.05, 2] m/s, got {self.cruise_mps}")
-        if not (self.tolerance_m > 0.0 and 0.0 < self.tolerance_rad <= math.pi):
-            raise ValueError("arrival tolerances must be positive")
 
 
 class Phase(enum.Enum):
@@ -137,7 +102,11 @@ class GotoDriver:
             raise ValueError("a goto driver on the particle filter's pose needs the localizer")
         self.task, self.parts = task, parts
         self.telemetry = parts.telemetry or NullTelemetry()
-        limits = replace(parts.follower.limits, cruise_mps=task.cruise_mps)
+        limits = replace(
+            parts.follower.limits,
+            cruise_mps=task.cruise_mps,
+            reverse_mps=min(parts.follower.limits.reverse_mps, task.cruise_mps),
+        )
         self._params = replace(
             parts.follower,
             limits=limits,
@@ -155,13 +124,16 @@ class GotoDriver:
         self._arrived_s: float | None = None
         self._blocked_since: float | None = None
         self._version = 0  # bumped by every plan and every re-bent end: the referee's path id
+        self.note = ""  # why it stopped: arrived, or what made it give up
+        self._no_pose_since: float | None = None
+        self._crept = False  # the one straight creep onto a goal the lattice cannot improve on
         self._next_plan_s = -math.inf
         self._ball = None if task.ball is None else np.array(task.ball, dtype=float)
         self._seen: list[np.ndarray] = []  # where frames put the ball (court, by the estimate)
         self._path: Path | None = None
         self._plan_start: np.ndarray | None = None
-        self._fix_m: float | None = None  # the distance travelled at the last sure fix
-        self._travel_m = 0.0  # the distance travelled (the encoder's, unsigned)
+        self._had_fix = False  # the filter has said it is localized at some time
+        self._blind_m = 0.0  # travelled since the last fix without the images agreeing
         self._distance_m: float | None = None
 
     # --- the Driver Protocol -----------------------------------------------------------------
@@ -186,6 +158,7 @@ class GotoDriver:
             status=status,
             arrived=self.phase is Phase.ARRIVED,
             ball_m=None if self._ball is None else self._ball.copy(),
+            note=self.note,
         )
 
     def on_event(self, event: Event, robot: RobotCommands) -> None:
@@ -204,15 +177,18 @@ class GotoDriver:
 
     # --- the work ----------------------------------------------------------------------------
 
-    def _pose_now(self) -> np.ndarray | None:
-        """The pose source's estimate now, if it is to be driven on (and the fix's bookkeeping).
+    def _pose_now(self, step_m: float = 0.0) -> np.ndarray | None:
+        """The pose source's estimate now, if it is to be driven on.
 
-        The filter's while it says it is localized. Before that, from a surveyed start (the
-        parking spot, the corner), its one-mode estimate: the survey, carried on by odometry
-        and the lines in view until they confirm it (standing still, or with only lines along
-        the heading in view, the filter has nothing to earn its trust with). Unconfirmed, or a
-        fix lost on the way, it is driven on for ``GotoParts.coast_m`` of travel (odometry
-        drifts centimetres in that); past that the car stops until a fix is found.
+        The filter's while it says it is localized. Otherwise its one-mode estimate after a fix
+        (lost on the way), or from a surveyed start (the parking spot, the corner) before the
+        first: the filter keeps tracking when it will not claim a fix (standing still, with
+        only lines along the heading in view, or beside a post, where it waits for every rival
+        place to fall behind, or along a lone line, where it holds several places along it).
+        Such an estimate is driven on while the images agree with it (quality at least
+        ``GOOD_QUALITY``) and, where they do not or say nothing, while it is the one answer,
+        for ``GotoParts.coast_m`` of travel (``step_m``: the travel since the last call); past
+        that, or with two answers and poor agreement, the car stops until a fix is found.
         """
         if self.task.pose is PoseSource.MOCAP:
             return None if self._mocap is None else np.array(self._mocap.pose)
@@ -222,25 +198,32 @@ class GotoDriver:
             return None
         pose = np.array(estimate.pose)
         if estimate.localized:
-            self._fix_m = self._travel_m
+            self._had_fix, self._blind_m = True, 0.0
             return pose
-        if estimate.n_modes != 1 or (self._fix_m is None and not self.parts.known_start):
-            return None  # two answers, or an unknown start not yet found: no pose to drive on
-        since_fix_m = self._travel_m - (self._fix_m if self._fix_m is not None else 0.0)
-        return pose if since_fix_m <= self.parts.coast_m else None
+        if not (self._had_fix or self.parts.known_start):
+            return None  # an unknown start not yet found: no pose to drive on
+        if estimate.quality is not None and estimate.quality >= GOOD_QUALITY:
+            return pose  # the images agree with the answer reported, however many others
+        if estimate.n_modes != 1:
+            return None  # two answers, the images agreeing with neither
+        self._blind_m += step_m
+        return pose if self._blind_m <= self.parts.coast_m else None
 
     def _control(self, odometry: Odometry, robot: RobotCommands) -> None:
         t_s = odometry.t_s
-        if self._distance_m is not None:
-            self._travel_m += abs(odometry.distance_m - self._distance_m)
+        step_m = 0.0 if self._distance_m is None else abs(odometry.distance_m - self._distance_m)
         self._distance_m = odometry.distance_m
-        pose = self._pose_now()
+        pose = self._pose_now(step_m)
         if self.phase in (Phase.ARRIVED, Phase.FAILED):
             self._send(t_s, robot, self._stopped(t_s))
             return
-        if pose is None:  # no sure pose: stand still until there is one
+        if pose is None:  # no sure pose: stand still until there is one (or give up, mid-route)
+            self._no_pose_since = t_s if self._no_pose_since is None else self._no_pose_since
+            if self.plans and t_s - self._no_pose_since >= LOST_TIMEOUT_S:
+                self._fail(t_s, f"no pose to drive on for {LOST_TIMEOUT_S:g} s (the fix is lost)")
             self._send(t_s, robot, self._stopped(t_s))
             return
+        self._no_pose_since = None
         if self._follower is None and (t_s < self._next_plan_s or not self._plan(pose, odometry)):
             self._send(t_s, robot, self._stopped(t_s))
             return
@@ -259,11 +242,13 @@ class GotoDriver:
     def _react(self, t_s: float, follow: FollowCommand, speed_mps: float) -> None:
         """Arrive, replan (off the path, or blocked for long), or go on."""
         if follow.status is FollowStatus.ARRIVED:
-            self.phase, self._arrived_s = Phase.ARRIVED, t_s
-            self.telemetry.text(f"goto: arrived at {t_s:.2f} s")
+            self._arrive(t_s)
             return
         blocked = follow.status is FollowStatus.BLOCKED
-        self._blocked_since = (self._blocked_since or t_s) if blocked else None
+        if not blocked:
+            self._blocked_since = None
+        elif self._blocked_since is None:
+            self._blocked_since = t_s
         stuck = self._blocked_since is not None and t_s - self._blocked_since > 2.0
         if follow.status is FollowStatus.OFF_PATH or stuck:
             self._replan(t_s, follow.status.value)
@@ -274,12 +259,28 @@ class GotoDriver:
         self._follower = None
         self._blocked_since = None
         if self.replans > self.task.max_replans:
-            self.phase = Phase.FAILED
-            self.telemetry.text(f"goto: gave up after {self.task.max_replans} replans")
+            self._fail(t_s, f"gave up after {self.task.max_replans} replans (the last: {why})")
+
+    def _arrive(self, t_s: float) -> None:
+        self.phase, self._arrived_s, self.note = Phase.ARRIVED, t_s, "arrived"
+        self.telemetry.text(f"goto: arrived at {t_s:.2f} s")
+
+    def _fail(self, t_s: float, why: str) -> None:
+        self.phase, self.note = Phase.FAILED, why
+        self._follower = None
+        self.telemetry.text(f"goto: failed at {t_s:.2f} s: {why}")
 
     def _plan(self, pose: np.ndarray, odometry: Odometry) -> bool:
         """Plan from ``pose``; start following. False (and FAILED after too many) if no path."""
-        result = self.parts.planner.plan(pose, self._planning_goal())
+        costmap = self.parts.planner.costmap
+        if self._ball is not None and bool(costmap.occupied_at(self._ball[None])[0]):
+            self._fail(
+                odometry.t_s,
+                f"the ball at {self._ball.round(3).tolist()} lies where "
+                "the car cannot go (the net, a post, past the fence)",
+            )
+            return False
+        result = self._search(pose)
         if not result.ok:
             assert result.failure is not None
             self.telemetry.text(f"goto: no plan: {result.failure.message}")
@@ -294,19 +295,41 @@ class GotoDriver:
         if ref.length_m < 1e-6:  # already in the goal region: nothing the lattice can improve
             self._settled(odometry.t_s, pose)
             return False
-        self.phase = Phase.DRIVING
+        self._follow(ref, odometry.speed_mps)
+        return True
+
+    def _search(self, pose: np.ndarray) -> PlanResult:
+        """The planner's search from ``pose``; a ball is an obstacle for it.
+
+        The plan ends where the straight run-in into the ball starts, so the car's body keeps
+        off the ball until then (turning round near it, it pushed it away a metre); the run-in
+        is added after, with the ball off the map again.
+        """
+        planner, costmap = self.parts.planner, self.parts.planner.costmap
+        if self._ball is None:
+            return planner.plan(pose, self._planning_goal())
+        costmap.add(
+            BALL_OBSTACLE, Circle((float(self._ball[0]), float(self._ball[1])), BALL_RADIUS_M)
+        )
+        try:
+            return planner.plan(pose, self._planning_goal())
+        finally:
+            costmap.remove(BALL_OBSTACLE)
+
+    def _follow(self, ref: Reference, speed_mps: float) -> None:
+        """Drive ``ref`` from here."""
+        self.phase, self._ref = Phase.DRIVING, ref
         costmap = self.parts.planner.costmap
         self._follower = PathFollower(
             ref,
             self.parts.law,
             self._params,
-            start_speed_mps=odometry.speed_mps,
+            start_speed_mps=speed_mps,
             clearance_m=footprint_clearance_m(costmap, ref.poses, self.parts.robot),
             contact_s_m=self._contact_s(ref),
             clear=lambda poses: footprint_free(costmap, poses, self.parts.robot),
         )
         self.telemetry.line("plan", ref.poses[:, :2])
-        return True
 
     def _look(self, frame: StereoFrame, robot: RobotCommands) -> None:
         """On a ball's last metres: where the frame shows it, through the car's own estimate.
@@ -342,24 +365,37 @@ class GotoDriver:
             self.telemetry.line("plan", self._ref.poses[:, :2])
 
     def _settled(self, t_s: float, pose: np.ndarray) -> None:
-        """In the goal region already: arrived if within the task's tolerances, else failed."""
-        goal = np.array(self.task.goal, dtype=float)  # only a pose goal has no run-in
+        """In the goal region already: arrived, or a straight creep onto the goal, or failed.
+
+        The creep (once): when the goal lies on the car's line within the tolerance and its
+        heading is within it too, forwards or backwards along the line onto it.
+        """
+        if self.task.goal is None:  # a ball's plan always has its run-in to drive
+            self._fail(t_s, "a ball approach with nothing to drive")
+            return
+        goal = np.array(self.task.goal, dtype=float)
         distance = float(np.hypot(*(pose[:2] - goal[:2])))
         heading = abs(math.remainder(float(pose[2] - goal[2]), 2.0 * math.pi))
-        if distance <= self.task.tolerance_m and heading <= self.task.tolerance_rad:
-            self.phase, self._arrived_s = Phase.ARRIVED, t_s
-            self.telemetry.text(f"goto: arrived at {t_s:.2f} s")
+        tol_m, tol_rad = self.task.tolerance_m, self.task.tolerance_rad
+        if distance <= tol_m and heading <= tol_rad:
+            self._arrive(t_s)
             return
-        self.phase = Phase.FAILED
-        self.telemetry.text(
-            f"goto: stopped {distance:.3f} m and {math.degrees(heading):.1f} deg from the goal, "
-            "inside the planner's goal region: no plan gets nearer"
+        d = goal[:2] - pose[:2]
+        aside = abs(-math.sin(pose[2]) * d[0] + math.cos(pose[2]) * d[1])
+        if not self._crept and aside <= 0.5 * tol_m and heading <= tol_rad:
+            self._crept = True
+            self._follow(straight_reference(pose, goal[:2], self.parts.robot.wheelbase_m), 0.0)
+            return
+        self._fail(
+            t_s,
+            f"stopped {distance:.3f} m and {math.degrees(heading):.1f} deg from the goal, inside "
+            "the planner's goal region: no plan gets nearer",
         )
 
     def _planning_goal(self) -> Goal:
         """A pose goal as given; a ball: the starts of the run-in, from each lattice heading."""
-        if self.task.goal is not None:
-            return pose_goal(*self.task.goal)
+        if self.task.goal is not None:  # a region a lattice state always falls in: the bend
+            return pose_goal(*self.task.goal, GOAL_REGION_M, GOAL_REGION_RAD)  # does the rest
         headings = np.array(self.parts.planner.lattice.headings_rad)
         back = self._ball_ahead_m() + RUN_IN_M
         assert self._ball is not None

@@ -14,8 +14,6 @@ import stat
 import tomllib
 from pathlib import Path
 
-import numpy as np
-
 from ballbot.config import ConfigError, Table
 from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
 from ballbot.hal.messages import Estimator
@@ -163,29 +161,16 @@ def _distractor(table: Table, name: str) -> Distractor:
 
 
 def _within_area(table: Table, name: str, xy: tuple[float, ...]) -> None:
-    half_x, half_y = itf_doubles_court().area_half_extent_m
-    if abs(xy[0]) > half_x or abs(xy[1]) > half_y:
-        raise table.error(
-            name,
-            f"({xy[0]:g}, {xy[1]:g}) is outside the fenced area "
-            f"|x| <= {half_x:g}, |y| <= {half_y:g} m",
-        )
+    problem = placement.outside_area_problem(COURT, xy)
+    if problem is not None:
+        raise table.error(name, problem)
 
 
 def _robot_at(table: Table, name: str, pose: tuple[float, float, float]) -> None:
     """Refuse a robot pose outside the fenced area (any of it) or through the net or a post."""
-    _within_area(table, name, pose[:2])
-    if abs(pose[2]) > 2.0 * math.pi + 1e-9:
-        raise table.error(name, f"heading {math.degrees(pose[2]):g} deg: give one in [-360, 360]")
-    half_x, half_y = COURT.area_half_extent_m
-    corners = placement.footprint_corners(ROBOT, pose)
-    if np.any(np.abs(corners[:, 0]) > half_x) or np.any(np.abs(corners[:, 1]) > half_y):
-        raise table.error(
-            name, f"({pose[0]:g}, {pose[1]:g}): the robot's footprint there reaches past the fence"
-        )
-    problem = placement.robot_placement_problem(COURT, ROBOT, pose)
+    problem = placement.robot_pose_problem(COURT, ROBOT, pose)
     if problem is not None:
-        raise table.error(name, f"({pose[0]:g}, {pose[1]:g}): {problem}")
+        raise table.error(name, problem)
 
 
 def _robot(table: Table) -> RobotStart:
@@ -230,10 +215,9 @@ def _prior_spread(table: Table, prior: StartPrior) -> tuple[float, float] | None
 
 def _ball(table: Table) -> BallConfig:
     position = table.numbers("position", 2)
-    _within_area(table, "position", position)
-    problem = placement.ball_placement_problem(COURT, BALL_RADIUS_M, position)
+    problem = placement.ball_position_problem(COURT, BALL_RADIUS_M, position)
     if problem is not None:
-        raise table.error("position", f"({position[0]:g}, {position[1]:g}): {problem}")
+        raise table.error("position", problem)
     velocity = table.numbers("velocity", 2, (0.0, 0.0))
     if math.hypot(*velocity) > placement.MAX_BALL_SPEED_MPS:
         raise table.error(

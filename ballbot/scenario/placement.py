@@ -65,6 +65,44 @@ def _disc_in_polygon(centre: np.ndarray, radius: float, poly: np.ndarray) -> boo
     return bool(np.min(np.linalg.norm(nearest - centre, axis=1)) < radius)
 
 
+def outside_area_problem(court: Court, xy: tuple[float, ...]) -> str | None:
+    """What is wrong with a point outside the fenced area, or None."""
+    half_x, half_y = court.area_half_extent_m
+    if abs(xy[0]) > half_x or abs(xy[1]) > half_y:
+        return (
+            f"({xy[0]:g}, {xy[1]:g}) is outside the fenced area "
+            f"|x| <= {half_x:g}, |y| <= {half_y:g} m"
+        )
+    return None
+
+
+def robot_pose_problem(court: Court, robot: Robot, pose: tuple) -> str | None:
+    """What is wrong with the robot put down at ``pose``, or None.
+
+    Outside the fence (any of it), a heading beyond a turn either way, on the net or a post.
+    """
+    problem = outside_area_problem(court, pose[:2])
+    if problem is not None:
+        return problem
+    if abs(pose[2]) > 2.0 * math.pi + 1e-9:
+        return f"heading {math.degrees(pose[2]):g} deg: give one in [-360, 360]"
+    half_x, half_y = court.area_half_extent_m
+    corners = footprint_corners(robot, pose)
+    if np.any(np.abs(corners[:, 0]) > half_x) or np.any(np.abs(corners[:, 1]) > half_y):
+        return f"({pose[0]:g}, {pose[1]:g}): the robot's footprint there reaches past the fence"
+    problem = robot_placement_problem(court, robot, pose)
+    return None if problem is None else f"({pose[0]:g}, {pose[1]:g}): {problem}"
+
+
+def ball_position_problem(court: Court, radius_m: float, xy: tuple[float, float]) -> str | None:
+    """What is wrong with a ball resting at ``xy`` (outside the fence, in the net), or None."""
+    problem = outside_area_problem(court, xy)
+    if problem is not None:
+        return problem
+    problem = ball_placement_problem(court, radius_m, xy)
+    return None if problem is None else f"({xy[0]:g}, {xy[1]:g}): {problem}"
+
+
 def robot_placement_problem(court: Court, robot: Robot, pose: tuple) -> str | None:
     """What is wrong with the robot standing at ``pose``, or None."""
     corners = footprint_corners(robot, pose)

@@ -10,13 +10,17 @@ import math
 from collections.abc import Callable
 
 from ballbot.config import Table
+from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
 from ballbot.hal.messages import Pickup
 from ballbot.mission.brief import Task
-from ballbot.mission.goto import GotoTask, PoseSource
+from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.script import ScriptStep, ScriptTask
+from ballbot.scenario import placement
 from ballbot.scenario.schema import TRACKING_METRICS, Scenario
 
 CONTROLLERS = ("stanley", "pure_pursuit")  # the steering laws a goto may name
+COURT, ROBOT = itf_doubles_court(), ballbot_robot()
+BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
 
 
 def read_task(table: Table) -> Task:
@@ -53,14 +57,20 @@ def _step(table: Table) -> ScriptStep:
 
 def _goto(table: Table) -> GotoTask:
     """``goal = [x, y, heading_deg]`` or ``ball = [x, y]``, and how to get there."""
-    if table.has("goal") == table.has("ball"):
+    if table.has("goal") and table.has("ball"):
+        raise table.error("ball", "a goto has a goal or a ball, not both")
+    if not (table.has("goal") or table.has("ball")):
         raise table.error("goal", "a goto needs a goal = [x, y, heading_deg] or a ball = [x, y]")
     goal = ball = None
     if table.has("goal"):
         x, y, heading = table.numbers("goal", 3)
         goal = (x, y, math.radians(heading))
+        problem = placement.robot_pose_problem(COURT, ROBOT, goal)
     else:
         ball = table.numbers("ball", 2)
+        problem = placement.ball_position_problem(COURT, BALL_RADIUS_M, ball)
+    if problem is not None:
+        raise table.error("goal" if goal else "ball", problem)
     controller = table.string("controller", "stanley")
     if controller not in CONTROLLERS:
         raise table.error(

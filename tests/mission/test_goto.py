@@ -12,7 +12,8 @@ from ballbot.control.stanley import Stanley
 from ballbot.hal.kinematic_robot import KinematicRobot, KinematicRobotConfig
 from ballbot.hal.messages import MocapPose, Pickup
 from ballbot.mission.driver import LoopHooks, run_driver
-from ballbot.mission.goto import GotoDriver, GotoParts, GotoTask, Phase, PoseSource
+from ballbot.mission.goto import GotoDriver, GotoParts, Phase
+from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.perception.ball_sighting import Sighting
 from ballbot.planning.costmap import Circle, CostMap
 from ballbot.planning.planner import Planner
@@ -197,11 +198,12 @@ def test_the_frames_put_the_rollers_on_the_ball_whatever_the_pose_error(looking)
 class ScriptedFilter:
     """A localizer whose estimate is the car's true pose.
 
-    Its ``localized`` and ``n_modes`` are scripted by the distance the car has driven.
+    Its ``localized`` and ``n_modes`` are scripted by the distance the car has driven, its
+    quality (how well the images agree) while not localized is ``quality``.
     """
 
-    def __init__(self, robot_box, localized_until_m=None, modes_from_m=None) -> None:
-        self.robot_box = robot_box
+    def __init__(self, robot_box, localized_until_m=None, modes_from_m=None, quality=0.3):
+        self.robot_box, self.quality = robot_box, quality
         self.localized_until_m, self.modes_from_m = localized_until_m, modes_from_m
 
     def estimates(self):
@@ -212,7 +214,11 @@ class ScriptedFilter:
         localized = self.localized_until_m is not None and travelled < self.localized_until_m
         modes = 2 if self.modes_from_m is not None and travelled >= self.modes_from_m else 1
         pose = tuple(float(v) for v in robot.pose())
-        return {Estimator.MCL: PoseEstimate(t_s=0.0, pose=pose, localized=localized, n_modes=modes)}
+        quality = 1.0 if localized else self.quality
+        estimate = PoseEstimate(
+            t_s=0.0, pose=pose, localized=localized, n_modes=modes, quality=quality
+        )
+        return {Estimator.MCL: estimate}
 
 
 @pytest.mark.parametrize(
@@ -222,17 +228,19 @@ class ScriptedFilter:
         (False, None, None, 0.0),  # an unknown start not yet found: not at all
         (False, 1.0, None, 7.0),  # a fix lost after 1 m: ridden out for coast_m more
         (True, 1.0, 2.0, 2.0),  # lost at 1 m, then two answers at 2 m: stop there
+        (False, 1.0, None, None),  # lost, but the images agree (quality 0.9): all the way
     ],
-    ids=["surveyed", "unknown", "lost", "two-modes"],
+    ids=["surveyed", "unknown", "lost", "two-modes", "lost-agreeing"],
 )
 def test_it_drives_on_the_filter_only_while_it_may(
-    known_start, localized_until_m, modes_from_m, stops_after_m
+    known_start, localized_until_m, modes_from_m, stops_after_m, request
 ):
     box = []
     robot = KinematicRobot(KinematicRobotConfig(start_pose=(-11.0, 0.0, 0.0), cameras=False))
     box.append(robot)
     planner = Planner(CostMap(), tables=TABLES)
-    localizer = ScriptedFilter(box, localized_until_m, modes_from_m)
+    quality = 0.9 if request.node.callspec.id == "lost-agreeing" else 0.3
+    localizer = ScriptedFilter(box, localized_until_m, modes_from_m, quality)
     parts = GotoParts(
         planner=planner,
         law=Stanley(),
@@ -242,5 +250,9 @@ def test_it_drives_on_the_filter_only_while_it_may(
         coast_m=6.0,
     )
     driver = GotoDriver(GotoTask(goal=(9.0, 0.0, 0.0)), parts)  # 20 m straight down the court
-    run_driver(robot, driver, poll_s=0.02, until_s=25.0)
-    assert robot._distance_m == pytest.approx(stops_after_m, abs=0.4)
+    run_driver(robot, driver, poll_s=0.02, until_s=35.0)
+    if stops_after_m is None:
+        assert driver.phase is Phase.ARRIVED
+    else:
+        assert robot._distance_m == pytest.approx(stops_after_m, abs=0.4)
+        assert driver.phase is (Phase.FAILED if stops_after_m else Phase.WAITING)

@@ -15,7 +15,7 @@ import pytest
 
 from ballbot.cli.compose import make_driver
 from ballbot.hal.messages import MocapPose, Odometry
-from ballbot.mission.goto import PoseSource
+from ballbot.mission.goto_task import PoseSource
 from ballbot.scenario import load_scenario
 from sim.mocap import MocapModel, MocapRobot
 from sim.runner import run_scenario
