@@ -253,12 +253,13 @@ BEND_CURVATURE = 0.7  # 1/m: the most a bend adds to the path's curvature (full 
 def bend_span_m(shift_m: float, turn_rad: float, least_m: float) -> float:
     """How much of the path a bend by ``shift_m`` and ``turn_rad`` at its end spans.
 
-    The cubic blend's curvature at the end is about 6 shift / L^2 + 4 tan(turn) / L: long
-    enough that neither term passes ``BEND_CURVATURE``, and at least ``least_m``.
+    The cubic blend's curvature at the end is at most 6 shift / L^2 + 4 tan(turn) / L: long
+    enough that it stays within ``BEND_CURVATURE`` (the positive root of k L^2 - 4 tan L -
+    6 shift), and at least ``least_m``.
     """
-    by_shift = math.sqrt(6.0 * shift_m / BEND_CURVATURE)
-    by_turn = 4.0 * math.tan(min(abs(turn_rad), 1.2)) / BEND_CURVATURE
-    return max(least_m, by_shift, by_turn)
+    k, t = BEND_CURVATURE, math.tan(min(abs(turn_rad), 1.2))
+    needed = (4.0 * t + math.sqrt(16.0 * t * t + 24.0 * k * shift_m)) / (2.0 * k)
+    return max(least_m, needed)
 
 
 def _bent(

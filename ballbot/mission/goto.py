@@ -186,9 +186,11 @@ class GotoDriver:
         only lines along the heading in view, or beside a post, where it waits for every rival
         place to fall behind, or along a lone line, where it holds several places along it).
         Such an estimate is driven on while the images agree with it (quality at least
-        ``GOOD_QUALITY``) and, where they do not or say nothing, while it is the one answer,
-        for ``GotoParts.coast_m`` of travel (``step_m``: the travel since the last call); past
-        that, or with two answers and poor agreement, the car stops until a fix is found.
+        ``GOOD_QUALITY``) and, where they do not or say nothing, for ``GotoParts.coast_m`` of
+        travel (``step_m``: the travel since the last call) on the answer it reports (the one
+        followed: it keeps to it unless another grows twice as heavy); past that the car stops
+        until a fix is found. Stopping sooner, on the first sign of a second answer, left the car
+        standing for good 3-4 cm off, with nothing new in view to decide by.
         """
         if self.task.pose is PoseSource.MOCAP:
             return None if self._mocap is None else np.array(self._mocap.pose)
@@ -204,8 +206,6 @@ class GotoDriver:
             return None  # an unknown start not yet found: no pose to drive on
         if estimate.quality is not None and estimate.quality >= GOOD_QUALITY:
             return pose  # the images agree with the answer reported, however many others
-        if estimate.n_modes != 1:
-            return None  # two answers, the images agreeing with neither
         self._blind_m += step_m
         return pose if self._blind_m <= self.parts.coast_m else None
 

@@ -79,3 +79,26 @@ def test_off_the_path_asks_for_a_replan_and_commands_a_stop():
     trace = run_follower(kinematic_robot(start), PathFollower(ref, Stanley(), PARAMS))
     assert trace.status[-1] is FollowStatus.OFF_PATH
     assert trace.command[-1][0] == 0.0
+
+
+def test_a_speed_reading_that_flickers_at_standstill_does_not_keep_it_from_arriving():
+    """Stopped on an encoder count's edge, the reading shows 0.07 m/s now and then."""
+    start = np.array([-8.0, 2.0, 0.0])
+    ref = reference_path(straight_path((-8.0, 2.0), 0.0, 2.0), WHEELBASE_M)
+    follower = PathFollower(ref, Stanley(), PARAMS)
+    robot = kinematic_robot(start)
+    from ballbot.hal.messages import DriveCommand, Odometry
+
+    statuses = []
+    while robot.now_s() < 12.0 and FollowStatus.ARRIVED not in statuses:
+        event = robot.next_event(0.02)
+        if not isinstance(event, Odometry):
+            continue
+        flicker = 0.07 if round(event.t_s * 50) % 4 == 0 else 0.0
+        speed = event.speed_mps if abs(event.speed_mps) > 0.01 else flicker
+        command = follower.step(event.t_s, robot.pose(), speed)
+        robot.send_drive(
+            DriveCommand(speed_mps=command.speed_mps, steering_rad=command.steering_rad)
+        )
+        statuses.append(command.status)
+    assert FollowStatus.ARRIVED in statuses

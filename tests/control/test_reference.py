@@ -83,3 +83,14 @@ def test_projection_keeps_to_the_stretch_it_is_on_when_the_path_loops_back():
     early = ref.project(point, segment, around=95, rear=True)  # the car is 1.9 m along
     assert early.s_m == pytest.approx(2.0, abs=0.05)
     assert early.lateral_m == pytest.approx(0.16, abs=1e-6)
+
+
+def test_the_end_is_turned_onto_a_heading_the_lattice_does_not_have():
+    """A goal at 100 deg, the plan's end at 90 (a lattice heading): the bend turns it."""
+    path = straight_path((0.0, 0.0), math.pi / 2, 4.0)
+    goal = np.array([0.05, 4.0, math.radians(100.0)])
+    ref = reference_path(path, WHEELBASE_M, goal_pose=goal)
+    assert ref.poses[-1] == pytest.approx(goal, abs=1e-9)
+    travel = math.atan2(*(ref.poses[-1, :2] - ref.poses[-2, :2])[::-1])
+    assert math.degrees(travel) == pytest.approx(100.0, abs=0.6)  # the path goes that way too
+    assert np.max(np.abs(ref.curvature)) < 0.8  # the bend's span keeps it gentle

@@ -227,7 +227,7 @@ class ScriptedFilter:
         (True, None, None, 6.0),  # a surveyed start never confirmed: driven on for coast_m
         (False, None, None, 0.0),  # an unknown start not yet found: not at all
         (False, 1.0, None, 7.0),  # a fix lost after 1 m: ridden out for coast_m more
-        (True, 1.0, 2.0, 2.0),  # lost at 1 m, then two answers at 2 m: stop there
+        (True, 1.0, 2.0, 7.0),  # lost at 1 m, two answers from 2 m: the reported one, 6 m
         (False, 1.0, None, None),  # lost, but the images agree (quality 0.9): all the way
     ],
     ids=["surveyed", "unknown", "lost", "two-modes", "lost-agreeing"],
