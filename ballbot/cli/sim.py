@@ -83,7 +83,9 @@ def summary(report: dict[str, Any]) -> str:
         ]
     tracking = report.get("tracking")
     if tracking:
-        lines.append(f"driver    {tracking['status']}: {tracking['note'] or 'driving'}")
+        note = tracking["note"]
+        said = f": {note}" if note and note != tracking["status"] else ""
+        lines.append(f"driver    {tracking['status']}{said}")
     pose = report["truth"]["final_pose"]
     lines.append(
         f"final     x {pose[0]:.3f} m  y {pose[1]:.3f} m  heading {math.degrees(pose[2]):.1f} deg"
