@@ -403,12 +403,13 @@ class GotoDriver:
         poses = np.column_stack(
             [bx - back * np.cos(headings), by - back * np.sin(headings), headings]
         )
-        return Goal(poses=poses, tolerance_m=0.1)
+        return Goal(poses=poses, tolerance_m=GOAL_REGION_M)
 
     def _ball_ahead_m(self) -> float:
         """How far ahead of the rear axle the ball is when the car stops on it.
 
-        In the rollers' pinch (``Robot.intake_x_m``), so the intake has it.
+        Past the rollers' pinch (``Robot.intake_x_m``), so the intake has it even if the car
+        stops short.
         """
         return self.parts.robot.intake_x_m
 
