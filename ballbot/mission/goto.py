@@ -403,7 +403,10 @@ class GotoDriver:
         poses = np.column_stack(
             [bx - back * np.cos(headings), by - back * np.sin(headings), headings]
         )
-        return Goal(poses=poses, tolerance_m=GOAL_REGION_M)
+        # 0.1 m: one of the 8 run-in starts is that near a lattice point all but always (each
+        # misses with about 1 chance in 6); the wider region let plans end up to 13 cm off, and
+        # the bend that made up for it left 2 of 50 approaches 5-8 deg off at the ball
+        return Goal(poses=poses, tolerance_m=0.1)
 
     def _ball_ahead_m(self) -> float:
         """How far ahead of the rear axle the ball is when the car stops on it.
