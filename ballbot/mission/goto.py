@@ -229,7 +229,7 @@ class GotoDriver:
             return
         assert self._follower is not None
         follow = self._follower.step(t_s, pose, odometry.speed_mps, odometry.yaw_rate_radps)
-        self._react(t_s, follow, odometry.speed_mps)
+        self._react(t_s, follow)
         self._publish(t_s, follow)
         pickup = self._pickup(t_s, follow)
         speed = follow.speed_mps if self.phase is Phase.DRIVING else 0.0
@@ -239,7 +239,7 @@ class GotoDriver:
             DriveCommand(speed_mps=speed, steering_rad=follow.steering_rad, pickup=pickup),
         )
 
-    def _react(self, t_s: float, follow: FollowCommand, speed_mps: float) -> None:
+    def _react(self, t_s: float, follow: FollowCommand) -> None:
         """Arrive, replan (off the path, or blocked for long), or go on."""
         if follow.status is FollowStatus.ARRIVED:
             self._arrive(t_s)

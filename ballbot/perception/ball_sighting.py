@@ -24,6 +24,8 @@ from ballbot.perception.camera import horizon_row
 from ballbot.perception.self_mask import self_mask
 from ballbot.perception.stereo import monocular_position
 
+BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Sighting:
@@ -54,12 +56,11 @@ class BallSighter:
     def sight(self, frame: StereoFrame, rig: RigCalibration) -> list[Sighting]:
         """The balls in ``frame``'s left image, nearest first."""
         t_rc, size, ignore, horizon = self._models(rig, frame.pan_rad, frame.tilt_rad)
-        radius = regulation_ball().diameter_m / 2.0
         found = []
         for detection in detect_balls(
             frame.left, size, self.params, horizon_row=horizon, ignore=ignore
         ):
-            position = monocular_position(detection, t_rc, rig.left, radius)
+            position = monocular_position(detection, t_rc, rig.left, BALL_RADIUS_M)
             if position is None or position.range_m > self.max_range_m:
                 continue
             found.append(
@@ -76,10 +77,9 @@ class BallSighter:
         key = (round(pan_rad, 3), round(tilt_rad, 3), id(rig))
         if key not in self._cache:
             t_rc = T_robot_from_camera(rig, pan_rad, tilt_rad, Side.LEFT)
-            radius = regulation_ball().diameter_m / 2.0
             self._cache[key] = (
                 t_rc,
-                CameraSizeModel(t_rc, rig.left, radius),
+                CameraSizeModel(t_rc, rig.left, BALL_RADIUS_M),
                 self_mask(self.robot, rig, pan_rad, tilt_rad, Side.LEFT),
                 horizon_row(rig.left, tilt_rad),
             )

@@ -15,7 +15,6 @@ import tomllib
 from pathlib import Path
 
 from ballbot.config import ConfigError, Table
-from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
 from ballbot.hal.messages import Estimator
 from ballbot.hal.protocol import CONTROL_RATE_HZ
 from ballbot.localization.priors import KNOWN_POSE_PRIORS, StartPrior
@@ -458,8 +457,7 @@ def _check_criteria_refer_to_metrics(scenario: Scenario, top: Table) -> None:
                 )
 
 
-COURT, ROBOT = itf_doubles_court(), ballbot_robot()
-BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
+COURT, ROBOT, BALL_RADIUS_M = placement.COURT, placement.ROBOT, placement.BALL_RADIUS_M
 MAX_SCENARIO_BYTES = 1 << 20  # a scenario is a few kB; a megabyte is surely not one
 MAX_BALLS = 100  # a coach's basket; the twin runs about real time with this many
 MAX_PLAYERS = 8  # doubles, and a coach or two

@@ -15,7 +15,11 @@ import math
 
 import numpy as np
 
-from ballbot.geometry import Court, Robot
+from ballbot.geometry import Court, Robot, ballbot_robot, itf_doubles_court, regulation_ball
+
+# What scenario files are checked against (loader, the task readers).
+COURT, ROBOT = itf_doubles_court(), ballbot_robot()
+BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
 
 # The fastest serve on record is 263 km/h (73 m/s); nothing on a court moves faster.
 MAX_BALL_SPEED_MPS = 75.0

@@ -10,7 +10,6 @@ import math
 from collections.abc import Callable
 
 from ballbot.config import Table
-from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
 from ballbot.hal.messages import Pickup
 from ballbot.mission.brief import Task
 from ballbot.mission.goto_task import GotoTask, PoseSource
@@ -19,8 +18,6 @@ from ballbot.scenario import placement
 from ballbot.scenario.schema import TRACKING_METRICS, Scenario
 
 CONTROLLERS = ("stanley", "pure_pursuit")  # the steering laws a goto may name
-COURT, ROBOT = itf_doubles_court(), ballbot_robot()
-BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
 
 
 def read_task(table: Table) -> Task:
@@ -65,10 +62,10 @@ def _goto(table: Table) -> GotoTask:
     if table.has("goal"):
         x, y, heading = table.numbers("goal", 3)
         goal = (x, y, math.radians(heading))
-        problem = placement.robot_pose_problem(COURT, ROBOT, goal)
+        problem = placement.robot_pose_problem(placement.COURT, placement.ROBOT, goal)
     else:
         ball = table.numbers("ball", 2)
-        problem = placement.ball_position_problem(COURT, BALL_RADIUS_M, ball)
+        problem = placement.ball_position_problem(placement.COURT, placement.BALL_RADIUS_M, ball)
     if problem is not None:
         raise table.error("goal" if goal else "ball", problem)
     controller = table.string("controller", "stanley")
