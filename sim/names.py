@@ -74,3 +74,14 @@ def player_model(index: int) -> str:
 def player_body(index: int) -> str:
     """Mocap body of the scripted player with this index (its attachment frame)."""
     return f"player_{index}/"
+
+
+# The geoms of a player that its kit colours, as models/player/player.xml names them.
+PLAYER_SHIRT_GEOMS = ("torso", "shoulders")
+PLAYER_SHORTS_GEOMS = ("shorts",)
+PLAYER_SHOE_GEOMS = ("shoe_left", "shoe_right")
+
+
+def player_geom(index: int, geom: str) -> str:
+    """Geom ``geom`` (a name in models/player/player.xml) of the player with this index."""
+    return f"player_{index}/{geom}"

@@ -17,6 +17,8 @@ from ballbot.geometry import ballbot_robot
 from ballbot.hal.messages import PoseEstimate
 from ballbot.mission.driver import Tracking
 from ballbot.scenario import Criterion, MetricConfig, MetricKind
+from sim.contacts import ContactEpisode
+from sim.obstacle_metrics import OBSTACLE_METRICS, ObstacleLog, obstacle_log
 from sim.world import Truth
 
 
@@ -42,6 +44,7 @@ class TruthLog:
             none).
         tracking_arrived: (N,) whether the stack said it had arrived.
         paths: ``path_id`` -> the last ``Tracking`` the stack gave for that path.
+        obstacles: the players at each sample and what the car touched (obstacle_metrics).
     """
 
     t_s: np.ndarray
@@ -60,6 +63,7 @@ class TruthLog:
     tracking_id: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     tracking_arrived: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     paths: dict[int, Tracking] = field(default_factory=dict)
+    obstacles: ObstacleLog = field(default_factory=ObstacleLog)
 
 
 class TruthRecorder:
@@ -96,8 +100,10 @@ class TruthRecorder:
         watchdog_trips: tuple[tuple[float, float], ...] = (),
         link_cut_s: float | None = None,
         link: dict[str, Any] | None = None,
+        player_radius_m: tuple[float, ...] = (),
+        contacts: tuple[ContactEpisode, ...] = (),
     ) -> TruthLog:
-        """The samples so far as arrays, with the run's firmware events."""
+        """The samples so far as arrays, with the run's firmware events and contacts."""
         truths = [row[0] for row in self._rows]
         n, b = len(truths), self._n_balls
         return TruthLog(
@@ -122,6 +128,7 @@ class TruthRecorder:
             tracking_id=np.array([row[0] for row in self._tracking], dtype=int),
             tracking_arrived=np.array([row[1] for row in self._tracking], dtype=bool),
             paths=dict(self._paths),
+            obstacles=obstacle_log(truths, player_radius_m, contacts),
         )
 
     def _names(self) -> list[str]:
@@ -414,6 +421,7 @@ def _arrived(log: TruthLog, w: np.ndarray) -> float:
     return float(log.tracking_arrived[end]) if end >= 0 else math.nan
 
 
+# The kinds that read their MetricConfig too (estimator, counter, the window's own times).
 ESTIMATE_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig], float]] = {
     MetricKind.POSITION_RMS: _position_rms,
     MetricKind.HEADING_RMS: _heading_rms,
@@ -421,6 +429,7 @@ ESTIMATE_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig]
     MetricKind.FALSE_CONFIDENCE: _false_confidence,
     MetricKind.LOCALIZED_FRACTION: _localized_fraction,
     MetricKind.LINK_COUNTER: _link_counter,
+    **OBSTACLE_METRICS,
 }
 
 METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {
@@ -469,7 +478,8 @@ def judge(criteria: tuple[Criterion, ...], values: dict[str, float]) -> tuple[Ve
     """Judge each criterion; a NaN value (or a NaN metric compared with) fails.
 
     Unless the criterion says a missing value passes: then a NaN metric passes (a NaN bound
-    still fails: there is nothing to compare a value with).
+    still fails: there is nothing to compare a value with). An infinite value is compared as
+    it is (a ``min_player_distance_m`` with no players is more than any threshold).
     """
     verdicts = []
     for c in criteria:
@@ -477,6 +487,6 @@ def judge(criteria: tuple[Criterion, ...], values: dict[str, float]) -> tuple[Ve
         if math.isnan(value) and c.missing_passes:
             passed = True
         else:
-            passed = math.isfinite(value) and math.isfinite(bound) and c.op.holds(value, bound)
+            passed = not (math.isnan(value) or math.isnan(bound)) and c.op.holds(value, bound)
         verdicts.append(Verdict(criterion=c, value=value, bound=bound, passed=passed))
     return tuple(verdicts)

@@ -413,7 +413,11 @@ def run_scenario(
     finally:
         backend.close()
     log = referee.recorder.log(
-        watchdog_trips=tuple(trips), link_cut_s=scenario.link.cut_at_s, link=link
+        watchdog_trips=tuple(trips),
+        link_cut_s=scenario.link.cut_at_s,
+        link=link,
+        player_radius_m=world.player_radius_m,
+        contacts=world.contacts.episodes,
     )
     return replace(
         _judged(scenario, hal, world, log, seen, link, wall_start), failure=referee.failure

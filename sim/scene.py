@@ -23,6 +23,8 @@ from ballbot.geometry import Court, itf_doubles_court, regulation_ball
 from ballbot.scenario import CourtConfig, Distractor, Scenario
 from sim import names
 from sim.lighting import LightingPreset, lighting_preset
+from sim.players import KITS, KitColours
+from sim.surface import grained
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 TEXEL_M = 0.01
@@ -76,6 +78,7 @@ def compile_scene(scenario: Scenario, rng: np.random.Generator) -> CompiledScene
     for index, player in enumerate(scenario.players):
         model = mjcf.from_path(model_path("player"))
         model.model = names.player_model(index)
+        _dress(model, KITS[player.kit])
         frame = root.worldbody.attach(model)
         frame.mocap = "true"
         frame.pos = (*player.path_m[0], 0.0)
@@ -84,6 +87,17 @@ def compile_scene(scenario: Scenario, rng: np.random.Generator) -> CompiledScene
     model = mujoco.MjModel.from_xml_string(xml, root.get_assets())
     _write_court_texture(model, court, scenario.court)
     return CompiledScene(model=model, xml=xml, distractor_positions_m=layout)
+
+
+def _dress(player: mjcf.RootElement, kit: KitColours) -> None:
+    """Colour a player's shirt, shorts and shoes as its kit says (before it is attached)."""
+    for geoms, rgba in (
+        (names.PLAYER_SHIRT_GEOMS, kit.shirt_rgba),
+        (names.PLAYER_SHORTS_GEOMS, kit.shorts_rgba),
+        (names.PLAYER_SHOE_GEOMS, kit.shoes_rgba),
+    ):
+        for name in geoms:
+            player.find("geom", name).rgba = rgba
 
 
 def _set_options(root: mjcf.RootElement, scenario: Scenario) -> None:
@@ -146,7 +160,8 @@ def _court_model(court: Court) -> mjcf.RootElement:
 
 @functools.lru_cache(maxsize=4)
 def _cached_texture(court: Court, colours: SurfaceColours) -> np.ndarray:
-    return court_texture(court, colours, half_extent_m=court.area_half_extent_m, texel_m=TEXEL_M)
+    flat = court_texture(court, colours, half_extent_m=court.area_half_extent_m, texel_m=TEXEL_M)
+    return grained(flat)
 
 
 def _write_court_texture(model: mujoco.MjModel, court: Court, config: CourtConfig) -> None:

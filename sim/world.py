@@ -15,7 +15,8 @@ import numpy as np
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.scenario import Distractor, Scenario
 from sim import names
-from sim.players import player_pose
+from sim.contacts import ContactMonitor
+from sim.players import body_radius_m, player_pose
 from sim.scene import CompiledScene, distractor_model
 
 # Where a ball counts as held by the pickup, in the robot frame, off the ground: between the
@@ -147,6 +148,7 @@ class Truth:
         ball_positions_m: (N, 3) ball centres.
         balls_held: (N,) bool, ball inside the pickup.
         ball_in_front: (N,) bool, ball ahead of the car's front axle (robot frame x > 0.3 m).
+        player_xy_m: (P, 2) where each scripted player stands.
     """
 
     t_s: float
@@ -156,6 +158,7 @@ class Truth:
     ball_positions_m: np.ndarray
     balls_held: np.ndarray
     ball_in_front: np.ndarray
+    player_xy_m: np.ndarray
 
 
 class World:
@@ -206,6 +209,12 @@ class World:
         self.update_players()
         mujoco.mj_forward(self.model, self.data)
         self.tyres.update(self.model, self.data)
+        self.contacts = ContactMonitor(m, len(scenario.players))
+        # Each player's body as a vertical cylinder about where they stand (the referee's).
+        self.player_radius_m = tuple(
+            body_radius_m(m, self.data, m.body(names.player_body(i)).id)
+            for i in range(len(scenario.players))
+        )
 
     def _start_mount(self, scenario: Scenario) -> None:
         self.place_mount(scenario.robot.pan_rad, scenario.robot.tilt_rad)
@@ -227,14 +236,16 @@ class World:
 
         The tyres' lateral law is refreshed every ``tyres.period_steps`` steps counted from the
         start, whatever ``n`` the caller steps by: the physics does not depend on how it is
-        stepped (with cameras or without).
+        stepped (with cameras or without). Every step's contacts go to ``contacts``.
         """
         period = self.tyres.period_steps
         while n > 0:
             if self._steps % period == 0:
                 self.tyres.update(self.model, self.data)
             chunk = min(n, period - self._steps % period)
-            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            for _ in range(chunk):
+                mujoco.mj_step(self.model, self.data)
+                self.contacts.observe(self.data)
             self._steps += chunk
             n -= chunk
 
@@ -418,6 +429,7 @@ class World:
             ball_positions_m=self.ball_positions_m(),
             balls_held=_held_by_pickup(local, self._robot.roller_opening_m),
             ball_in_front=local[:, 0] > BALL_IN_FRONT_X_M,
+            player_xy_m=self.data.mocap_pos[self._player_mocap, :2].reshape(-1, 2).copy(),
         )
 
     # --- players ----------------------------------------------------------------------------

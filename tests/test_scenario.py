@@ -9,7 +9,7 @@ import pytest
 
 from ballbot.config import ConfigError
 from ballbot.hal.messages import Pickup
-from ballbot.scenario import Lighting, MetricKind, Op, load_scenario
+from ballbot.scenario import Kit, Lighting, MetricKind, Op, load_scenario
 from tests.conftest import scenario_from
 
 SCENARIOS = sorted((Path(__file__).parent.parent / "scenarios").glob("*.toml"))
@@ -65,6 +65,12 @@ def test_a_good_file_loads_into_si_units(tmp_path):
     assert scenario.criteria[0].op is Op.LE
 
 
+def test_a_player_wears_white_unless_the_file_says_dark():
+    walk = {"path": [[-3.0, 1.0], [-3.0, 3.0]]}
+    scenario = scenario_from({"players": [walk, {**walk, "kit": "dark"}]})
+    assert [p.kit for p in scenario.players] == [Kit.WHITE, Kit.DARK]
+
+
 BAD = [
     # (what is wrong, replace this, with this, the message must contain)
     ("unknown top key", 'name = "ok"', 'name = "ok"\ncolour = 1', ["'colour'", "unknown key"]),
@@ -93,6 +99,12 @@ BAD = [
         "[robot]",
         '[court]\nlighting = "dusk"\n[robot]',
         ["'court.lighting'", "unknown lighting preset 'dusk'", "midday"],
+    ),
+    (
+        "unknown kit",
+        "[[driver.steps]]",
+        '[[players]]\npath = [[-3.0, 1.0], [-3.0, 3.0]]\nkit = "red"\n[[driver.steps]]',
+        ["'players[0].kit'", "unknown kit 'red'", "expected one of white, dark"],
     ),
     (
         "unknown pickup",

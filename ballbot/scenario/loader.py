@@ -30,6 +30,7 @@ from ballbot.scenario.schema import (
     Criterion,
     Distractor,
     Kidnap,
+    Kit,
     Lighting,
     LinkConfig,
     MetricConfig,
@@ -245,6 +246,7 @@ def _player(table: Table) -> PlayerConfig:
         speed_mps=table.number("speed_mps", 1.0, minimum=0.0, maximum=8.0, exclusive_minimum=True),
         start_s=table.number("start_s", 0.0, minimum=0.0),
         loop=loop,
+        kit=table.choice("kit", Kit, Kit.WHITE.value, what="kit"),
     )
 
 

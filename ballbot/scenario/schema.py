@@ -33,6 +33,13 @@ class Distractor(enum.Enum):
     BENCH = "bench"
 
 
+class Kit(enum.Enum):
+    """What a scripted player wears; sim/players.py holds the colours."""
+
+    WHITE = "white"  # white shirt, shorts and shoes
+    DARK = "dark"  # navy shirt, black shorts, dark shoes
+
+
 class MetricKind(enum.Enum):
     """How the referee computes a metric from ground truth; see docs/scenarios.md."""
 
@@ -58,6 +65,9 @@ class MetricKind(enum.Enum):
     GOAL_POSITION_ERROR = "goal_position_error"
     GOAL_HEADING_ERROR = "goal_heading_error"
     ARRIVED = "arrived"
+    MIN_PLAYER_DISTANCE = "min_player_distance_m"
+    PLAYER_CONTACTS = "player_contacts"
+    COLLISIONS = "collisions"
 
 
 LOCALIZATION_METRICS = (
@@ -154,12 +164,13 @@ class BallConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlayerConfig:
-    """A scripted player walking a path of waypoints (court frame)."""
+    """A scripted player walking a path of waypoints (court frame), in a kit."""
 
     path_m: tuple[tuple[float, float], ...]
     speed_mps: float
     start_s: float
     loop: bool
+    kit: Kit = Kit.WHITE
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -98,7 +98,18 @@ def test_every_name_the_code_uses_exists(full_scene):
         "actuator": list(names.ACTUATORS),
         "sensor": [names.GYRO_SENSOR, names.DIFFERENTIAL_SENSOR],
         "camera": [names.CAMERA_LEFT, names.CAMERA_RIGHT],
-        "geom": [names.GROUND_GEOM, *names.NET_GEOMS],
+        "geom": [
+            names.GROUND_GEOM,
+            *names.NET_GEOMS,
+            *(
+                names.player_geom(0, g)
+                for g in (
+                    *names.PLAYER_SHIRT_GEOMS,
+                    *names.PLAYER_SHORTS_GEOMS,
+                    *names.PLAYER_SHOE_GEOMS,
+                )
+            ),
+        ],
         "site": [names.IMU_SITE],
         "texture": [names.SURFACE_TEXTURE],
     }

@@ -93,3 +93,50 @@ def test_sunset_is_warmer_than_overcast(make_sim):
         images[lighting] = first_frame(robot).left.reshape(-1, 3).mean(axis=0)
     blue, _, red = images["sunset"]
     assert red / blue > images["overcast"][2] / images["overcast"][0]
+
+
+def player_part_colours(make_sim, kit: str) -> dict[str, np.ndarray]:
+    """Mean BGR of each part of a player 2.5 m in front of the car, in its first left frame."""
+    import mujoco
+
+    from sim import names
+
+    world, robot = make_sim(
+        {
+            "robot": {"start": [-8.0, -2.0, 0.0], "tilt_deg": -10.0},  # looking a little up
+            "players": [{"path": [[-5.5, -2.0], [-9.0, -2.0]], "start_s": 100.0, "kit": kit}],
+            "sim": {"cameras": True},
+        }
+    )
+    image = first_frame(robot).left
+    segmenter = mujoco.Renderer(world.model, height=240, width=320)
+    segmenter.enable_segmentation_rendering()
+    segmenter.update_scene(world.data, camera=names.CAMERA_LEFT)
+    ids = segmenter.render()
+    segmenter.close()
+    parts = {
+        "shirt": names.PLAYER_SHIRT_GEOMS,
+        "shorts": names.PLAYER_SHORTS_GEOMS,
+        "shoes": names.PLAYER_SHOE_GEOMS,
+        "skin": ("leg_left", "leg_right", "forearm_left", "forearm_right", "head"),
+    }
+    colours = {}
+    for part, geoms in parts.items():
+        geom_ids = [world.model.geom(names.player_geom(0, g)).id for g in geoms]
+        mask = np.isin(ids[..., 0], geom_ids) & (ids[..., 1] == mujoco.mjtObj.mjOBJ_GEOM)
+        assert mask.sum() > 100, f"the {part} is not in view"
+        colours[part] = image[mask].astype(float).mean(axis=0)
+    return colours
+
+
+def test_a_players_kit_colours_the_shirt_shorts_and_shoes_not_the_skin(make_sim):
+    white, dark = (player_part_colours(make_sim, kit) for kit in ("white", "dark"))
+    for part in ("shirt", "shorts", "shoes"):
+        assert white[part].min() > 120, part  # bright and grey: white in the midday sun
+        assert np.ptp(white[part]) < 25, part
+        assert dark[part].max() < 50, part
+    blue, _, red = dark["shirt"]
+    assert blue > red + 10  # navy
+    assert np.abs(white["skin"] - dark["skin"]).max() < 8
+    blue, _, red = white["skin"]
+    assert red > blue + 20  # skin is warm
