@@ -39,6 +39,7 @@ from ballbot.mission.driver import Driver
 from ballbot.mission.goto import GotoDriver, GotoParts
 from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.localizing import LocalizingDriver
+from ballbot.mission.obstacle_watch import ObstacleWatch
 from ballbot.mission.script import ScriptedDriver, ScriptTask
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.mprim import MprimError, load_mprim
@@ -102,13 +103,18 @@ def goto_driver(brief: Brief, parts: DriverParts) -> Driver:
             key="driver.pose",
             hint="set [localization] enabled = true, or pose = 'mocap' in the twin",
         )
-    planner = make_planner(CostMap(brief.court), tables=shared_tables())
+    costmap = CostMap(brief.court)
+    planner = make_planner(costmap, tables=shared_tables())
+    watch = None
+    if task.obstacles:
+        watch = ObstacleWatch(costmap, planner.graph.robot, telemetry=parts.telemetry)
     goto_parts = GotoParts(
         planner=planner,
         law=STEERING_LAWS[task.controller](task),
         localizer=parts.localizer,
         telemetry=parts.telemetry,
         known_start=brief.prior in (StartPrior.PARKED, StartPrior.CORNER),
+        watch=watch,
     )
     return GotoDriver(task, goto_parts)
 

@@ -14,8 +14,9 @@ rate and the time, and returns the drive command and where the follower stands:
   the tolerances of the goal (and it stays there: no hunting about the goal), a short creep
   (``nudges``) if only the distance along the path is off, or ``OFF_PATH`` if not;
 - a cross-track error beyond ``off_path_m`` is ``OFF_PATH`` (the caller replans);
-- the next ``check_ahead_s`` of travel (at least ``check_ahead_m``) is checked with the caller's
-  ``clear`` function: a pose there that is not clear stops the car (``BLOCKED``) until it is.
+- the next ``check_ahead_s`` of travel (at least ``check_ahead_m`` and the braking distance) is
+  checked with the caller's ``clear`` function: the car slows to stop ``stop_gap_m`` short of
+  the first pose there that is not clear (sqrt(2 a d)), and stands (``BLOCKED``) until it is.
 
 The steering is clamped to full lock and slewed at the servo's rate, so what is commanded is
 what the servo can do.
@@ -66,7 +67,9 @@ class FollowerParams:
         nudges: creeps allowed after settling when only the distance along the path is off.
         off_path_m: a cross-track error beyond this asks for a replan.
         check_ahead_s: travel time checked ahead for obstacles ...
-        check_ahead_m: ... and at least this distance.
+        check_ahead_m: ... and at least this distance (and the braking distance); the car
+            slows to stop ``stop_gap_m`` short of the first pose there that is not clear.
+        stop_gap_m: see ``check_ahead_m``.
     """
 
     limits: SpeedLimits = field(default_factory=SpeedLimits)
@@ -84,6 +87,7 @@ class FollowerParams:
     off_path_m: float = 0.4
     check_ahead_s: float = 1.0
     check_ahead_m: float = 0.5
+    stop_gap_m: float = 0.1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -219,13 +223,15 @@ class PathFollower:
             return self._settle(t_s, pose, rear.s_m, remaining, steer, dt)
         if self._final:
             return self._cusp(t_s, steer, rear.s_m)
-        if self._blocked(rear.index, speed_mps):
+        free_m = self._free_ahead_m(rear.index, speed_mps) - coast - self.params.stop_gap_m
+        if free_m <= self.params.stop_m:
             self.status = FollowStatus.BLOCKED
             return self._command(0.0, self._steering, steer, rear.s_m)
         if self.status is FollowStatus.BLOCKED:
             self._profile = self._make_profile(abs(speed_mps))
         self.status = FollowStatus.FOLLOWING
-        speed = self._speed(rear, remaining - coast, steer.speed_cap_mps)
+        cap = min(steer.speed_cap_mps, math.sqrt(2.0 * self.params.limits.decel_mps2 * free_m))
+        speed = self._speed(rear, remaining - coast, cap)
         return self._command(speed, self._slewed(steer.steering_rad, dt), steer, rear.s_m)
 
     @property
@@ -303,14 +309,26 @@ class PathFollower:
         self.status = FollowStatus.OFF_PATH
         return self._command(0.0, self._steering, steer, progress_m)
 
-    def _blocked(self, index: int, speed_mps: float) -> bool:
+    def _free_ahead_m(self, index: int, speed_mps: float) -> float:
+        """How far along the segment the path is clear from sample ``index``.
+
+        Inf: all the stretch checked is, which is the next ``check_ahead_s`` of travel, at least
+        ``check_ahead_m`` and at least the braking distance.
+        """
         if self._clear is None:
-            return False
+            return math.inf
         p, seg = self.params, self.segment
-        reach = max(p.check_ahead_m, abs(speed_mps) * p.check_ahead_s)
+        braking = speed_mps**2 / (2.0 * p.limits.decel_mps2) + p.stop_gap_m
+        reach = max(p.check_ahead_m, abs(speed_mps) * p.check_ahead_s, braking)
         end = int(np.searchsorted(self.ref.s_m, self.ref.s_m[index] + reach, side="right"))
-        ahead = self.ref.poses[index : min(end, seg.end + 1)]
-        return bool(len(ahead)) and not bool(np.all(self._clear(ahead)))
+        end = min(end, seg.end + 1)
+        if end <= index:
+            return math.inf
+        free = np.asarray(self._clear(self.ref.poses[index:end]), dtype=bool)
+        if free.all():
+            return math.inf
+        first = index + int(np.argmin(free))
+        return float(self.ref.s_m[first] - self.ref.s_m[index])
 
     def _slewed(self, steering_rad: float, dt: float) -> float:
         p = self.params

@@ -8,6 +8,11 @@ the path or the path stays blocked; the driver replans from where it believes it
 number of times. A ball is approached along a straight run-in (``RUN_IN_M``) so the rollers meet
 it head on whatever the search's last move was, slowly from ``contact_window_m`` before it.
 
+With a watch (``obstacle_watch``), what the cameras see standing on the court is in the cost
+map: a standing obstacle on the path is planned round as soon as it is seen, the follower slows
+and stops before anything in the way, and a walker in the way is waited for or driven round,
+whichever is quicker.
+
 The pose comes from the particle filter (``pose = "mcl"``, the default) or, in the twin, from
 its motion capture (``pose = "mocap"``, like the paper's Vicon), to tell control error from
 localization error. The planner and the steering law are handed in (the composition picks them).
@@ -23,9 +28,9 @@ import numpy as np
 
 from ballbot.control.clearance import footprint_clearance_m, footprint_free
 from ballbot.control.follower import FollowCommand, FollowerParams, FollowStatus, PathFollower
-from ballbot.control.reference import Reference, reference_path, straight_reference
+from ballbot.control.reference import Reference, straight_reference
 from ballbot.control.steering import SteeringLaw
-from ballbot.geometry import Robot, ballbot_robot, regulation_ball
+from ballbot.geometry import Robot, ballbot_robot
 from ballbot.hal.messages import (
     DriveCommand,
     Estimator,
@@ -38,34 +43,36 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
+from ballbot.mission.approach import (
+    BALL_RADIUS_M,
+    RUN_IN_M,
+    approach_reference,
+    contact_s_m,
+    planning_goal,
+    settle,
+)
 from ballbot.mission.driver import Tracking
 from ballbot.mission.goto_task import GotoTask, PoseSource
+from ballbot.mission.obstacle_watch import Action, Avoidance, AvoidParams, ObstacleWatch
 from ballbot.perception.ball_sighting import BallSighter, nearest_to
 from ballbot.planning.costmap import Circle
-from ballbot.planning.goals import Goal, pose_goal
+from ballbot.planning.goals import Goal
 from ballbot.planning.planner import Planner
 from ballbot.planning.results import Path, PlanResult
 from ballbot.telemetry import NullTelemetry, Telemetry
 
-RUN_IN_M = 0.35  # a ball's final straight approach
 PLAN_RETRY_S = 0.5  # after a failed plan, try again this much later
-# A pose goal is planned to the lattice states this near (every point of the 0.175 m lattice is
-# within 0.124 m of one, every heading within 22.5 deg of one of the 8); the plan's end is then
-# bent onto the goal itself (``reference_path``).
-GOAL_REGION_M, GOAL_REGION_RAD = 0.13, math.radians(23.0)
 GOOD_QUALITY = 0.7  # an unclaimed estimate the images agree with this well is driven on
 LOST_TIMEOUT_S = 10.0  # with no pose to drive on this long, mid-route, the goto gives up
 # A ball is looked for while this much of the approach is left (m): from where the detector sees
 # it well (4 m from the camera) to where the pickup hides it; a sighting more than SIGHT_GATE_M
 # from where it is expected is another ball (or none); the median of the last SIGHTINGS is the
 # ball, followed once it moves SIGHT_MOVE_M.
-SIGHT_WITHIN_M = (0.5, 3.5)
-SIGHT_GATE_M = 0.5
-SIGHTINGS = 5
-SIGHT_MOVE_M = 0.01
-BALL_RADIUS_M = regulation_ball().diameter_m / 2.0
+SIGHT_WITHIN_M, SIGHT_GATE_M, SIGHTINGS, SIGHT_MOVE_M = (0.5, 3.5), 0.5, 5, 0.01
 BALL_OBSTACLE = "goto_ball"  # the ball's name in the cost map while a plan is searched
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
+CHOOSE_EVERY_S = 0.5  # stopped for an obstacle: wait or detour, decided again this often
+MAX_DETOURS = 40  # plans round obstacles (not counted as replans) before the goto gives up
 
 
 class Phase(enum.Enum):
@@ -92,6 +99,8 @@ class GotoParts:
     coast_m: float = 6.0  # a lost fix is driven on for this far (odometry drifts cm in it)
     refresh_s: float = 0.02  # the drive command is resent at least this often
     intake_after_s: float = 3.0  # a ball's rollers run on this long after arrival
+    watch: ObstacleWatch | None = None  # the stereo obstacles (None: none looked for)
+    avoid: AvoidParams = field(default_factory=AvoidParams)
 
 
 class GotoDriver:
@@ -135,6 +144,10 @@ class GotoDriver:
         self._had_fix = False  # the filter has said it is localized at some time
         self._blind_m = 0.0  # travelled since the last fix without the images agreeing
         self._distance_m: float | None = None
+        self._avoid = None if parts.watch is None else Avoidance(parts.watch, parts.avoid)
+        self.detours = 0  # plans round what the cameras saw (not counted as replans)
+        self._choose_s = -math.inf  # when to decide again between waiting and a detour
+        self._speed_mps = 0.0  # the last measured speed
 
     # --- the Driver Protocol -----------------------------------------------------------------
 
@@ -169,6 +182,9 @@ class GotoDriver:
             self._control(event, robot)
         elif isinstance(event, StereoFrame):
             self._look(event, robot)
+            if self.parts.watch is not None:
+                seen = self.parts.watch.on_frame(event, robot.calibration(), self._pose_now())
+                self._watched(event.t_s, seen)
         self._refresh(event.t_s, robot)
 
     def on_tick(self, now_s: float, robot: RobotCommands) -> None:
@@ -180,17 +196,12 @@ class GotoDriver:
     def _pose_now(self, step_m: float = 0.0) -> np.ndarray | None:
         """The pose source's estimate now, if it is to be driven on.
 
-        The filter's while it says it is localized. Otherwise its one-mode estimate after a fix
-        (lost on the way), or from a surveyed start (the parking spot, the corner) before the
-        first: the filter keeps tracking when it will not claim a fix (standing still, with
-        only lines along the heading in view, or beside a post, where it waits for every rival
-        place to fall behind, or along a lone line, where it holds several places along it).
-        Such an estimate is driven on while the images agree with it (quality at least
-        ``GOOD_QUALITY``) and, where they do not or say nothing, for ``GotoParts.coast_m`` of
-        travel (``step_m``: the travel since the last call) on the answer it reports (the one
-        followed: it keeps to it unless another grows twice as heavy); past that the car stops
-        until a fix is found. Stopping sooner, on the first sign of a second answer, left the car
-        standing for good 3-4 cm off, with nothing new in view to decide by.
+        The filter's while it says it is localized. Otherwise (it keeps tracking where it will
+        not claim a fix: standing still, beside a post, along a lone line) its estimate after a
+        fix, or from a surveyed start before the first: driven on while the images agree with
+        it (quality at least ``GOOD_QUALITY``), else for ``GotoParts.coast_m`` of travel
+        (``step_m``: since the last call); past that the car stops until a fix is found
+        (docs/control.md says why not sooner).
         """
         if self.task.pose is PoseSource.MOCAP:
             return None if self._mocap is None else np.array(self._mocap.pose)
@@ -212,7 +223,9 @@ class GotoDriver:
     def _control(self, odometry: Odometry, robot: RobotCommands) -> None:
         t_s = odometry.t_s
         step_m = 0.0 if self._distance_m is None else abs(odometry.distance_m - self._distance_m)
-        self._distance_m = odometry.distance_m
+        self._distance_m, self._speed_mps = odometry.distance_m, odometry.speed_mps
+        if self.parts.watch is not None:  # forget what has not been seen lately
+            self._watched(t_s, self.parts.watch.on_time(t_s))
         pose = self._pose_now(step_m)
         if self.phase in (Phase.ARRIVED, Phase.FAILED):
             self._send(t_s, robot, self._stopped(t_s))
@@ -229,7 +242,7 @@ class GotoDriver:
             return
         assert self._follower is not None
         follow = self._follower.step(t_s, pose, odometry.speed_mps, odometry.yaw_rate_radps)
-        self._react(t_s, follow)
+        self._react(t_s, follow, pose)
         self._publish(t_s, follow)
         pickup = self._pickup(t_s, follow)
         speed = follow.speed_mps if self.phase is Phase.DRIVING else 0.0
@@ -239,19 +252,66 @@ class GotoDriver:
             DriveCommand(speed_mps=speed, steering_rad=follow.steering_rad, pickup=pickup),
         )
 
-    def _react(self, t_s: float, follow: FollowCommand) -> None:
-        """Arrive, replan (off the path, or blocked for long), or go on."""
+    def _react(self, t_s: float, follow: FollowCommand, pose: np.ndarray) -> None:
+        """Arrive, replan (off the path, or blocked for long), wait or detour, or go on."""
         if follow.status is FollowStatus.ARRIVED:
             self._arrive(t_s)
             return
-        blocked = follow.status is FollowStatus.BLOCKED
-        if not blocked:
-            self._blocked_since = None
-        elif self._blocked_since is None:
-            self._blocked_since = t_s
-        stuck = self._blocked_since is not None and t_s - self._blocked_since > 2.0
-        if follow.status is FollowStatus.OFF_PATH or stuck:
+        if follow.status is FollowStatus.OFF_PATH:
             self._replan(t_s, follow.status.value)
+            return
+        if follow.status is not FollowStatus.BLOCKED:
+            self._blocked_since = None
+            return
+        if self._blocked_since is None:
+            self._blocked_since, self._choose_s = t_s, t_s
+        if self._avoid is not None and self._avoid.blocked_by_seen(
+            self._ref, self._follower.progress_m if self._follower else 0.0
+        ):
+            if t_s >= self._choose_s:  # stopped before something seen: wait, or drive round
+                self._choose_s = t_s + CHOOSE_EVERY_S
+                assert self._ref is not None and self._follower is not None
+                choice, result = self._avoid.when_blocked(
+                    self._ref, self._follower.progress_m, lambda: self._search(pose),
+                    t_s - self._blocked_since, self.task.cruise_mps,
+                )  # fmt: skip
+                if choice is Action.DETOUR:
+                    self._detour(t_s, choice, result)
+        elif t_s - self._blocked_since > 2.0:
+            self._replan(t_s, follow.status.value)
+
+    # --- obstacles (``obstacle_watch``: the watch sees, the avoidance decides) -----------
+
+    def _watched(self, t_s: float, changed: bool) -> None:
+        """If the map's obstacles ``changed``: plan round one standing on the path now, or...
+
+        ... take a shorter way that one planned round has freed.
+        """
+        if not changed or self.phase is not Phase.DRIVING or self._follower is None:
+            return
+        assert self._avoid is not None and self._ref is not None
+        action = self._avoid.on_change(self._ref, self._follower.progress_m, t_s)
+        if action is not Action.GO:
+            self._detour(t_s, action)
+
+    def _detour(self, t_s: float, action: Action, result: PlanResult | None = None) -> None:
+        """Plan round what is in the map now (not a replan); for ``SHORTER``, if it is shorter."""
+        assert self._avoid is not None and self._ref is not None and self._follower is not None
+        pose = self._pose_now()
+        if pose is None:
+            return
+        result = result or self._search(pose)
+        if result.path is None:
+            return
+        progress = self._follower.progress_m
+        if action is Action.SHORTER and not self._avoid.shorter(result.path, self._ref, progress):
+            return
+        self.detours += 1
+        self.telemetry.text(f"goto: {action.value} at {t_s:.2f} s, #{self.detours}")
+        if self.detours > MAX_DETOURS:
+            self._fail(t_s, f"gave up after {MAX_DETOURS} plans round obstacles")
+            return
+        self._start(result.path, pose, t_s, self._speed_mps)
 
     def _replan(self, t_s: float, why: str) -> None:
         self.replans += 1
@@ -288,14 +348,21 @@ class GotoDriver:
             self._replan(odometry.t_s, result.failure.kind.value)
             return False
         assert result.path is not None
+        return self._start(result.path, pose, odometry.t_s, odometry.speed_mps)
+
+    def _start(self, path: Path, pose: np.ndarray, t_s: float, speed_mps: float) -> bool:
+        """Follow a new plan from ``pose``; False if there is nothing to drive."""
         self.plans += 1
-        ref = self._reference(result.path, pose)
-        self._ref, self._path, self._plan_start = ref, result.path, pose
+        ref = self._reference(path, pose)
+        self._ref, self._path, self._plan_start = ref, path, pose
         self._version += 1
+        self._blocked_since = None
+        if self._avoid is not None:
+            self._avoid.planned()
         if ref.length_m < 1e-6:  # already in the goal region: nothing the lattice can improve
-            self._settled(odometry.t_s, pose)
+            self._settled(t_s, pose)
             return False
-        self._follow(ref, odometry.speed_mps)
+        self._follow(ref, speed_mps)
         return True
 
     def _search(self, pose: np.ndarray) -> PlanResult:
@@ -334,18 +401,17 @@ class GotoDriver:
     def _look(self, frame: StereoFrame, robot: RobotCommands) -> None:
         """On a ball's last metres: where the frame shows it, through the car's own estimate.
 
-        The median of the last ``SIGHTINGS`` places the ball is seen becomes the ball the
-        approach ends on (its reference re-bent, progress kept), so the estimate's error
-        cancels out of where the rollers meet it.
+        The median of the last ``SIGHTINGS`` sightings becomes the ball the approach ends on
+        (re-bent, progress kept): the estimate's error cancels out where the rollers meet it.
         """
         follower, sighter = self._follower, self.parts.sighter
         if self._ball is None or follower is None or sighter is None or self._ref is None:
             return
         remaining = self._ref.length_m - follower.progress_m
         pose = self._pose_now()
-        if pose is None or follower.segment.reverse or not SIGHT_WITHIN_M[0] < remaining:
+        if pose is None or follower.segment.reverse:
             return
-        if remaining > SIGHT_WITHIN_M[1]:
+        if not SIGHT_WITHIN_M[0] < remaining <= SIGHT_WITHIN_M[1]:
             return
         c, s = math.cos(pose[2]), math.sin(pose[2])
         d = self._ball - pose[:2]
@@ -365,69 +431,30 @@ class GotoDriver:
             self.telemetry.line("plan", self._ref.poses[:, :2])
 
     def _settled(self, t_s: float, pose: np.ndarray) -> None:
-        """In the goal region already: arrived, or a straight creep onto the goal, or failed.
+        """In the goal region already: arrived, a straight creep onto the goal, or failed.
 
-        The creep (once): when the goal lies on the car's line within the tolerance and its
-        heading is within it too, forwards or backwards along the line onto it.
+        The choice is ``approach.settle``'s; the creep is tried once.
         """
         if self.task.goal is None:  # a ball's plan always has its run-in to drive
             self._fail(t_s, "a ball approach with nothing to drive")
             return
         goal = np.array(self.task.goal, dtype=float)
-        distance = float(np.hypot(*(pose[:2] - goal[:2])))
-        heading = abs(math.remainder(float(pose[2] - goal[2]), 2.0 * math.pi))
-        tol_m, tol_rad = self.task.tolerance_m, self.task.tolerance_rad
-        if distance <= tol_m and heading <= tol_rad:
+        choice, why = settle(goal, pose, self.task.tolerance_m, self.task.tolerance_rad)
+        if choice == "arrive":
             self._arrive(t_s)
-            return
-        d = goal[:2] - pose[:2]
-        aside = abs(-math.sin(pose[2]) * d[0] + math.cos(pose[2]) * d[1])
-        if not self._crept and aside <= 0.5 * tol_m and heading <= tol_rad:
+        elif choice == "creep" and not self._crept:
             self._crept = True
             self._follow(straight_reference(pose, goal[:2], self.parts.robot.wheelbase_m), 0.0)
-            return
-        self._fail(
-            t_s,
-            f"stopped {distance:.3f} m and {math.degrees(heading):.1f} deg from the goal, inside "
-            "the planner's goal region: no plan gets nearer",
-        )
+        else:
+            self._fail(t_s, why)
 
     def _planning_goal(self) -> Goal:
-        """A pose goal as given; a ball: the starts of the run-in, from each lattice heading."""
-        if self.task.goal is not None:  # a region a lattice state always falls in: the bend
-            return pose_goal(*self.task.goal, GOAL_REGION_M, GOAL_REGION_RAD)  # does the rest
-        headings = np.array(self.parts.planner.lattice.headings_rad)
-        back = self._ball_ahead_m() + RUN_IN_M
-        assert self._ball is not None
-        bx, by = self._ball
-        poses = np.column_stack(
-            [bx - back * np.cos(headings), by - back * np.sin(headings), headings]
+        return planning_goal(
+            self.task.goal, self._ball, self.parts.planner.lattice.headings_rad, self.parts.robot
         )
-        # 0.1 m: one of the 8 run-in starts is that near a lattice point all but always (each
-        # misses with about 1 chance in 6); the wider region let plans end up to 13 cm off, and
-        # the bend that made up for it left 2 of 50 approaches 5-8 deg off at the ball
-        return Goal(poses=poses, tolerance_m=0.1)
-
-    def _ball_ahead_m(self) -> float:
-        """How far ahead of the rear axle the ball is when the car stops on it.
-
-        Past the rollers' pinch (``Robot.intake_x_m``), so the intake has it even if the car
-        stops short.
-        """
-        return self.parts.robot.intake_x_m
 
     def _reference(self, path: Path, pose: np.ndarray) -> Reference:
-        """The plan made exact at both ends: from ``pose``, to the goal or into the ball."""
-        wheelbase = self.parts.robot.wheelbase_m
-        if self.task.goal is not None:
-            goal = np.array(self.task.goal)
-            return reference_path(path, wheelbase, goal_pose=goal, start_pose=pose)
-        heading = float(path.poses[-1, 2])
-        ahead = self._ball_ahead_m()
-        assert self._ball is not None
-        bx, by = self._ball
-        goal = np.array([bx - ahead * math.cos(heading), by - ahead * math.sin(heading), heading])
-        return reference_path(path, wheelbase, goal_pose=goal, start_pose=pose, run_in_m=RUN_IN_M)
+        return approach_reference(self.task.goal, self._ball, path, pose, self.parts.robot)
 
     def _goal_pose(self, ref: Reference) -> np.ndarray:
         """Where the rear axle should stop: the task's pose, or the ball's approach pose."""
@@ -437,31 +464,21 @@ class GotoDriver:
 
     def _contact_s(self, ref: Reference) -> float | None:
         """Where along the reference the pickup's mouth meets the ball (None: no ball)."""
-        if self.task.ball is None:
-            return None
-        front = self.parts.robot.footprint_m[1]
-        return ref.length_m - (front - self._ball_ahead_m() + BALL_RADIUS_M)
+        return None if self.task.ball is None else contact_s_m(ref, self.parts.robot)
 
-    def _pickup(self, t_s: float, follow: FollowCommand) -> Pickup:
+    def _pickup(self, t_s: float, follow: FollowCommand | None = None) -> Pickup:
         """Rollers on for a ball's last metre, and a while after arrival."""
         if self.task.ball is None or self._ref is None:
             return Pickup.OFF
         if self._arrived_s is not None:
-            return (
-                Pickup.INTAKE if t_s - self._arrived_s < self.parts.intake_after_s else Pickup.OFF
-            )
-        near = follow.progress_m >= self._ref.length_m - 1.0 - RUN_IN_M
-        return Pickup.INTAKE if near else Pickup.OFF
+            on = t_s - self._arrived_s < self.parts.intake_after_s
+        else:
+            on = follow is not None and follow.progress_m >= self._ref.length_m - 1.0 - RUN_IN_M
+        return Pickup.INTAKE if on else Pickup.OFF
 
     def _stopped(self, t_s: float) -> DriveCommand:
-        pickup = Pickup.OFF
-        if self._arrived_s is not None and self.task.ball is not None:
-            pickup = (
-                Pickup.INTAKE if t_s - self._arrived_s < self.parts.intake_after_s else Pickup.OFF
-            )
-        return DriveCommand(
-            speed_mps=0.0, steering_rad=self.last_command.steering_rad, pickup=pickup
-        )
+        steering = self.last_command.steering_rad
+        return DriveCommand(speed_mps=0.0, steering_rad=steering, pickup=self._pickup(t_s))
 
     def _send(self, t_s: float, robot: RobotCommands, cmd: DriveCommand) -> None:
         self._sent_s = t_s

@@ -31,6 +31,7 @@ class GotoTask:
         tolerance_m: arrival: the rear axle this near the goal ...
         tolerance_rad: ... and this near its heading.
         max_replans: give up after this many replans.
+        obstacles: look for obstacles in stereo, put them in the cost map, drive round them.
     """
 
     kind: ClassVar[str] = "goto"
@@ -42,6 +43,7 @@ class GotoTask:
     tolerance_m: float = 0.05
     tolerance_rad: float = math.radians(5.0)
     max_replans: int = 5
+    obstacles: bool = True
 
     def __post_init__(self) -> None:
         if (self.goal is None) == (self.ball is None):

@@ -129,6 +129,7 @@ class CostMap:
         self.relaxations = 0  # bumped by changes that can make a cell free (move, remove)
         self._changes: list[tuple[float, float, float, float]] = []  # the box of each version
         self._cache: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._static_distance: np.ndarray | None = None
         self.line_cost = self._line_cost(line_falloff_m)
 
     # --- coordinates -------------------------------------------------------------------------
@@ -243,6 +244,22 @@ class CostMap:
         inside = self.inside(xy_m)
         out = np.zeros(cells.shape[:-1])
         out[inside] = self.distance_m[cells[inside][:, 0], cells[inside][:, 1]]
+        return out
+
+    def static_distance_at(self, xy_m: np.ndarray) -> np.ndarray:
+        """Distance (m) from points (..., 2) to the nearest static obstacle, not inflated.
+
+        The fence, the net, its posts and the fixed obstacles: what the map knows for good (0
+        off the grid, past the fence). What the cameras see there is not a new obstacle.
+        """
+        if self._static_distance is None:
+            free = (~self._static).astype(np.uint8)
+            distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+            self._static_distance = distance.astype(float) * self.resolution_m
+        cells = self.to_cell(xy_m)
+        inside = self.inside(xy_m)
+        out = np.zeros(cells.shape[:-1])
+        out[inside] = self._static_distance[cells[inside][:, 0], cells[inside][:, 1]]
         return out
 
     def _grids(self) -> tuple[np.ndarray, np.ndarray]:

@@ -83,6 +83,7 @@ def _goto(table: Table) -> GotoTask:
         tolerance_m=table.number("tolerance_m", 0.05, minimum=0.01, maximum=1.0),
         tolerance_rad=math.radians(table.number("tolerance_deg", 5.0, minimum=0.5, maximum=180.0)),
         max_replans=table.integer("max_replans", 5, minimum=0, maximum=100),
+        obstacles=table.boolean("obstacles", True),
     )
 
 

@@ -41,6 +41,13 @@ class Telemetry(Protocol):
         """A point (2,) in the court frame, named (``lookahead``: the steering law's aim)."""
         ...
 
+    def outlines(self, name: str, outlines_m: list[np.ndarray]) -> None:
+        """Closed outlines (each (K, 2)) in the court frame, replacing the last ones of the name.
+
+        ``obstacles``: the live layer's shapes.
+        """
+        ...
+
     def image(self, name: str, image_bgr: np.ndarray) -> None:
         """A camera image."""
         ...
@@ -79,6 +86,9 @@ class NullTelemetry:
         """Nothing."""
 
     def point(self, name: str, xy_m: np.ndarray) -> None:
+        """Nothing."""
+
+    def outlines(self, name: str, outlines_m: list[np.ndarray]) -> None:
         """Nothing."""
 
     def image(self, name: str, image_bgr: np.ndarray) -> None:

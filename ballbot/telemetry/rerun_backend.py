@@ -29,7 +29,7 @@ POSE_RGB = {
     "mcl": (255, 140, 0),
     "odometry": (200, 60, 200),
 }
-PATH_RGB = {"plan": (60, 120, 255), "lookahead": (255, 40, 40)}
+PATH_RGB = {"plan": (60, 120, 255), "lookahead": (255, 40, 40), "obstacles": (255, 140, 0)}
 TRAIL_EVERY = 5  # a path is re-logged every this many poses (each log carries the whole path)
 TRAIL_MAX = 4000  # points kept per path
 ARROW_M = 0.45
@@ -177,6 +177,16 @@ class RerunTelemetry:
         self._rec.log(
             f"court/points/{name}", rr.Points3D([[x, y, 0.05]], colors=colour, radii=0.05)
         )
+
+    def outlines(self, name: str, outlines_m: list[np.ndarray]) -> None:
+        """Closed outlines on the ground (``court/outlines/<name>``), replacing the last ones."""
+        strips = []
+        for outline in outlines_m:
+            xy = np.asarray(outline, dtype=float).reshape(-1, 2)
+            closed = np.vstack([xy, xy[:1]])
+            strips.append(np.column_stack([closed, np.full(len(closed), 0.04)]))
+        colour = PATH_RGB.get(name, (0, 160, 255))
+        self._rec.log(f"court/outlines/{name}", rr.LineStrips3D(strips, colors=colour, radii=0.02))
 
     def image(self, name: str, image_bgr: np.ndarray) -> None:
         """A camera image, JPEG-compressed (raw images make huge recordings)."""

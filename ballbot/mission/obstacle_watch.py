@@ -1,0 +1,230 @@
+"""What the cameras see standing on the court, kept in the cost map; and what to do about it.
+
+``ObstacleWatch`` runs the stereo obstacle detector on each frame, places what it finds on the
+court through the driver's pose estimate, tracks it (``ObstacleTracker``) and keeps the cost
+map's live layer equal to the confirmed tracks (``ObstacleLayer``). What the map holds for good
+(the fence and past it, the net, its posts) is not looked for again.
+
+``Avoidance`` is the driver's policy when the layer blocks its path, a pause or a detour,
+whichever is cheaper:
+
+- a standing obstacle on the rest of the path, seen from afar: replan now (a detour), before the
+  follower has to stop for it;
+- the follower stopped for an obstacle: if everything in the way walks, wait for it to walk off
+  (the layer predicts when) unless the detour's extra length at cruise speed is quicker; a
+  standing one is driven round;
+- an obstacle gone from a path planned round it: plan again, and take the new path if it is
+  shorter by ``better_m`` (the direct way again).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballbot.control.reference import Reference
+from ballbot.geometry import Robot
+from ballbot.hal.calibration import RigCalibration
+from ballbot.hal.messages import StereoFrame
+from ballbot.hal.rig_frames import Side, T_court_from_camera
+from ballbot.perception.obstacle_tracker import ObstacleTracker, Sighting, TrackerParams
+from ballbot.perception.obstacles import Detection, ObstacleDetector, ObstacleParams
+from ballbot.planning.costmap import CostMap
+from ballbot.planning.obstacle_layer import LayerParams, ObstacleLayer
+from ballbot.planning.results import Path, PlanResult
+from ballbot.telemetry import NullTelemetry, Telemetry
+
+KNOWN_M = 0.3  # a point this near the fence, the net or a post is that
+
+
+class ObstacleWatch:
+    """Stereo obstacles into the cost map's live layer (see the module docstring).
+
+    Args:
+        costmap: the planner's map (its ``seen/`` obstacles are this watch's).
+        robot: the footprint; its pickup is masked out of the images.
+        detector: the detector's thresholds.
+        tracker: the tracker's.
+        layer: the inflation and prediction.
+        telemetry: where the obstacles are shown.
+    """
+
+    def __init__(
+        self,
+        costmap: CostMap,
+        robot: Robot,
+        *,
+        detector: ObstacleParams | None = None,
+        tracker: TrackerParams | None = None,
+        layer: LayerParams | None = None,
+        telemetry: Telemetry | None = None,
+    ) -> None:
+        self.costmap, self.robot = costmap, robot
+        self.layer = ObstacleLayer(costmap, layer)
+        self.tracker = ObstacleTracker(tracker)
+        self._detector_params = detector
+        self._detector: ObstacleDetector | None = None
+        self._rig: RigCalibration | None = None
+        self.telemetry = telemetry or NullTelemetry()
+        self.frames = 0  # frames looked at
+        self.bad_frames = 0  # frames of the wrong size, dropped
+        self.last: Detection | None = None
+
+    def known(self, xy_m: np.ndarray) -> np.ndarray:
+        """Whether court points lie on what the map holds for good (or past the fence)."""
+        return self.costmap.static_distance_at(xy_m) < KNOWN_M
+
+    def on_frame(self, frame: StereoFrame, rig: RigCalibration, pose: np.ndarray | None) -> bool:
+        """Look at one pair taken at ``pose``; True if the map changed.
+
+        Without a pose (None) nothing can be placed: the tracks only age.
+        """
+        if pose is None:
+            return self.on_time(frame.t_s)
+        if self._detector is None or rig is not self._rig:
+            self._detector = ObstacleDetector(rig, self._detector_params, self.robot)
+            self._rig = rig
+        try:
+            detection = self._detector.detect(
+                frame.left, frame.right, frame.pan_rad, frame.tilt_rad,
+                pose_court=pose, known=self.known,
+            )  # fmt: skip
+        except ValueError as error:
+            self.bad_frames += 1
+            self.telemetry.text(f"obstacles: frame at {frame.t_s:.2f} s dropped: {error}")
+            return self.on_time(frame.t_s)
+        self.frames += 1
+        self.last = detection
+        camera = T_court_from_camera(pose, rig, frame.pan_rad, frame.tilt_rad, Side.LEFT)
+        sightings = [
+            Sighting(centre_m=o.court_m, width_m=o.width_m, camera_m=camera[:2, 3])
+            for o in detection.obstacles
+            if o.court_m is not None
+        ]
+        self.tracker.update(frame.t_s, sightings)
+        return self._sync()
+
+    def on_time(self, t_s: float) -> bool:
+        """Forget what has not been seen for the tracker's lifetime; True if the map changed."""
+        self.tracker.forget(t_s)
+        return self._sync()
+
+    def _sync(self) -> bool:
+        changed = self.layer.sync(self.tracker.confirmed())
+        if changed and not isinstance(self.telemetry, NullTelemetry):
+            self.telemetry.outlines("obstacles", self.layer.outlines())
+        return changed
+
+
+class Action(enum.Enum):
+    """What the avoidance policy says to do."""
+
+    GO = "go"  # nothing to do (or: wait, stopped, for what is in the way to walk off)
+    DETOUR = "detour"  # plan round what is in the way, and drive that
+    SHORTER = "shorter"  # plan again, and drive that if it is shorter
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AvoidParams:
+    """The pause-or-detour policy's settings.
+
+    Attributes:
+        max_wait_s: never wait longer than this for a walker.
+        better_m: a new path must be this much shorter to replace the one driven.
+        look_ahead_m: standing obstacles this far along the rest of the path are planned round
+            before the follower meets them.
+        blocked_m: the stretch of path ahead whose blockers stop the follower.
+        core_m: a standing obstacle is planned round when the path ahead passes within its
+            drawn radius less this (a drawn disc that moves a few centimetres, as a standing
+            player's estimate does, does not make a new path every frame).
+        shorter_every_s: how often a shorter way may be looked for.
+    """
+
+    max_wait_s: float = 4.0
+    better_m: float = 0.5
+    look_ahead_m: float = 8.0
+    blocked_m: float = 2.0
+    core_m: float = 0.15
+    shorter_every_s: float = 0.5
+
+
+class Avoidance:
+    """The pause-or-detour choice (see the module docstring), over one watch's layer."""
+
+    def __init__(self, watch: ObstacleWatch, params: AvoidParams | None = None) -> None:
+        self.watch = watch
+        self.params = params or AvoidParams()
+        self.waits = 0  # times it chose to wait
+        self._round = False  # the path driven was planned with seen obstacles in the map
+        self._relaxations = 0  # the map's relaxations then (or at the last look for a shorter)
+        self._next_shorter_s = -math.inf
+
+    def planned(self) -> None:
+        """A new path is driven: note what it was planned round."""
+        self._round = bool(self.watch.layer.drawn)
+        self._relaxations = self.watch.costmap.relaxations
+
+    def ahead(self, ref: Reference, progress_m: float, reach_m: float) -> np.ndarray:
+        """The reference's poses from ``progress_m`` on, as far as ``reach_m`` (every 8 cm)."""
+        keep = (ref.s_m >= progress_m) & (ref.s_m <= progress_m + reach_m)
+        return ref.poses[keep][::4]
+
+    def on_change(self, ref: Reference, progress_m: float, t_s: float) -> Action:
+        """The layer changed: what to do about the path driven.
+
+        A standing obstacle on the rest of the path is planned round now; one planned round
+        that has gone or moved may have freed a shorter way (looked for at most every
+        ``shorter_every_s``).
+        """
+        layer, robot = self.watch.layer, self.watch.robot
+        ahead = self.ahead(ref, progress_m, self.params.look_ahead_m)
+        blockers = layer.blockers(ahead, robot, shrink_m=self.params.core_m)
+        if any(not layer.moving(t) for t in blockers):
+            return Action.DETOUR
+        relaxed = self.watch.costmap.relaxations != self._relaxations
+        if self._round and relaxed and t_s >= self._next_shorter_s:
+            self._relaxations = self.watch.costmap.relaxations
+            self._next_shorter_s = t_s + self.params.shorter_every_s
+            return Action.SHORTER
+        return Action.GO
+
+    def blocked_by_seen(self, ref: Reference | None, progress_m: float) -> bool:
+        """Whether something the cameras saw is on the next ``blocked_m`` of the path."""
+        if ref is None:
+            return False
+        ahead = self.ahead(ref, progress_m, self.params.blocked_m)
+        return bool(self.watch.layer.blockers(ahead, self.watch.robot))
+
+    def when_blocked(
+        self,
+        ref: Reference,
+        progress_m: float,
+        search: Callable[[], PlanResult],
+        waited_s: float,
+        cruise_mps: float,
+    ) -> tuple[Action, PlanResult]:
+        """Stopped for something seen: wait (``GO``) or drive the detour ``search`` finds.
+
+        Waiting wins while what is in the way walks and walks off sooner (the layer predicts
+        when) than the detour's extra length takes at cruise speed, and never past
+        ``max_wait_s``; a standing obstacle is driven round. With no detour, it waits.
+        """
+        result = search()
+        ahead = self.ahead(ref, progress_m, self.params.blocked_m)
+        wait = self.watch.layer.wait_s(ahead, self.watch.robot)
+        if result.path is None:
+            self.waits += 1
+            return Action.GO, result
+        detour_s = (result.path.length_m - (ref.length_m - progress_m)) / cruise_mps
+        if waited_s + wait <= self.params.max_wait_s and wait <= detour_s:
+            self.waits += 1
+            return Action.GO, result
+        return Action.DETOUR, result
+
+    def shorter(self, path: Path, ref: Reference, progress_m: float) -> bool:
+        """Whether ``path`` beats the rest of ``ref`` by ``better_m``."""
+        return path.length_m < ref.length_m - progress_m - self.params.better_m

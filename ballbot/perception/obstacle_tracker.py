@@ -1,0 +1,193 @@
+"""Obstacles followed from frame to frame on the court: where each is, how fast it walks.
+
+Each obstacle seen (a blob's centre on the court, through the pose estimate) joins the nearest
+track within ``match_m``, else starts one. A track is a filterpy constant-velocity Kalman filter
+(a walking player turns and stops: white acceleration of 2 m/s^2), so a player crossing the
+robot's path has a velocity to predict with. A new track counts only once seen in
+``confirm_hits`` frames within ``confirm_s`` (one frame's speckle never enters the map), and any
+track not seen for ``lifetime_s`` is forgotten: a player who walks away, out of view or out of
+the way, stops blocking then.
+
+Its width is the widest seen over the last ``width_window_s`` (legs open and close as a player
+walks), and its centre is put behind the seen surface by its half-width (the blob's points lie
+on the side facing the camera).
+"""
+
+from __future__ import annotations
+
+import collections
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import KalmanFilter
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Sighting:
+    """One obstacle seen in one frame, on the court.
+
+    Attributes:
+        centre_m: (2,) the centre of its seen surface, court frame.
+        width_m: its width across the line of sight.
+        camera_m: (2,) where the camera was (the line of sight runs from there).
+    """
+
+    centre_m: np.ndarray
+    width_m: float
+    camera_m: np.ndarray
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TrackerParams:
+    """Tuning of the obstacle tracker.
+
+    Attributes:
+        match_m: a sighting this near a track's predicted centre is that track.
+        confirm_hits: sightings that make a track count ...
+        confirm_s: ... within this time of its first.
+        lifetime_s: a track unseen this long is forgotten.
+        accel_std_mps2: the filter's white acceleration.
+        measurement_std_m: a sighting's centre's noise.
+        min_width_m: no obstacle is taken narrower than this.
+        width_window_s: the width is the widest seen over this long.
+    """
+
+    match_m: float = 0.7
+    confirm_hits: int = 2
+    confirm_s: float = 0.5
+    lifetime_s: float = 1.0
+    accel_std_mps2: float = 2.0
+    measurement_std_m: float = 0.08
+    min_width_m: float = 0.3
+    width_window_s: float = 1.0
+
+
+@dataclass(slots=True)
+class ObstacleTrack:
+    """One obstacle as followed."""
+
+    track_id: int
+    kf: KalmanFilter
+    born_s: float
+    last_seen_s: float
+    hits: int = 1
+    confirmed: bool = False
+    widths: collections.deque = field(default_factory=collections.deque)  # (t_s, width_m)
+
+    @property
+    def centre_m(self) -> np.ndarray:
+        """(2,) estimated centre."""
+        return self.kf.x[:2, 0].copy()
+
+    @property
+    def velocity_mps(self) -> np.ndarray:
+        """(2,) estimated velocity."""
+        return self.kf.x[2:, 0].copy()
+
+    @property
+    def speed_mps(self) -> float:
+        """Estimated speed."""
+        return float(np.hypot(*self.velocity_mps))
+
+    @property
+    def width_m(self) -> float:
+        """The widest seen lately."""
+        return max(w for _, w in self.widths)
+
+
+class ObstacleTracker:
+    """Tracks obstacles from per-frame sightings. Call ``update`` once per frame, in time order."""
+
+    def __init__(self, params: TrackerParams | None = None) -> None:
+        self.params = params or TrackerParams()
+        self.tracks: list[ObstacleTrack] = []
+        self._ids = itertools.count(1)
+        self._last_s: float | None = None
+
+    def confirmed(self) -> list[ObstacleTrack]:
+        """The tracks that count."""
+        return [t for t in self.tracks if t.confirmed]
+
+    def update(self, t_s: float, sightings: list[Sighting]) -> None:
+        """Predict every track to ``t_s``, match the sightings, start and forget tracks."""
+        p = self.params
+        dt = 0.0 if self._last_s is None else max(0.0, t_s - self._last_s)
+        self._last_s = t_s
+        for track in self.tracks:
+            if dt > 0.0:
+                track.kf.F = _transition(dt)
+                track.kf.Q = Q_discrete_white_noise(
+                    2, dt, p.accel_std_mps2**2, block_size=2, order_by_dim=False
+                )
+                track.kf.predict()
+        centres = [self._centre(s) for s in sightings]
+        free = set(range(len(sightings)))
+        pairs = sorted(
+            (float(np.hypot(*(c - t.centre_m))), i, k)
+            for i, c in enumerate(centres)
+            for k, t in enumerate(self.tracks)
+        )
+        used: set[int] = set()
+        for distance, i, k in pairs:
+            if distance > p.match_m or i not in free or k in used:
+                continue
+            free.discard(i)
+            used.add(k)
+            self._hit(self.tracks[k], t_s, centres[i], sightings[i].width_m)
+        for i in sorted(free):
+            self.tracks.append(self._new(t_s, centres[i], sightings[i].width_m))
+        self.forget(t_s)
+
+    def forget(self, t_s: float) -> None:
+        """Drop tracks unseen for ``lifetime_s``, and new ones that did not confirm in time."""
+        p = self.params
+        self.tracks = [
+            t
+            for t in self.tracks
+            if t_s - t.last_seen_s <= p.lifetime_s
+            and (t.confirmed or t_s - t.born_s <= p.confirm_s)
+        ]
+
+    def _centre(self, sighting: Sighting) -> np.ndarray:
+        """The obstacle's centre: half its width behind its seen surface."""
+        centre = np.asarray(sighting.centre_m, dtype=float)
+        sight = centre - np.asarray(sighting.camera_m, dtype=float)
+        distance = float(np.hypot(*sight))
+        if distance < 1e-6:
+            return centre
+        half = 0.5 * max(sighting.width_m, self.params.min_width_m)
+        return centre + sight / distance * half
+
+    def _hit(self, track: ObstacleTrack, t_s: float, centre: np.ndarray, width_m: float) -> None:
+        track.kf.update(centre.reshape(2, 1))
+        track.last_seen_s = t_s
+        track.hits += 1
+        if t_s - track.born_s <= self.params.confirm_s and track.hits >= self.params.confirm_hits:
+            track.confirmed = True
+        self._note_width(track, t_s, width_m)
+
+    def _new(self, t_s: float, centre: np.ndarray, width_m: float) -> ObstacleTrack:
+        p = self.params
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.x = np.array([[centre[0]], [centre[1]], [0.0], [0.0]])
+        kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+        kf.R = np.eye(2) * p.measurement_std_m**2
+        kf.P = np.diag([p.measurement_std_m**2] * 2 + [1.5**2] * 2)  # a walk, any direction
+        track = ObstacleTrack(track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s)
+        track.confirmed = p.confirm_hits <= 1
+        self._note_width(track, t_s, width_m)
+        return track
+
+    def _note_width(self, track: ObstacleTrack, t_s: float, width_m: float) -> None:
+        track.widths.append((t_s, max(width_m, self.params.min_width_m)))
+        while track.widths[0][0] < t_s - self.params.width_window_s:
+            track.widths.popleft()
+
+
+def _transition(dt: float) -> np.ndarray:
+    """Constant velocity over ``dt``, state (x, y, vx, vy)."""
+    f = np.eye(4)
+    f[0, 2] = f[1, 3] = dt
+    return f

@@ -1,0 +1,207 @@
+"""The cost map's layer for what moves: the tracked obstacles, inflated, drawn and forgotten.
+
+Each confirmed obstacle track (``perception.obstacle_tracker``, read through a Protocol) is
+drawn into the cost map as a named obstacle (``seen/<id>``), on top of the static court map: a
+disc of its half-width plus ``safety_m`` (what the car keeps between its footprint and a player;
+the map's own margin comes on top), and for one walking faster than ``moving_mps`` the stadium
+its disc sweeps over the next ``predict_s``. A track that moved or grew less than ``redraw_m``
+since it was drawn is left as it is, so a player standing still does not change the map (and
+the planner's caches) every frame; a forgotten track is removed, and the costs fall again.
+
+Pure: the tracks and the time come in as arguments; the cost map is the one it was given.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ballbot.geometry import Robot
+from ballbot.planning.costmap import Circle, CostMap, Polygon, Shape
+
+PREFIX = "seen/"
+ARC_POINTS = 8  # per half circle of a stadium
+
+
+class ObstacleTrack(Protocol):
+    """What the layer reads of a track (``perception.obstacle_tracker.ObstacleTrack``)."""
+
+    @property
+    def track_id(self) -> int: ...  # noqa: D102
+    @property
+    def centre_m(self) -> np.ndarray: ...  # noqa: D102
+    @property
+    def velocity_mps(self) -> np.ndarray: ...  # noqa: D102
+    @property
+    def speed_mps(self) -> float: ...  # noqa: D102
+    @property
+    def width_m(self) -> float: ...  # noqa: D102
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LayerParams:
+    """How tracked obstacles are drawn.
+
+    Attributes:
+        safety_m: added to an obstacle's half-width.
+        predict_s: a walking obstacle also covers where it will be this much later ...
+        behind_s: ... and where it was this much earlier (its estimate lags).
+        moving_mps: slower than this is standing.
+        redraw_m: an obstacle is redrawn when it moves or grows this much.
+    """
+
+    safety_m: float = 0.55
+    predict_s: float = 0.8
+    behind_s: float = 0.1
+    moving_mps: float = 0.3
+    redraw_m: float = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Drawn:
+    """What a track was drawn as: its centre, radius and sweep."""
+
+    centre_m: np.ndarray
+    radius_m: float
+    sweep_m: np.ndarray  # (2,) the stadium's axis (zero for a disc)
+
+
+class ObstacleLayer:
+    """Keeps the cost map's ``seen/`` obstacles equal to the tracks it is given.
+
+    Args:
+        costmap: the map the planner and the follower read.
+        params: inflation and prediction.
+    """
+
+    def __init__(self, costmap: CostMap, params: LayerParams | None = None) -> None:
+        self.costmap = costmap
+        self.params = params or LayerParams()
+        self.drawn: dict[int, Drawn] = {}
+        self.tracks: dict[int, ObstacleTrack] = {}
+        self.removed = 0  # obstacles taken out of the map so far (the costs fell)
+
+    def radius_m(self, track: ObstacleTrack) -> float:
+        """The drawn disc's radius."""
+        return 0.5 * track.width_m + self.params.safety_m
+
+    def moving(self, track: ObstacleTrack) -> bool:
+        """Whether the track walks."""
+        return track.speed_mps >= self.params.moving_mps
+
+    def sync(self, tracks: list[ObstacleTrack]) -> bool:
+        """Draw these tracks (and only these); True if the map changed."""
+        changed = False
+        live = {t.track_id: t for t in tracks}
+        for track_id in list(self.drawn):
+            if track_id not in live:
+                self.costmap.remove(PREFIX + str(track_id))
+                del self.drawn[track_id]
+                self.removed += 1
+                changed = True
+        for track_id, track in live.items():
+            drawn = self._drawing(track)
+            if self._redraw(self.drawn.get(track_id), drawn):
+                self.costmap.add(PREFIX + str(track_id), _shape(drawn))
+                self.drawn[track_id] = drawn
+                changed = True
+        self.tracks = live
+        return changed
+
+    def _drawing(self, track: ObstacleTrack) -> Drawn:
+        p = self.params
+        velocity = track.velocity_mps if self.moving(track) else np.zeros(2)
+        start = track.centre_m - velocity * p.behind_s
+        return Drawn(start, self.radius_m(track), velocity * (p.behind_s + p.predict_s))
+
+    def _redraw(self, old: Drawn | None, new: Drawn) -> bool:
+        if old is None:
+            return True
+        limit = self.params.redraw_m
+        return bool(
+            np.hypot(*(old.centre_m - new.centre_m)) > limit
+            or abs(old.radius_m - new.radius_m) > limit
+            or np.hypot(*(old.centre_m + old.sweep_m - new.centre_m - new.sweep_m)) > limit
+        )
+
+    def outlines(self, points: int = 24) -> list[np.ndarray]:
+        """Each drawn shape's outline, (K, 2) court points (for telemetry)."""
+        out = []
+        for drawn in self.drawn.values():
+            shape = _shape(drawn)
+            if isinstance(shape, Polygon):
+                out.append(np.array(shape.vertices))
+            else:
+                a = np.linspace(0.0, 2.0 * math.pi, points, endpoint=False)
+                ring = np.column_stack([np.cos(a), np.sin(a)])
+                out.append(drawn.centre_m + drawn.radius_m * ring)
+        return out
+
+    def blockers(
+        self, poses: np.ndarray, robot: Robot, shrink_m: float = 0.0
+    ) -> list[ObstacleTrack]:
+        """The tracks whose drawn shape (less ``shrink_m``) the footprint meets at ``poses``."""
+        out = []
+        for track_id, drawn in self.drawn.items():
+            ends = np.array([drawn.centre_m, drawn.centre_m + drawn.sweep_m])
+            steps = max(2, int(np.hypot(*drawn.sweep_m) / 0.1) + 1)
+            centres = ends[0] + np.linspace(0.0, 1.0, steps)[:, None] * (ends[1] - ends[0])
+            if (footprint_distance_m(poses, centres, robot) < drawn.radius_m - shrink_m).any():
+                out.append(self.tracks[track_id])
+        return out
+
+    def wait_s(
+        self, poses: np.ndarray, robot: Robot, horizon_s: float = 6.0, step_s: float = 0.1
+    ) -> float:
+        """How long until the tracks that block ``poses`` have walked off them (inf: never).
+
+        Each blocking track walks on at its velocity; one standing still never clears.
+        """
+        blockers = self.blockers(poses, robot)
+        if not blockers:
+            return 0.0
+        if any(not self.moving(t) for t in blockers):
+            return math.inf
+        times = np.arange(0.0, horizon_s + 1e-9, step_s)
+        clear = np.ones(len(times), dtype=bool)
+        for track in blockers:
+            centres = track.centre_m + times[:, None] * track.velocity_mps
+            reach = footprint_distance_m(poses, centres, robot).min(axis=0)
+            clear &= reach >= self.radius_m(track)
+        after = np.nonzero(clear)[0]
+        return float(times[after[0]]) if len(after) else math.inf
+
+
+def _shape(drawn: Drawn) -> Shape:
+    """A disc, or the stadium a disc sweeps along ``sweep_m``."""
+    length = float(np.hypot(*drawn.sweep_m))
+    if length < 1e-3:
+        return Circle((float(drawn.centre_m[0]), float(drawn.centre_m[1])), drawn.radius_m)
+    heading = math.atan2(drawn.sweep_m[1], drawn.sweep_m[0])
+    arc = np.linspace(-math.pi / 2, math.pi / 2, ARC_POINTS)
+    ahead = drawn.centre_m + drawn.sweep_m
+    front = ahead + drawn.radius_m * np.column_stack([np.cos(heading + arc), np.sin(heading + arc)])
+    back = drawn.centre_m + drawn.radius_m * np.column_stack(
+        [np.cos(heading + math.pi + arc), np.sin(heading + math.pi + arc)]
+    )
+    return Polygon(tuple((float(x), float(y)) for x, y in np.vstack([front, back])))
+
+
+def footprint_distance_m(poses: np.ndarray, points: np.ndarray, robot: Robot) -> np.ndarray:
+    """(M, N) distance from the footprint's rectangle at each pose (M, 3) to each point (N, 2).
+
+    Zero for a point inside the footprint.
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    rear, front, half = robot.footprint_m
+    d = points[None, :, :] - poses[:, None, :2]
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    along = c * d[..., 0] + s * d[..., 1]
+    across = -s * d[..., 0] + c * d[..., 1]
+    dx = np.maximum(np.maximum(rear - along, along - front), 0.0)
+    dy = np.maximum(np.abs(across) - half, 0.0)
+    return np.hypot(dx, dy)
