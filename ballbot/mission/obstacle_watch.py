@@ -31,7 +31,7 @@ from ballbot.geometry import Robot
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import StereoFrame
 from ballbot.hal.rig_frames import Side, T_court_from_camera
-from ballbot.perception.obstacle_tracker import ObstacleTracker, Sighting, TrackerParams
+from ballbot.perception.obstacle_tracker import InView, ObstacleTracker, Sighting, TrackerParams
 from ballbot.perception.obstacles import Detection, ObstacleDetector, ObstacleParams
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.obstacle_layer import LayerParams, ObstacleLayer
@@ -39,6 +39,10 @@ from ballbot.planning.results import Path, PlanResult
 from ballbot.telemetry import NullTelemetry, Telemetry
 
 KNOWN_M = 0.3  # a point this near the fence, the net or a post is that
+# A track is missed only where a frame shows it well: this far inside the view's edges, and
+# from where the pickup stops hiding a player's legs (disparities under 64) to 5.5 m.
+VIEW_MARGIN_RAD = math.radians(5.0)
+VIEW_RANGE_M = (1.0, 5.5)
 
 
 class ObstacleWatch:
@@ -105,8 +109,28 @@ class ObstacleWatch:
             for o in detection.obstacles
             if o.court_m is not None
         ]
-        self.tracker.update(frame.t_s, sightings)
+        self.tracker.update(frame.t_s, sightings, self._in_view(camera, rig))
         return self._sync()
+
+    def _in_view(self, camera: np.ndarray, rig: RigCalibration) -> InView:
+        """Which court places this frame shows well.
+
+        Within the view's width less ``VIEW_MARGIN_RAD`` either side, and within
+        ``VIEW_RANGE_M``.
+        """
+        axis = camera[:2, 2]
+        heading = math.atan2(axis[1], axis[0])
+        half = math.atan2(rig.left.cx_px, rig.left.fx_px) - VIEW_MARGIN_RAD
+
+        def in_view(places: np.ndarray) -> np.ndarray:
+            d = np.asarray(places, dtype=float).reshape(-1, 2) - camera[:2, 3]
+            bearing = np.abs(
+                np.remainder(np.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi) - np.pi
+            )
+            distance = np.hypot(d[:, 0], d[:, 1])
+            return (bearing <= half) & (distance >= VIEW_RANGE_M[0]) & (distance <= VIEW_RANGE_M[1])
+
+        return in_view
 
     def on_time(self, t_s: float) -> bool:
         """Forget what has not been seen for the tracker's lifetime; True if the map changed."""
@@ -145,7 +169,7 @@ class AvoidParams:
     """
 
     max_wait_s: float = 4.0
-    better_m: float = 0.5
+    better_m: float = 0.25
     look_ahead_m: float = 8.0
     blocked_m: float = 2.0
     core_m: float = 0.15

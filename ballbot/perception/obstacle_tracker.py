@@ -4,9 +4,11 @@ Each obstacle seen (a blob's centre on the court, through the pose estimate) joi
 track within ``match_m``, else starts one. A track is a filterpy constant-velocity Kalman filter
 (a walking player turns and stops: white acceleration of 2 m/s^2), so a player crossing the
 robot's path has a velocity to predict with. A new track counts only once seen in
-``confirm_hits`` frames within ``confirm_s`` (one frame's speckle never enters the map), and any
-track not seen for ``lifetime_s`` is forgotten: a player who walks away, out of view or out of
-the way, stops blocking then.
+``confirm_hits`` frames within ``confirm_s`` (one frame's speckle never enters the map). A track
+is forgotten once it has gone unseen for ``lifetime_s`` of frames in which it should have been
+seen (where it is in view: the caller says which places are), so a player who walks out of the
+way stops blocking then; one that is merely out of view (the robot turned away from it) is kept
+for ``memory_s``, or the robot would drive back into a player it has just driven round.
 
 Its width is the widest seen over the last ``width_window_s`` (legs open and close as a player
 walks), and its centre is put behind the seen surface by its half-width (the blob's points lie
@@ -17,11 +19,15 @@ from __future__ import annotations
 
 import collections
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
+
+# (N, 2) court places -> (N,) whether the frame shows each
+InView = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -47,7 +53,8 @@ class TrackerParams:
         match_m: a sighting this near a track's predicted centre is that track.
         confirm_hits: sightings that make a track count ...
         confirm_s: ... within this time of its first.
-        lifetime_s: a track unseen this long is forgotten.
+        lifetime_s: a track unseen this long while in view is forgotten ...
+        memory_s: ... and one unseen this long wherever it is.
         accel_std_mps2: the filter's white acceleration.
         measurement_std_m: a sighting's centre's noise.
         min_width_m: no obstacle is taken narrower than this.
@@ -58,6 +65,7 @@ class TrackerParams:
     confirm_hits: int = 2
     confirm_s: float = 0.5
     lifetime_s: float = 1.0
+    memory_s: float = 5.0
     accel_std_mps2: float = 2.0
     measurement_std_m: float = 0.08
     min_width_m: float = 0.3
@@ -74,6 +82,7 @@ class ObstacleTrack:
     last_seen_s: float
     hits: int = 1
     confirmed: bool = False
+    missed_s: float = 0.0  # unseen while in view, since last seen
     widths: collections.deque = field(default_factory=collections.deque)  # (t_s, width_m)
 
     @property
@@ -110,8 +119,12 @@ class ObstacleTracker:
         """The tracks that count."""
         return [t for t in self.tracks if t.confirmed]
 
-    def update(self, t_s: float, sightings: list[Sighting]) -> None:
-        """Predict every track to ``t_s``, match the sightings, start and forget tracks."""
+    def update(self, t_s: float, sightings: list[Sighting], in_view: InView | None = None) -> None:
+        """Predict every track to ``t_s``, match the sightings, start and forget tracks.
+
+        ``in_view``: which places (N, 2) this frame shows (None: all); a track missed there
+        counts towards its ``lifetime_s``.
+        """
         p = self.params
         dt = 0.0 if self._last_s is None else max(0.0, t_s - self._last_s)
         self._last_s = t_s
@@ -136,17 +149,28 @@ class ObstacleTracker:
             free.discard(i)
             used.add(k)
             self._hit(self.tracks[k], t_s, centres[i], sightings[i].width_m)
+        missed = [t for k, t in enumerate(self.tracks) if k not in used]
+        if missed:
+            seen = np.ones(len(missed), bool)
+            if in_view is not None:
+                seen = np.asarray(in_view(np.array([t.centre_m for t in missed])), bool)
+            for track, shown in zip(missed, seen, strict=True):
+                track.missed_s += dt if shown else 0.0
         for i in sorted(free):
             self.tracks.append(self._new(t_s, centres[i], sightings[i].width_m))
         self.forget(t_s)
 
     def forget(self, t_s: float) -> None:
-        """Drop tracks unseen for ``lifetime_s``, and new ones that did not confirm in time."""
+        """Drop tracks missed in view for ``lifetime_s`` or unseen for ``memory_s``.
+
+        And new ones that did not confirm within ``confirm_s``.
+        """
         p = self.params
         self.tracks = [
             t
             for t in self.tracks
-            if t_s - t.last_seen_s <= p.lifetime_s
+            if t.missed_s <= p.lifetime_s
+            and t_s - t.last_seen_s <= p.memory_s
             and (t.confirmed or t_s - t.born_s <= p.confirm_s)
         ]
 
@@ -162,7 +186,7 @@ class ObstacleTracker:
 
     def _hit(self, track: ObstacleTrack, t_s: float, centre: np.ndarray, width_m: float) -> None:
         track.kf.update(centre.reshape(2, 1))
-        track.last_seen_s = t_s
+        track.last_seen_s, track.missed_s = t_s, 0.0
         track.hits += 1
         if t_s - track.born_s <= self.params.confirm_s and track.hits >= self.params.confirm_hits:
             track.confirmed = True

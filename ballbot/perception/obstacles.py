@@ -52,6 +52,8 @@ class ObstacleParams:
         min_cells: ... at least this many.
         min_pixels: a blob has at least this many pixels.
         mask_margin_px: the pickup's mask grown by this.
+        merge_m: blobs whose centres on the ground are nearer than this are one obstacle (a
+            player's legs 0.24 m apart; two players side by side are 0.5 m or more).
         disparity_std_px: a disparity's error (its standard deviation) ...
         known_sigmas: ... of which this many along a point's line of sight reaching what the
             map holds make the point that thing.
@@ -67,6 +69,7 @@ class ObstacleParams:
     min_cells: int = 5
     min_pixels: int = 40
     mask_margin_px: int = 4
+    merge_m: float = 0.45
     disparity_std_px: float = 0.5
     known_sigmas: float = 3.0
     bearing_bin_rad: float = 0.01
@@ -263,8 +266,32 @@ class ObstacleDetector:
         cells = cv2.morphologyEx(cells, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
         n, labels = cv2.connectedComponents(cells, connectivity=8)
         member = labels[d_bin, px.u] * cells[d_bin, px.u]
-        found = [self._obstacle(px.take(member == k), t_robot) for k in range(1, n)]
+        groups = [px.take(member == k) for k in range(1, n)]
+        found = [self._obstacle(g, t_robot) for g in self._merged(groups)]
         return sorted((o for o in found if o is not None), key=lambda o: o.range_m)
+
+    def _merged(self, groups: list[_Pixels]) -> list[_Pixels]:
+        """Blobs whose ground centres lie within ``merge_m`` of each other, joined.
+
+        A player's two legs, or a sliver beside them, are one thing, not several.
+        """
+        centres = [np.median(g.points[:, :2], axis=0) if len(g.u) else None for g in groups]
+        parent = list(range(len(groups)))
+
+        def root(i: int) -> int:
+            while parent[i] != i:
+                i = parent[i]
+            return i
+
+        for i, a in enumerate(centres):
+            for j in range(i + 1, len(groups)):
+                b = centres[j]
+                if a is not None and b is not None and np.hypot(*(a - b)) < self.params.merge_m:
+                    parent[root(j)] = root(i)
+        joined: dict[int, list[_Pixels]] = {}
+        for i, g in enumerate(groups):
+            joined.setdefault(root(i), []).append(g)
+        return [_Pixels.join(parts) for parts in joined.values()]
 
     def _obstacle(self, px: _Pixels, t_robot: np.ndarray) -> Obstacle | None:
         if len(px.u) < self.params.min_pixels:
@@ -299,6 +326,20 @@ class _Pixels:
     points: np.ndarray
     height: np.ndarray
     court: np.ndarray | None
+
+    @staticmethod
+    def join(parts: list[_Pixels]) -> _Pixels:
+        """The pixels of several blobs as one."""
+        if len(parts) == 1:
+            return parts[0]
+        court = None if parts[0].court is None else np.concatenate([p.court for p in parts])
+        return _Pixels(
+            np.concatenate([p.u for p in parts]),
+            np.concatenate([p.d for p in parts]),
+            np.concatenate([p.points for p in parts]),
+            np.concatenate([p.height for p in parts]),
+            court,
+        )
 
     def take(self, which: np.ndarray) -> _Pixels:
         return _Pixels(

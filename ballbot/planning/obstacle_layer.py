@@ -53,10 +53,10 @@ class LayerParams:
         redraw_m: an obstacle is redrawn when it moves or grows this much.
     """
 
-    safety_m: float = 0.55
+    safety_m: float = 0.7
     predict_s: float = 0.8
     behind_s: float = 0.1
-    moving_mps: float = 0.3
+    moving_mps: float = 0.5
     redraw_m: float = 0.05
 
 
