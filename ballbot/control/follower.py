@@ -70,6 +70,8 @@ class FollowerParams:
         check_ahead_m: ... and at least this distance (and the braking distance); the car
             slows to stop ``stop_gap_m`` short of the first pose there that is not clear.
         stop_gap_m: see ``check_ahead_m``.
+        resume_m: stopped for something in the way, the car goes on once this much more is
+            clear (it does not creep and stop again as its own roll-out changes the reach).
     """
 
     limits: SpeedLimits = field(default_factory=SpeedLimits)
@@ -88,6 +90,7 @@ class FollowerParams:
     check_ahead_s: float = 1.0
     check_ahead_m: float = 0.5
     stop_gap_m: float = 0.1
+    resume_m: float = 0.1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -224,7 +227,8 @@ class PathFollower:
         if self._final:
             return self._cusp(t_s, steer, rear.s_m)
         free_m = self._free_ahead_m(rear.index, speed_mps) - coast - self.params.stop_gap_m
-        if free_m <= self.params.stop_m:
+        blocked = self.status is FollowStatus.BLOCKED
+        if free_m <= self.params.stop_m + (self.params.resume_m if blocked else 0.0):
             self.status = FollowStatus.BLOCKED
             return self._command(0.0, self._steering, steer, rear.s_m)
         if self.status is FollowStatus.BLOCKED:

@@ -102,3 +102,45 @@ def test_a_speed_reading_that_flickers_at_standstill_does_not_keep_it_from_arriv
         )
         statuses.append(command.status)
     assert FollowStatus.ARRIVED in statuses
+
+
+def test_an_obstacle_that_appears_ahead_slows_the_car_smoothly_to_a_stop_short_of_it():
+    """A player steps in 1.5 m ahead at cruise speed: a smooth stop short of it.
+
+    The car brakes within its deceleration limit and stands at least the stop gap short of the
+    first pose that is not clear, then goes on once clear.
+    """
+    start = np.array([-8.0, 2.0, 0.0])
+    ref = reference_path(straight_path((-8.0, 2.0), 0.0, 8.0), WHEELBASE_M)
+    front_m = ballbot_robot().footprint_m[1]
+    state = {"wall": None, "gone": False}
+
+    def clear(poses):
+        if state["wall"] is None or state["gone"]:
+            return np.ones(len(poses), bool)
+        return poses[:, 0] + front_m < state["wall"]
+
+    def appear(robot, follower):
+        x = robot.pose()[0]
+        if state["wall"] is None and x > -5.0:
+            state["wall"] = x + front_m + 1.5  # a player steps in 1.5 m ahead of the bumper
+        if robot.now_s() > 12.0:
+            state["gone"] = True
+
+    follower = PathFollower(ref, Stanley(), PARAMS, clear=clear)
+    trace = run_follower(kinematic_robot(start), follower, before_step=appear)
+    t, pose = trace.array("t_s"), trace.array("pose")
+    speed = trace.array("command")[:, 0]
+    before = t < 12.0
+    wall = state["wall"]
+    assert wall is not None
+    gap = wall - (pose[before, 0].max() + front_m)
+    assert PARAMS.stop_gap_m - 0.03 <= gap <= PARAMS.stop_gap_m + 0.3
+    # the car's own deceleration, over 0.1 s (the encoder's coarse reading makes the command
+    # flicker by a few cm/s from step to step)
+    x = pose[before, 0]
+    true_speed = np.diff(x[::5]) / np.diff(t[before][::5])
+    assert (np.diff(true_speed) / 0.1).min() >= -1.5 * PARAMS.limits.decel_mps2  # no slam
+    assert speed.max() > 0.9  # it was at cruise speed when the player stepped in
+    assert FollowStatus.BLOCKED in trace.status
+    assert trace.status[-1] is FollowStatus.ARRIVED

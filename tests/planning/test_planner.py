@@ -412,3 +412,30 @@ def test_primitives_the_car_cannot_drive_are_refused():
 def test_params_a_search_cannot_use_are_refused(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
         PlannerParams(**bad)
+
+
+@pytest.mark.parametrize("kind", [Planner, AdaptivePlanner])
+@pytest.mark.parametrize(
+    ("start", "goal"),
+    [((-9.0, -3.0, 0.0), (-3.0, -3.0, 0.0)), ((-6.0, 2.0, math.pi / 2), (-2.0, 7.0, math.pi / 4))],
+)
+def test_replanning_after_an_obstacle_goes_costs_what_planning_from_scratch_does(kind, start, goal):
+    """Costs fall when the live layer forgets a player: the planner finds what a fresh one does.
+
+    Its edge cache and (adaptive) its learnt h-values are warm from the search round the
+    player; the fresh planner's map never held it.
+    """
+    cm = CostMap()
+    planner = kind(cm, tables=TABLES)
+    start, target = np.array(start), pose_goal(*goal)
+    direct = planner.plan(start, target)
+    x, y, _ = direct.path.poses[len(direct.path.poses) // 2]
+    cm.add("seen/1", Circle((float(x), float(y)), 0.85))  # a player and the layer's safety
+    round_it = planner.plan(start, target)
+    assert round_it.ok and round_it.path.cost > direct.path.cost + 0.1
+    assert not footprint_hits(cm, round_it.path.poses)
+    cm.remove("seen/1")
+    again = planner.plan(start, target)
+    fresh = Planner(CostMap(), tables=TABLES).plan(start, target)
+    assert again.ok and fresh.ok
+    assert again.path.cost == pytest.approx(fresh.path.cost, abs=1e-9)

@@ -1,0 +1,59 @@
+"""Players seen in stereo and driven round, end to end in the twin.
+
+The whole stack runs: the renders at 15 Hz, the particle filter, the obstacle detector, tracker
+and live layer, the lattice planner and Stanley. The referee measures from truth: the least
+distance from the car's footprint to any player's body, the contacts, the path driven.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ballbot.cli.compose import make_driver
+from ballbot.scenario import load_scenario
+from sim.runner import run_scenario
+
+pytestmark = [pytest.mark.sim, pytest.mark.render]
+SCENARIOS = Path(__file__).parent.parent.parent / "scenarios"
+
+
+def run(name: str, seed: int | None = None):
+    result = run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), make_driver, seed=seed)
+    failed = [v.criterion.name for v in result.verdicts if not v.passed]
+    assert result.success, (failed, result.metrics)
+    assert result.metrics["min_player_distance_m"] >= 0.5
+    assert result.metrics["player_contacts"] == 0 and result.metrics["collisions"] == 0
+    return result
+
+
+@pytest.mark.parametrize("seed", [None, 11])
+def test_a_player_standing_on_the_way_is_driven_round_and_the_ball_taken(seed):
+    log = run("avoid_player_standing", seed).log
+    assert np.abs(log.pose[:, 1] + 3.0).max() > 0.6  # round, not through
+
+
+def test_a_player_walking_across_is_waited_for_or_driven_round():
+    result = run("avoid_player_crossing")
+    log = result.log
+    crossing = (log.t_s > 2.5) & (log.t_s < 5.0)  # while the player crosses the way
+    assert np.abs(log.speed_mps[crossing]).min() < 0.5  # it gave way
+
+
+def test_a_player_who_walks_off_frees_the_direct_way():
+    result = run("player_leaves")
+    assert result.metrics["distance_m"] <= 5.6  # the detour round the player is 6.2 m
+
+
+def test_without_the_watch_the_robot_drives_into_the_player():
+    """The check that the scenario needs the obstacles: blind to them, the car hits."""
+    scenario = load_scenario(SCENARIOS / "avoid_player_standing.toml")
+    blind = dataclasses.replace(
+        scenario, driver=dataclasses.replace(scenario.driver, obstacles=False)
+    )
+    result = run_scenario(blind, make_driver)
+    assert result.metrics["player_contacts"] >= 1
+    assert result.metrics["min_player_distance_m"] == 0.0
