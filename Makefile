@@ -26,6 +26,7 @@ bench: setup
 	$(BIN)/python benchmarks/localization.py --json out/bench/localization.json
 	$(BIN)/python benchmarks/planning.py --json out/bench/planning.json
 	$(BIN)/python benchmarks/tracking.py --json out/bench/tracking.json
+	$(BIN)/python benchmarks/obstacles.py --json out/bench/obstacles.json
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

@@ -16,6 +16,7 @@ padding is cut off again.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import cv2
@@ -24,6 +25,21 @@ import numpy as np
 from ballbot.hal.calibration import RigCalibration
 
 INVALID = 0.0  # where no disparity was found
+
+
+class SgbmMode(enum.Enum):
+    """StereoSGBM's aggregation: the 3-way variant (fastest), one pass of 5 paths, or 8 (HH)."""
+
+    THREE_WAY = "3way"
+    SGBM = "sgbm"
+    HH = "hh"
+
+
+_CV_MODES = {
+    SgbmMode.THREE_WAY: cv2.STEREO_SGBM_MODE_SGBM_3WAY,
+    SgbmMode.SGBM: cv2.STEREO_SGBM_MODE_SGBM,
+    SgbmMode.HH: cv2.STEREO_SGBM_MODE_HH,
+}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -43,6 +59,7 @@ class MatcherParams:
             its neighbours' disparities, which would stand there as obstacles.
         texture_blur_px: the texture is measured on the image smoothed by this (Gaussian sigma).
         pad_left: pad the pair on the left so the leftmost columns are matched too.
+        mode: the aggregation (benchmarks/obstacles.py measures the three).
     """
 
     num_disparities: int = 64
@@ -56,6 +73,7 @@ class MatcherParams:
     min_texture: float = 3.0
     texture_blur_px: float = 1.0
     pad_left: bool = True
+    mode: SgbmMode = SgbmMode.THREE_WAY
 
     def __post_init__(self) -> None:
         if self.num_disparities <= 0 or self.num_disparities % 16:
@@ -64,6 +82,8 @@ class MatcherParams:
             )
         if self.block_size < 1 or self.block_size % 2 == 0:
             raise ValueError(f"block_size must be odd and positive, got {self.block_size}")
+        if not isinstance(self.mode, SgbmMode):
+            raise ValueError(f"mode must be a SgbmMode, got {self.mode!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,7 +185,7 @@ class StereoMatcher:
             uniquenessRatio=self.params.uniqueness_ratio,
             speckleWindowSize=self.params.speckle_window,
             speckleRange=self.params.speckle_range,
-            mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
+            mode=_CV_MODES[self.params.mode],
         )
 
     def rectify(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -6,9 +6,15 @@ later search first meets a state. From the same start it also goes on from the l
 tree (fringe retrieval, as G-FRA* does on state lattices: Sun, Yeoh and Koenig, AAMAS 2010):
 its closed states' g-values are exact, so a search that wants the goal nearby finishes almost
 at once; when edges became dearer, the part of the tree that hangs on them is dropped and its
-rim regrown first. Edge costs may only rise between searches (obstacles added); a removed or
-moved obstacle makes it start over: after a decrease the learnt h-values may overestimate, and
-a fresh search is what restores consistency here.
+rim regrown first.
+
+When edges became cheaper (an obstacle removed or moved), the learnt h-values may overestimate.
+Two ways are implemented (``after_decrease``): ``"consistency"``, Generalized Adaptive A*'s
+consistency procedure (Sun, Koenig and Yeoh, AAMAS 2008: lower h(s) to c(s, s') + h(s') from
+the states beside the change, then on through their predecessors, Dijkstra-like, and drop the
+old tree, whose g-values are stale), and ``"restart"``, forgetting everything learnt. The
+user heuristic is consistent whatever the obstacles (it ignores them), so only learnt states
+can need lowering. benchmarks/obstacles.py measures both; docs/obstacles.md says which wins.
 
 Composed over a ``Planner``'s parts (its graph, heuristic and A*), never reaching inside it.
 """
@@ -51,7 +57,13 @@ class AdaptivePlanner:
         params: PlannerParams | None = None,
         tables: TableStore | None = None,
         clock: Clock = time.perf_counter,
+        after_decrease: str = "restart",
     ) -> None:
+        if after_decrease not in ("restart", "consistency"):
+            raise ValueError(
+                f"after_decrease must be 'restart' or 'consistency', got {after_decrease!r}"
+            )
+        self.after_decrease = after_decrease
         self.planner = Planner(costmap, lattice, primitives, robot, params, tables, clock)
         self.graph = self.planner.graph
         self.heuristic = self.planner.heuristic
@@ -78,6 +90,45 @@ class AdaptivePlanner:
         self._user_h: Heuristic | None = None  # the last search's user-supplied heuristic
         self._relaxations = self.costmap.relaxations
         self._tree: tuple[State, int, SearchTree] | None = None  # start, map version, tree
+        self._version = self.costmap.version  # the map when the last search ran
+
+    def _restore_consistency(self, since: int) -> None:
+        """GAA*'s consistency procedure after costs fell (map version ``since`` on).
+
+        Every learnt h-value is first brought up to date (eq. 1 and 2) and stored as of the
+        last search, with an infinite g-value, so later searches apply nothing again but a goal
+        move. Then each learnt state beside the change whose h exceeds an edge's cost plus its
+        successor's h is lowered, and the lowering is carried back through the predecessors
+        (only learnt states can need it).
+        """
+        user_h = self._user_h
+        assert user_h is not None
+        h = self._h
+        for state in list(self._search):
+            h[state] = self._learnt_h(state, user_h)
+            self._g[state] = math.inf
+            self._search[state] = self._counter
+        near = self.graph.near_change(since)
+        heap: list[tuple[float, State]] = []
+        for state in [s for s in h if near(s)]:
+            for nxt, _, cost in self.graph.successors(state):
+                lowered = cost + h.get(nxt, user_h(nxt))
+                if lowered < h[state] - 1e-12:
+                    h[state] = lowered
+                    heapq.heappush(heap, (lowered, state))
+        while heap:
+            value, state = heapq.heappop(heap)
+            if value > h[state] + 1e-12:
+                continue  # superseded
+            for angle, index, dx, dy in self.graph.predecessors[state[2]]:
+                prev = (state[0] - dx, state[1] - dy, angle)
+                if prev in h:
+                    lowered = self.graph.edge_cost(prev, index) + value
+                    if lowered < h[prev] - 1e-12:
+                        h[prev] = lowered
+                        heapq.heappush(heap, (lowered, prev))
+        self._relaxations = self.costmap.relaxations
+        self._tree = None  # its g-values may be too high now
 
     def _learnt_h(self, state: State, user_h: Heuristic) -> float:
         """The lazy eq. 1 and eq. 2 updates of a state met in an earlier search."""
@@ -199,8 +250,11 @@ class AdaptivePlanner:
         planner = self.planner
         t0 = planner.clock()
         self.graph.reset_checks()
-        if self.costmap.relaxations != self._relaxations:
-            self._reset()  # an obstacle moved or went: costs may have fallen, h may overestimate
+        if self.costmap.relaxations != self._relaxations:  # costs may have fallen
+            if self.after_decrease == "consistency" and self._counter:
+                self._restore_consistency(self._version)
+            else:
+                self._reset()
         start, goals, failure = self.graph.ends(start_pose, goal)
         if failure is not None:
             return planner.failed(failure, t0)
@@ -223,6 +277,7 @@ class AdaptivePlanner:
             tree=self._reused_tree(start, user_h),
         )
         result = planner.result(search, t0)
+        self._version = self.costmap.version
         if result.ok:
             self._pathcost[self._counter] = result.path.cost
             self._tree = (start, self.costmap.version, search.tree)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -414,7 +415,10 @@ def test_params_a_search_cannot_use_are_refused(bad):
         PlannerParams(**bad)
 
 
-@pytest.mark.parametrize("kind", [Planner, AdaptivePlanner])
+GAA = functools.partial(AdaptivePlanner, after_decrease="consistency")
+
+
+@pytest.mark.parametrize("kind", [Planner, AdaptivePlanner, GAA], ids=["astar", "restart", "gaa"])
 @pytest.mark.parametrize(
     ("start", "goal"),
     [((-9.0, -3.0, 0.0), (-3.0, -3.0, 0.0)), ((-6.0, 2.0, math.pi / 2), (-2.0, 7.0, math.pi / 4))],
@@ -439,3 +443,27 @@ def test_replanning_after_an_obstacle_goes_costs_what_planning_from_scratch_does
     fresh = Planner(CostMap(), tables=TABLES).plan(start, target)
     assert again.ok and fresh.ok
     assert again.path.cost == pytest.approx(fresh.path.cost, abs=1e-9)
+
+
+def test_generalized_adaptive_astar_stays_as_cheap_as_astar_as_players_come_and_go():
+    """GAA*'s consistency procedure after each decrease: every search as cheap as A*'s."""
+    cm = CostMap()
+    gaa, scratch = GAA(cm, tables=TABLES), Planner(cm, tables=TABLES)
+    rng = np.random.default_rng(12)
+    start, ball = np.array([-9.0, -3.0, 0.0]), np.array([-2.5, 0.5])
+    players: list[str] = []
+    for step in range(10):
+        goal = approach_ball(tuple(ball))
+        mine, theirs = gaa.plan(start, goal), scratch.plan(start, goal)
+        assert mine.ok == theirs.ok, step
+        if mine.ok:
+            assert mine.path.cost == pytest.approx(theirs.path.cost, abs=1e-9), step
+            assert not footprint_hits(cm, mine.path.poses)
+        if players and rng.random() < 0.5:
+            cm.remove(players.pop(0))  # one walks off: costs fall
+        elif mine.ok:
+            x, y, _ = mine.path.poses[int(rng.integers(20, len(mine.path.poses) - 20))]
+            players.append(f"seen/{step}")
+            cm.add(players[-1], Circle((float(x), float(y)), 0.6))
+        ball = ball + rng.normal(0.0, 0.2, 2)
+        start = mine.path.poses[10] if mine.ok and step % 3 == 2 else start
