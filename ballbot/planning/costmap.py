@@ -74,6 +74,10 @@ class Polygon:
 
 Shape = Circle | Polygon
 NET_HALF_THICKNESS_M = 0.05  # the net's cord and band, and a little margin
+# Distances to obstacles are kept up to this (beyond, this): what the planner's edges (1.5 m
+# reach at most; a longer edge is then always swath-checked, never wrongly free) and the speed
+# profile (0.4 m) ask, and what lets a change rebuild the grids near it only.
+DISTANCE_CAP_M = 2.0
 
 
 def _union(a: tuple, b: tuple) -> tuple[float, float, float, float]:
@@ -227,7 +231,10 @@ class CostMap:
 
     @property
     def distance_m(self) -> np.ndarray:
-        """(W, H) distance from each cell's centre to the nearest occupied cell."""
+        """(W, H) distance from each cell's centre to the nearest occupied cell (capped).
+
+        At most ``DISTANCE_CAP_M``.
+        """
         return self._grids()[1]
 
     def occupied_at(self, xy_m: np.ndarray) -> np.ndarray:
@@ -263,43 +270,85 @@ class CostMap:
         return out
 
     def _grids(self) -> tuple[np.ndarray, np.ndarray]:
-        if self._cache is None or self._cache[0] != self.version:
-            occupied = self._static.copy()
-            for shape in self._dynamic.values():
-                occupied |= self._rasterize(shape)
-            if self.margin_m > 0:
-                free = (~occupied).astype(np.uint8)
-                occupied = (
-                    cv2.distanceTransform(free, cv2.DIST_L2, 5) * self.resolution_m <= self.margin_m
-                )
-            free = (~occupied).astype(np.uint8)
-            distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-            self._cache = (self.version, occupied, distance.astype(float) * self.resolution_m)
+        """The inflated occupancy and the capped distance, rebuilt where changes reach.
+
+        After a change only a window is rebuilt: the changed box grown by twice the distance
+        cap and the margin (what the cells within the cap of the box can see), written back
+        over the box grown by the cap (beyond it no capped distance can change).
+        """
+        if self._cache is None:
+            window = (0, self.shape[0], 0, self.shape[1])
+            occupied, distance = self._window_grids(window)
+            self._cache = (self.version, occupied, distance)
+        elif self._cache[0] != self.version:
+            version, occupied, distance = self._cache
+            occupied, distance = occupied.copy(), distance.copy()  # the last ones stay as they were
+            box = self.changed_since(version)
+            if box is not None:
+                reach = 2.0 * DISTANCE_CAP_M + self.margin_m + 2.0 * self.resolution_m
+                window = self._window(box, reach)
+                new_occupied, new_distance = self._window_grids(window)
+                x0, x1, y0, y1 = window
+                keep = self._window(box, DISTANCE_CAP_M + self.resolution_m)
+                kx0, kx1, ky0, ky1 = keep
+                part = (slice(kx0 - x0, kx1 - x0), slice(ky0 - y0, ky1 - y0))
+                occupied[kx0:kx1, ky0:ky1] = new_occupied[part]
+                distance[kx0:kx1, ky0:ky1] = new_distance[part]
+            self._cache = (self.version, occupied, distance)
         return self._cache[1], self._cache[2]
 
+    def _window(self, box: tuple[float, float, float, float], grow_m: float) -> tuple:
+        """Cells (x0, x1, y0, y1), end exclusive, of ``box`` grown by ``grow_m``, on the grid."""
+        low = np.floor(self._float_cells(np.array(box[:2])) - grow_m / self.resolution_m)
+        high = np.ceil(self._float_cells(np.array(box[2:])) + grow_m / self.resolution_m) + 1
+        low = np.clip(low, 0, self.shape).astype(int)
+        high = np.clip(high, 0, self.shape).astype(int)
+        return int(low[0]), int(high[0]), int(low[1]), int(high[1])
+
+    def _window_grids(self, window: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """Inflated occupancy and distance (capped at ``DISTANCE_CAP_M``) over a window."""
+        x0, x1, y0, y1 = window
+        occupied = self._static[x0:x1, y0:y1].copy()
+        for shape in self._dynamic.values():
+            occupied |= self._shape_cells(shape, window)
+        if self.margin_m > 0:
+            free = (~occupied).astype(np.uint8)
+            occupied = (
+                cv2.distanceTransform(free, cv2.DIST_L2, 5) * self.resolution_m <= self.margin_m
+            )
+        free = (~occupied).astype(np.uint8)
+        distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        return occupied, np.minimum(distance.astype(float) * self.resolution_m, DISTANCE_CAP_M)
+
     def _rasterize(self, shape: Shape) -> np.ndarray:
-        """Cells whose centre lies in the shape."""
-        mask = np.zeros(self.shape[::-1], dtype=np.uint8)  # OpenCV draws rows = y
+        """Cells whose centre lies in the shape, over the whole grid."""
+        return self._shape_cells(shape, (0, self.shape[0], 0, self.shape[1]))
+
+    def _shape_cells(self, shape: Shape, window: tuple) -> np.ndarray:
+        """Cells of a window (x0, x1, y0, y1) whose centre lies in the shape."""
+        x0, x1, y0, y1 = window
         if isinstance(shape, Circle):
-            return self._disc(shape)
-        points = self._float_cells(np.array(shape.vertices, dtype=float))  # not clipped
-        cv2.fillPoly(mask, [points.astype(np.int32).reshape(-1, 1, 2)], 1)
+            return self._disc(shape, window)
+        mask = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)  # OpenCV draws rows = y
+        points = self._float_cells(np.array(shape.vertices, dtype=float)) - (x0, y0)
+        cv2.fillPoly(mask, [points.astype(np.int32).reshape(-1, 1, 2)], 1)  # not clipped
         return mask.T.astype(bool)
 
-    def _disc(self, circle: Circle) -> np.ndarray:
-        """Cells whose centres are within the circle, over the grid only (clipped to it)."""
+    def _disc(self, circle: Circle, window: tuple) -> np.ndarray:
+        """Cells of a window whose centres are within the circle (clipped to the window)."""
+        x0, x1, y0, y1 = window
         centre = self._float_cells(np.array(circle.centre))
         radius = circle.radius_m / self.resolution_m
-        out = np.zeros(self.shape, dtype=bool)
-        low = np.maximum(np.floor(centre - radius), 0).astype(np.int64)
-        high = np.minimum(np.ceil(centre + radius), np.array(self.shape) - 1).astype(np.int64)
+        out = np.zeros((x1 - x0, y1 - y0), dtype=bool)
+        low = np.maximum(np.floor(centre - radius), (x0, y0)).astype(np.int64)
+        high = np.minimum(np.ceil(centre + radius), (x1 - 1, y1 - 1)).astype(np.int64)
         if (low > high).any():
-            return out  # off the grid
+            return out  # off the window
         ix = np.arange(low[0], high[0] + 1)[:, None]
         iy = np.arange(low[1], high[1] + 1)[None, :]
-        out[low[0] : high[0] + 1, low[1] : high[1] + 1] = (ix - centre[0]) ** 2 + (
-            iy - centre[1]
-        ) ** 2 <= radius**2
+        out[low[0] - x0 : high[0] + 1 - x0, low[1] - y0 : high[1] + 1 - y0] = (
+            ix - centre[0]
+        ) ** 2 + (iy - centre[1]) ** 2 <= radius**2
         return out
 
     def _line_cost(self, falloff_m: float) -> np.ndarray:

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from ballbot.planning.costmap import MAX_SHAPE_M, Circle, CostMap, Polygon
+from ballbot.planning.costmap import DISTANCE_CAP_M, MAX_SHAPE_M, Circle, CostMap, Polygon
 
 
 def brute_disc(cm: CostMap, centre: tuple[float, float], radius: float) -> np.ndarray:
@@ -80,3 +80,33 @@ def test_points_far_off_the_grid_or_not_numbers_are_off_it_without_warnings():
     assert inside.tolist() == [False, False, False, False, True]
     assert occupied.tolist() == [True, True, True, True, False]
     assert clearance[:4].tolist() == [0.0] * 4 and clearance[4] > 0.5
+
+
+def test_grids_rebuilt_near_each_change_equal_grids_built_from_scratch():
+    """Obstacles come, move and go: grids rebuilt near each change equal grids built afresh.
+
+    After each change, the grids rebuilt only near it are those of a map that held the same
+    obstacles from the start.
+    """
+    rng = np.random.default_rng(1)
+    cm = CostMap()
+    cm.occupied  # noqa: B018 - the grids are built once, then only rebuilt near changes
+    names: list[str] = []
+    for step in range(40):
+        roll = rng.random()
+        centre = tuple(float(v) for v in rng.uniform((-17.0, -8.5), (17.0, 8.5)))
+        if names and roll < 0.3:
+            cm.remove(names.pop(int(rng.integers(len(names)))))
+        elif names and roll < 0.6:
+            cm.move(names[int(rng.integers(len(names)))], Circle(centre, rng.uniform(0.2, 1.2)))
+        else:
+            names.append(f"seen/{step}")
+            corners = np.array(centre) + rng.uniform(-1.0, 1.0, (4, 2))
+            shape = Polygon(tuple(map(tuple, corners))) if roll > 0.8 else Circle(centre, 0.85)
+            cm.add(names[-1], shape)
+        fresh = CostMap()
+        for name, shape in cm.obstacles.items():
+            fresh.add(name, shape)
+        assert np.array_equal(cm.occupied, fresh.occupied), step
+        assert np.array_equal(cm.distance_m, fresh.distance_m), step
+    assert cm.distance_m.max() == DISTANCE_CAP_M
