@@ -268,7 +268,7 @@ class ObstacleDetector:
         member = labels[d_bin, px.u] * cells[d_bin, px.u]
         groups = [px.take(member == k) for k in range(1, n)]
         found = [self._obstacle(g, t_robot) for g in self._merged(groups)]
-        return sorted((o for o in found if o is not None), key=lambda o: o.range_m)
+        return sorted(_unshadowed([o for o in found if o is not None]), key=lambda o: o.range_m)
 
     def _merged(self, groups: list[_Pixels]) -> list[_Pixels]:
         """Blobs whose ground centres lie within ``merge_m`` of each other, joined.
@@ -315,6 +315,33 @@ class ObstacleDetector:
             disparity_px=float(np.median(px.d)),
             court_m=None if px.court is None else np.median(px.court, axis=0),
         )
+
+
+def _unshadowed(obstacles: list[Obstacle]) -> list[Obstacle]:
+    """The obstacles less the slivers beside a nearer one, which are no obstacles.
+
+    Beside a nearer thing at disparity d_a SGBM has nothing true to match: just left of it the
+    left image shows a band of background that the right image has behind the thing (d_a -
+    d_background columns wide, d_a at most), and on either side the blocks straddling its edge
+    mix the two disparities. What it finds there is a thin blob at an in-between disparity,
+    seen beside players and the bench. A farther blob no wider than d_a columns, ending within
+    d_a columns of a nearer one's side, is dropped (a farther player hidden all but such a
+    sliver is seen again when it steps out).
+    """
+    kept = []
+    for b in obstacles:
+        shadowed = False
+        for a in obstacles:
+            band = a.disparity_px
+            if a.disparity_px - b.disparity_px <= 1.0:
+                continue
+            narrow = b.columns[1] - b.columns[0] <= band + 2.0
+            left = a.columns[0] - band - 2.0 <= b.columns[1] <= a.columns[0] + 1.0
+            right = a.columns[1] - 1.0 <= b.columns[0] <= a.columns[1] + band + 2.0
+            shadowed |= narrow and (left or right)
+        if not shadowed:
+            kept.append(b)
+    return kept
 
 
 @dataclass(frozen=True, slots=True)

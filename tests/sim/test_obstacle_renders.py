@@ -250,3 +250,16 @@ def test_a_players_bearing_is_within_3_degrees(twin, kit, range_m, bearing_deg):
     error = math.degrees(nearest.bearing_rad) - bearing_deg  # the car faces +x
     blobs = [(o.columns, round(math.degrees(o.bearing_rad), 1)) for o in detection.obstacles]
     assert abs(error) < 3.0, blobs
+
+
+@pytest.mark.parametrize("kit", [WHITE, DARK], ids=["white", "dark"])
+@pytest.mark.parametrize(("range_m", "bearing_deg"), PLACES)
+def test_a_player_is_one_obstacle_with_nothing_beside_it(twin, kit, range_m, bearing_deg):
+    """No second blob: the legs are one, and so is nothing beside the player.
+
+    The background the right camera cannot see beside the player (SGBM's occlusion shadow), and
+    the blocks straddling the player's edges, stand as nothing.
+    """
+    axis, _, detection = seen_player(twin, kit, range_m, bearing_deg)
+    far = [o for o in detection.obstacles if np.hypot(*(o.court_m - axis)) >= 0.5]
+    assert len(detection.obstacles) == 1, [(o.columns, round(o.range_m, 2)) for o in far]
