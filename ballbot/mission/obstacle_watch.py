@@ -89,7 +89,7 @@ class ObstacleWatch:
         """
         if pose is None:
             return self.on_time(frame.t_s)
-        if self._detector is None or rig is not self._rig:
+        if self._detector is None or not _same_rig(rig, self._rig):
             self._detector = ObstacleDetector(rig, self._detector_params, self.robot)
             self._rig = rig
         try:
@@ -142,6 +142,24 @@ class ObstacleWatch:
         if changed and not isinstance(self.telemetry, NullTelemetry):
             self.telemetry.outlines("obstacles", self.layer.outlines())
         return changed
+
+
+def _same_rig(a: RigCalibration, b: RigCalibration | None) -> bool:
+    """Whether two calibrations are the same (a HAL may hand out a new object each time)."""
+    if b is None:
+        return False
+    if a is b:
+        return True
+    arrays = ("pan_joint_in_robot_m", "tilt_joint_in_pan_m", "T_tilt_from_left", "stereo_R")
+    cameras = [(a.left, b.left), (a.right, b.right)]
+    return all(
+        np.array_equal(getattr(a, n), getattr(b, n)) for n in (*arrays, "stereo_T_m")
+    ) and all(
+        np.array_equal(x.camera_matrix, y.camera_matrix)
+        and np.array_equal(x.distortion, y.distortion)
+        and (x.width_px, x.height_px) == (y.width_px, y.height_px)
+        for x, y in cameras
+    )
 
 
 class Action(enum.Enum):

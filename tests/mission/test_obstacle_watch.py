@@ -110,3 +110,14 @@ def test_a_frame_of_the_wrong_size_is_dropped_and_counted(size):
     rig = ideal_rig_calibration(ROBOT)
     assert watch.on_frame(frame, rig, np.array([-9.0, -3.0, 0.0])) is False
     assert watch.bad_frames == 1 and watch.frames == 0
+
+
+def test_a_calibration_handed_out_anew_each_frame_does_not_rebuild_the_detector():
+    watch, _, _ = setting()
+    image = np.full((240, 320, 3), 120, np.uint8)
+    frame = StereoFrame(t_s=1.0, left=image, right=image, pan_rad=0.0, tilt_rad=0.2)
+    pose = np.array([-9.0, -3.0, 0.0])
+    watch.on_frame(frame, ideal_rig_calibration(ROBOT), pose)
+    first = watch._detector
+    watch.on_frame(frame, ideal_rig_calibration(ROBOT), pose)  # equal, not the same object
+    assert watch._detector is first and watch.frames == 2

@@ -42,6 +42,8 @@ def test_a_recording_holds_every_published_entity_on_the_sim_time_line(tmp_path)
             telemetry.scalar("series/ess", 50.0 - k)
             telemetry.point("lookahead", np.array([k * 0.1 + 0.3, 0.0]))
         telemetry.line("plan", np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.5]]))
+        square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+        telemetry.outlines("obstacles", [square, square + 2.0])
         telemetry.text("done")
     rows = rows_by_entity(path)
     for entity in (
@@ -56,6 +58,7 @@ def test_a_recording_holds_every_published_entity_on_the_sim_time_line(tmp_path)
     ):
         assert rows[entity] == 7, entity
     assert rows["/court/paths/plan"] == 1
+    assert rows["/court/outlines/obstacles"] == 1
     assert rows["/court/lines"] == 1 and rows["/court/net"] == 1
     assert rows["/log"] == 1
     assert rows["/court/robot/truth/path"] >= 2  # re-logged every few poses
