@@ -48,9 +48,11 @@ def player_pose(player: PlayerConfig, t_s: float) -> tuple[float, float, float]:
 
     The player stands at the first waypoint until ``start_s``, walks the path at
     ``speed_mps``, and then stands at the end, or (``loop``) walks back to the start and
-    round again.
+    round again. A path of one point: standing there for good, facing ``heading_rad``.
     """
     points = np.asarray(player.path_m, dtype=float)
+    if len(points) == 1:  # standing
+        return float(points[0, 0]), float(points[0, 1]), player.heading_rad
     if player.loop:
         points = np.vstack([points, points[:1]])
     legs = np.diff(points, axis=0)

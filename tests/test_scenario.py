@@ -51,6 +51,7 @@ def test_required_scenarios_are_shipped():
     assert {"default", "drive_circle", "drive_square", "pickup_straight", "pickup_three"} <= names
     assert {"localize_players", "kidnap_turn", "localize_global_net", "localize_lap_link"} <= names
     assert {"track_fig8a", "track_fig8b", "track_fig8c"} <= names
+    assert {"avoid_player_standing", "avoid_player_crossing", "player_leaves"} <= names
 
 
 def test_a_good_file_loads_into_si_units(tmp_path):
@@ -337,3 +338,11 @@ def test_bad_judging_keys_are_named(tmp_path, old, new, expected):
         load_scenario(write(tmp_path, JUDGED.replace(old, new, 1)))
     for part in expected:
         assert part in str(error.value)
+
+
+def test_a_player_of_one_point_loads_standing_and_one_on_a_ball_is_refused():
+    stand = {"path": [[-3.0, 1.0]], "heading_deg": 90.0}
+    (player,) = scenario_from({"players": [stand]}).players
+    assert player.path_m == ((-3.0, 1.0),) and player.heading_rad == pytest.approx(math.pi / 2)
+    with pytest.raises(ConfigError, match=r"players\[0\].path.*would stand on the ball"):
+        scenario_from({"players": [stand], "balls": [{"position": [-3.1, 1.1]}]})

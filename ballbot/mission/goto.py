@@ -122,32 +122,27 @@ class GotoDriver:
             goal_tolerance_m=task.tolerance_m,
             goal_tolerance_rad=task.tolerance_rad,
         )
-        self.phase = Phase.WAITING
-        self.replans = 0
-        self.plans = 0
-        self.last_command = STOP
-        self._sent_s = -math.inf
+        self.phase, self.replans, self.plans = Phase.WAITING, 0, 0
+        self.last_command, self._sent_s = STOP, -math.inf
         self._mocap: MocapPose | None = None
         self._follower: PathFollower | None = None
         self._ref: Reference | None = None
-        self._arrived_s: float | None = None
-        self._blocked_since: float | None = None
+        self._arrived_s = self._blocked_since = self._no_pose_since = None  # times (s)
         self._version = 0  # bumped by every plan and every re-bent end: the referee's path id
         self.note = ""  # why it stopped: arrived, or what made it give up
-        self._no_pose_since: float | None = None
         self._crept = False  # the one straight creep onto a goal the lattice cannot improve on
         self._next_plan_s = -math.inf
         self._ball = None if task.ball is None else np.array(task.ball, dtype=float)
         self._seen: list[np.ndarray] = []  # where frames put the ball (court, by the estimate)
         self._path: Path | None = None
-        self._plan_start: np.ndarray | None = None
+        self._plan_start: np.ndarray | None = None  # where the path followed was planned from
         self._had_fix = False  # the filter has said it is localized at some time
         self._blind_m = 0.0  # travelled since the last fix without the images agreeing
         self._distance_m: float | None = None
-        self._avoid = None if parts.watch is None else Avoidance(parts.watch, parts.avoid)
-        self.detours = 0  # plans round what the cameras saw (not counted as replans)
-        self._choose_s = -math.inf  # when to decide again between waiting and a detour
         self._speed_mps = 0.0  # the last measured speed
+        self._avoid = None if parts.watch is None else Avoidance(parts.watch, parts.avoid)
+        self.detours = 0  # plans round (and waits for) what the cameras saw: not replans
+        self._choose_s = -math.inf  # when to decide again between waiting and a detour
 
     # --- the Driver Protocol -----------------------------------------------------------------
 
@@ -301,17 +296,21 @@ class GotoDriver:
         if pose is None:
             return
         result = result or self._search(pose)
-        if result.path is None:
+        if result.path is None or result.path.length_m < 0.05:  # none, or none to drive
             return
         progress = self._follower.progress_m
         if action is Action.SHORTER and not self._avoid.shorter(result.path, self._ref, progress):
             return
+        if self._round_obstacles(t_s, action.value):
+            self._start(result.path, pose, t_s, self._speed_mps)
+
+    def _round_obstacles(self, t_s: float, what: str) -> bool:
+        """Count a plan round (or a wait for) what the cameras saw; False once too many."""
         self.detours += 1
-        self.telemetry.text(f"goto: {action.value} at {t_s:.2f} s, #{self.detours}")
+        self.telemetry.text(f"goto: {what} at {t_s:.2f} s, #{self.detours}")
         if self.detours > MAX_DETOURS:
-            self._fail(t_s, f"gave up after {MAX_DETOURS} plans round obstacles")
-            return
-        self._start(result.path, pose, t_s, self._speed_mps)
+            self._fail(t_s, f"gave up after {MAX_DETOURS} plans round obstacles (the last: {what})")
+        return self.detours <= MAX_DETOURS
 
     def _replan(self, t_s: float, why: str) -> None:
         self.replans += 1
@@ -345,7 +344,10 @@ class GotoDriver:
             assert result.failure is not None
             self.telemetry.text(f"goto: no plan: {result.failure.message}")
             self._next_plan_s = odometry.t_s + PLAN_RETRY_S
-            self._replan(odometry.t_s, result.failure.kind.value)
+            if self._avoid is not None and self._avoid.watch.layer.drawn:  # a player in the way?
+                self._round_obstacles(odometry.t_s, f"waiting: {result.failure.kind.value}")
+            else:
+                self._replan(odometry.t_s, result.failure.kind.value)
             return False
         assert result.path is not None
         return self._start(result.path, pose, odometry.t_s, odometry.speed_mps)

@@ -43,6 +43,7 @@ KNOWN_M = 0.3  # a point this near the fence, the net or a post is that
 # from where the pickup stops hiding a player's legs (disparities under 64) to 5.5 m.
 VIEW_MARGIN_RAD = math.radians(5.0)
 VIEW_RANGE_M = (1.0, 5.5)
+EDGE_PX = 2  # a blob this near the image's side ran off it
 
 
 class ObstacleWatch:
@@ -104,13 +105,19 @@ class ObstacleWatch:
         self.frames += 1
         self.last = detection
         camera = T_court_from_camera(pose, rig, frame.pan_rad, frame.tilt_rad, Side.LEFT)
+        width = self._detector.rectified.width_px
         sightings = [
-            Sighting(centre_m=o.court_m, width_m=o.width_m, camera_m=camera[:2, 3])
+            Sighting(
+                centre_m=o.court_m,
+                width_m=o.width_m,
+                camera_m=camera[:2, 3],
+                cut=o.columns[0] <= EDGE_PX or o.columns[1] >= width - 1 - EDGE_PX,
+            )
             for o in detection.obstacles
             if o.court_m is not None
         ]
         self.tracker.update(frame.t_s, sightings, self._in_view(camera, rig))
-        return self._sync()
+        return self._sync((np.asarray(pose, dtype=float), self.robot))
 
     def _in_view(self, camera: np.ndarray, rig: RigCalibration) -> InView:
         """Which court places this frame shows well.
@@ -137,8 +144,8 @@ class ObstacleWatch:
         self.tracker.forget(t_s)
         return self._sync()
 
-    def _sync(self) -> bool:
-        changed = self.layer.sync(self.tracker.confirmed())
+    def _sync(self, car: tuple[np.ndarray, Robot] | None = None) -> bool:
+        changed = self.layer.sync(self.tracker.confirmed(), car)
         if changed and not isinstance(self.telemetry, NullTelemetry):
             self.telemetry.outlines("obstacles", self.layer.outlines())
         return changed

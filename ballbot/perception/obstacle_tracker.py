@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import collections
 import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -38,11 +39,14 @@ class Sighting:
         centre_m: (2,) the centre of its seen surface, court frame.
         width_m: its width across the line of sight.
         camera_m: (2,) where the camera was (the line of sight runs from there).
+        cut: the blob ran off the image's side: its centre and width are the part in view
+            (a track it joins is kept alive by it, not moved; a new one may start from it).
     """
 
     centre_m: np.ndarray
     width_m: float
     camera_m: np.ndarray
+    cut: bool = False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -59,6 +63,11 @@ class TrackerParams:
         measurement_std_m: a sighting's centre's noise.
         min_width_m: no obstacle is taken narrower than this.
         width_window_s: the width is the widest seen over this long.
+        max_speed_mps: no obstacle is taken to move faster (a sprinting player); the filter's
+            velocity is held to it.
+        stop_after_s: a track unseen this long is taken to have stopped (its velocity decays
+            with this time constant): a player out of view is not walked on for seconds on a
+            velocity the noise gave a standing one.
     """
 
     match_m: float = 0.7
@@ -70,6 +79,8 @@ class TrackerParams:
     measurement_std_m: float = 0.08
     min_width_m: float = 0.3
     width_window_s: float = 1.0
+    max_speed_mps: float = 4.0
+    stop_after_s: float = 0.3
 
 
 @dataclass(slots=True)
@@ -135,6 +146,7 @@ class ObstacleTracker:
                     2, dt, p.accel_std_mps2**2, block_size=2, order_by_dim=False
                 )
                 track.kf.predict()
+                self._bound_velocity(track, t_s, dt)
         centres = [self._centre(s) for s in sightings]
         free = set(range(len(sightings)))
         pairs = sorted(
@@ -148,7 +160,7 @@ class ObstacleTracker:
                 continue
             free.discard(i)
             used.add(k)
-            self._hit(self.tracks[k], t_s, centres[i], sightings[i].width_m)
+            self._hit(self.tracks[k], t_s, centres[i], sightings[i])
         missed = [t for k, t in enumerate(self.tracks) if k not in used]
         if missed:
             seen = np.ones(len(missed), bool)
@@ -174,6 +186,16 @@ class ObstacleTracker:
             and (t.confirmed or t_s - t.born_s <= p.confirm_s)
         ]
 
+    def _bound_velocity(self, track: ObstacleTrack, t_s: float, dt: float) -> None:
+        """Hold the velocity to ``max_speed_mps``; let it decay while the track is unseen."""
+        p = self.params
+        velocity = track.kf.x[2:, 0]
+        if t_s - track.last_seen_s > p.stop_after_s:
+            velocity *= math.exp(-dt / p.stop_after_s)
+        speed = float(np.hypot(*velocity))
+        if speed > p.max_speed_mps:
+            velocity *= p.max_speed_mps / speed
+
     def _centre(self, sighting: Sighting) -> np.ndarray:
         """The obstacle's centre: half its width behind its seen surface."""
         centre = np.asarray(sighting.centre_m, dtype=float)
@@ -184,13 +206,14 @@ class ObstacleTracker:
         half = 0.5 * max(sighting.width_m, self.params.min_width_m)
         return centre + sight / distance * half
 
-    def _hit(self, track: ObstacleTrack, t_s: float, centre: np.ndarray, width_m: float) -> None:
-        track.kf.update(centre.reshape(2, 1))
+    def _hit(self, track: ObstacleTrack, t_s: float, centre: np.ndarray, seen: Sighting) -> None:
         track.last_seen_s, track.missed_s = t_s, 0.0
         track.hits += 1
         if t_s - track.born_s <= self.params.confirm_s and track.hits >= self.params.confirm_hits:
             track.confirmed = True
-        self._note_width(track, t_s, width_m)
+        if not seen.cut:
+            track.kf.update(centre.reshape(2, 1))
+            self._note_width(track, t_s, seen.width_m)
 
     def _new(self, t_s: float, centre: np.ndarray, width_m: float) -> ObstacleTrack:
         p = self.params

@@ -284,7 +284,8 @@ class CostMap:
             version, occupied, distance = self._cache
             occupied, distance = occupied.copy(), distance.copy()  # the last ones stay as they were
             box = self.changed_since(version)
-            if box is not None:
+            window = None if box is None else self._window(box, 0.0)
+            if window is not None and window[0] < window[1] and window[2] < window[3]:
                 reach = 2.0 * DISTANCE_CAP_M + self.margin_m + 2.0 * self.resolution_m
                 window = self._window(box, reach)
                 new_occupied, new_distance = self._window_grids(window)

@@ -50,6 +50,9 @@ class LayerParams:
         predict_s: a walking obstacle also covers where it will be this much later ...
         behind_s: ... and where it was this much earlier (its estimate lags).
         moving_mps: slower than this is standing.
+        body_margin_m: a walker whose body would pass this near the standing car is walking
+            into it (``wait_s``).
+        car_gap_m: a shape is drawn at least this short of the car's footprint (``sync``).
         redraw_m: an obstacle is redrawn when it moves or grows this much.
     """
 
@@ -57,6 +60,8 @@ class LayerParams:
     predict_s: float = 0.8
     behind_s: float = 0.1
     moving_mps: float = 0.5
+    body_margin_m: float = 0.3
+    car_gap_m: float = 0.02
     redraw_m: float = 0.05
 
 
@@ -83,6 +88,7 @@ class ObstacleLayer:
         self.drawn: dict[int, Drawn] = {}
         self.tracks: dict[int, ObstacleTrack] = {}
         self.removed = 0  # obstacles taken out of the map so far (the costs fell)
+        self._car: tuple[np.ndarray, Robot] | None = None  # the car's last pose, its footprint
 
     def radius_m(self, track: ObstacleTrack) -> float:
         """The drawn disc's radius."""
@@ -92,8 +98,19 @@ class ObstacleLayer:
         """Whether the track walks."""
         return track.speed_mps >= self.params.moving_mps
 
-    def sync(self, tracks: list[ObstacleTrack]) -> bool:
-        """Draw these tracks (and only these); True if the map changed."""
+    def sync(
+        self, tracks: list[ObstacleTrack], car: tuple[np.ndarray, Robot] | None = None
+    ) -> bool:
+        """Draw these tracks (and only these); True if the map changed.
+
+        ``car``: its pose and footprint. No shape is drawn over the car itself: one that would
+        reach it is drawn only up to ``car_gap_m`` short of its footprint (never narrower than
+        the obstacle's half-width), so the car can always plan from where it stands, and no
+        plan takes it nearer than it is (a player who steps up to it, or whose estimate moves
+        onto it, does not leave it standing inside an obstacle with no way out).
+        """
+        if car is not None:
+            self._car = car
         changed = False
         live = {t.track_id: t for t in tracks}
         for track_id in list(self.drawn):
@@ -115,7 +132,15 @@ class ObstacleLayer:
         p = self.params
         velocity = track.velocity_mps if self.moving(track) else np.zeros(2)
         start = track.centre_m - velocity * p.behind_s
-        return Drawn(start, self.radius_m(track), velocity * (p.behind_s + p.predict_s))
+        sweep = velocity * (p.behind_s + p.predict_s)
+        radius = self.radius_m(track)
+        if self._car is not None:
+            pose, robot = self._car
+            along = start + np.linspace(0.0, 1.0, 9)[:, None] * sweep
+            nearest = float(footprint_distance_m(pose, along, robot).min())
+            gap = self.costmap.margin_m + 2.0 * self.costmap.resolution_m + p.car_gap_m
+            radius = max(min(radius, nearest - gap), 0.5 * track.width_m)
+        return Drawn(start, radius, sweep)
 
     def _redraw(self, old: Drawn | None, new: Drawn) -> bool:
         if old is None:
@@ -158,7 +183,10 @@ class ObstacleLayer:
     ) -> float:
         """How long until the tracks that block ``poses`` have walked off them (inf: never).
 
-        Each blocking track walks on at its velocity; one standing still never clears.
+        ``poses[0]`` is where the car stands. Each blocking track walks on at its velocity; one
+        standing still never clears, nor one whose body (half its width and ``body_margin_m``)
+        would walk into the car standing there before it clears: waiting for a player who walks
+        at the car is waiting to be hit.
         """
         blockers = self.blockers(poses, robot)
         if not blockers:
@@ -167,12 +195,16 @@ class ObstacleLayer:
             return math.inf
         times = np.arange(0.0, horizon_s + 1e-9, step_s)
         clear = np.ones(len(times), dtype=bool)
+        hit = np.zeros(len(times), dtype=bool)
         for track in blockers:
             centres = track.centre_m + times[:, None] * track.velocity_mps
-            reach = footprint_distance_m(poses, centres, robot).min(axis=0)
-            clear &= reach >= self.radius_m(track)
+            reach = footprint_distance_m(poses, centres, robot)
+            clear &= reach.min(axis=0) >= self.radius_m(track)
+            hit |= reach[0] < 0.5 * track.width_m + self.params.body_margin_m
         after = np.nonzero(clear)[0]
-        return float(times[after[0]]) if len(after) else math.inf
+        if not len(after) or hit[: after[0] + 1].any():
+            return math.inf
+        return float(times[after[0]])
 
 
 def _shape(drawn: Drawn) -> Shape:

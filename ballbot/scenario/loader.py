@@ -229,7 +229,7 @@ def _ball(table: Table) -> BallConfig:
 
 
 def _player(table: Table) -> PlayerConfig:
-    path = table.points("path", min_count=2)
+    path = table.points("path", min_count=1)
     for point in path:
         _within_area(table, "path", point)
     loop = table.boolean("loop", False)
@@ -247,6 +247,7 @@ def _player(table: Table) -> PlayerConfig:
         start_s=table.number("start_s", 0.0, minimum=0.0),
         loop=loop,
         kit=table.choice("kit", Kit, Kit.WHITE.value, what="kit"),
+        heading_rad=math.radians(table.number("heading_deg", 0.0, minimum=-360.0, maximum=360.0)),
     )
 
 
@@ -404,7 +405,7 @@ def _criterion(table: Table) -> Criterion:
 
 
 def _check_placements(scenario: Scenario, top: Table) -> None:
-    """Balls cannot start inside the robot or inside each other, nor players on the robot."""
+    """Balls cannot start inside the robot or inside each other, nor players on either."""
     start = scenario.robot.pose
     for index, player in enumerate(scenario.players):
         if placement.player_on_robot(ROBOT, start, player.path_m[0]):
@@ -413,6 +414,14 @@ def _check_placements(scenario: Scenario, top: Table) -> None:
                 f"{list(player.path_m[0])}: the player would stand on the robot at its start "
                 f"{list(start[:2])} (a player reaches {placement.PLAYER_REACH_M:g} m)",
             )
+        for ball in scenario.balls:
+            reach = placement.PLAYER_REACH_M + BALL_RADIUS_M
+            if math.dist(player.path_m[0], ball.position_m) < reach:
+                raise top.error(
+                    f"players[{index}].path",
+                    f"{list(player.path_m[0])}: the player would stand on the ball at "
+                    f"{list(ball.position_m)} (a player reaches {placement.PLAYER_REACH_M:g} m)",
+                )
     for index, ball in enumerate(scenario.balls):
         if placement.ball_on_robot(ROBOT, start, BALL_RADIUS_M, ball.position_m):
             raise top.error(

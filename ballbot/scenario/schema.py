@@ -164,13 +164,17 @@ class BallConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlayerConfig:
-    """A scripted player walking a path of waypoints (court frame), in a kit."""
+    """A scripted player walking a path of waypoints (court frame), in a kit.
+
+    A path of one point is a player standing there, facing ``heading_rad``.
+    """
 
     path_m: tuple[tuple[float, float], ...]
     speed_mps: float
     start_s: float
     loop: bool
     kit: Kit = Kit.WHITE
+    heading_rad: float = 0.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -26,6 +26,15 @@ def test_player_waits_for_its_start_and_loops_back():
     assert player_pose(player(loop=True), 12.0 + 1.0)[:2] == pytest.approx((1.0, 0.0))
 
 
+@pytest.mark.parametrize("loop", [False, True])
+def test_a_player_of_one_point_stands_there_facing_its_heading(loop):
+    standing = PlayerConfig(
+        path_m=((-3.0, 1.0),), speed_mps=1.0, start_s=0.0, loop=loop, heading_rad=1.2
+    )
+    for t_s in (0.0, 5.0, 500.0):
+        assert player_pose(standing, t_s) == pytest.approx((-3.0, 1.0, 1.2))
+
+
 @pytest.mark.sim
 def test_a_players_body_radius_is_the_farthest_any_part_reaches_sideways():
     """Against rays cast at the player's axis from all round, at every height, 1 m out."""
