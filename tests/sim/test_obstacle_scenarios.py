@@ -48,6 +48,27 @@ def test_a_player_who_walks_off_frees_the_direct_way():
     assert result.metrics["distance_m"] <= 5.6  # the detour round the player is 6.2 m
 
 
+@pytest.mark.parametrize("seed", [12, 101])
+def test_a_goal_beyond_a_player_is_reached_round_the_player(tmp_path, seed):
+    """A new user's case: a goal pose 3 m past a player standing in the way, facing across.
+
+    Close by and turning away, the car sees the player run off the image and out of view; it
+    keeps the player and goes round, never inside its half metre.
+    """
+    text = (SCENARIOS / "avoid_player_standing.toml").read_text()
+    text = text.replace("start = [-9.03, -2.97, 1.0]", "start = [-8.0, -4.5, 91.0]")
+    text = text.replace("parked_at = [-9.0, -3.0, 0.0]", "parked_at = [-8.03, -4.47, 90.0]")
+    text = text.replace("path = [[-6.3, -3.0]]", "path = [[-8.0, -1.5]]")
+    text = text.replace("position = [-3.5, -3.0]", "position = [-3.5, -6.0]")
+    text = text.replace("ball = [-3.5, -3.0]", "goal = [-8.0, 1.5, 90.0]")
+    path = tmp_path / "goal_beyond_player.toml"
+    path.write_text(text)
+    result = run_scenario(load_scenario(path), make_driver, seed=seed)
+    assert result.metrics["arrived"] == 1.0
+    assert result.metrics["min_player_distance_m"] >= 0.5
+    assert result.metrics["player_contacts"] == 0
+
+
 def test_without_the_watch_the_robot_drives_into_the_player():
     """The check that the scenario needs the obstacles: blind to them, the car hits."""
     scenario = load_scenario(SCENARIOS / "avoid_player_standing.toml")
