@@ -225,14 +225,14 @@ class Avoidance:
     def on_change(self, ref: Reference, progress_m: float, t_s: float) -> Action:
         """The layer changed: what to do about the path driven.
 
-        A standing obstacle on the rest of the path is planned round now; one planned round
-        that has gone or moved may have freed a shorter way (looked for at most every
-        ``shorter_every_s``).
+        A standing obstacle on the rest of the path, or a walker whose way passes the car, is
+        planned round now; one planned round that has gone or moved may have freed a shorter
+        way (looked for at most every ``shorter_every_s``).
         """
         layer, robot = self.watch.layer, self.watch.robot
         ahead = self.ahead(ref, progress_m, self.params.look_ahead_m)
         blockers = layer.blockers(ahead, robot, shrink_m=self.params.core_m)
-        if any(not layer.moving(t) for t in blockers):
+        if any(not layer.moving(t) or layer.coming_at(t) for t in blockers):
             return Action.DETOUR
         relaxed = self.watch.costmap.relaxations != self._relaxations
         if self._round and relaxed and t_s >= self._next_shorter_s:

@@ -53,6 +53,7 @@ class LayerParams:
         body_margin_m: a walker whose body would pass this near the standing car is walking
             into it (``wait_s``).
         car_gap_m: a shape is drawn at least this short of the car's footprint (``sync``).
+        toward_s: a walker whose way passes the car is drawn along this much of it.
         redraw_m: an obstacle is redrawn when it moves or grows this much.
     """
 
@@ -62,6 +63,7 @@ class LayerParams:
     moving_mps: float = 0.5
     body_margin_m: float = 0.3
     car_gap_m: float = 0.02
+    toward_s: float = 3.0
     redraw_m: float = 0.05
 
 
@@ -128,18 +130,33 @@ class ObstacleLayer:
         self.tracks = live
         return changed
 
+    def coming_at(self, track: ObstacleTrack) -> bool:
+        """Whether a walker's way passes within its drawn radius of the car (as last seen)."""
+        if self._car is None or not self.moving(track):
+            return False
+        pose, robot = self._car
+        ahead = track.velocity_mps * np.linspace(0.0, self.params.toward_s, 31)[:, None]
+        reach = footprint_distance_m(pose, track.centre_m + ahead, robot)
+        return bool(reach.min() < self.radius_m(track))
+
     def _drawing(self, track: ObstacleTrack) -> Drawn:
         p = self.params
         velocity = track.velocity_mps if self.moving(track) else np.zeros(2)
         start = track.centre_m - velocity * p.behind_s
-        sweep = velocity * (p.behind_s + p.predict_s)
+        ahead_s = p.toward_s if self.coming_at(track) else p.predict_s
+        sweep = velocity * (p.behind_s + ahead_s)
         radius = self.radius_m(track)
         if self._car is not None:
             pose, robot = self._car
-            along = start + np.linspace(0.0, 1.0, 9)[:, None] * sweep
-            nearest = float(footprint_distance_m(pose, along, robot).min())
+            steps = np.linspace(0.0, 1.0, 17)
+            reach = footprint_distance_m(pose, start + steps[:, None] * sweep, robot)[0]
             gap = self.costmap.margin_m + 2.0 * self.costmap.resolution_m + p.car_gap_m
-            radius = max(min(radius, nearest - gap), 0.5 * track.width_m)
+            clear = reach >= radius + gap
+            if clear[0]:  # the sweep up to just short of the car
+                sweep = sweep * steps[len(clear) - 1 if clear.all() else int(np.argmin(clear)) - 1]
+            else:  # the disc itself would reach it: drawn short of it, without a sweep
+                sweep = np.zeros(2)
+                radius = max(reach[0] - gap, 0.5 * track.width_m)
         return Drawn(start, radius, sweep)
 
     def _redraw(self, old: Drawn | None, new: Drawn) -> bool:

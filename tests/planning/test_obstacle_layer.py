@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from ballbot.control.clearance import footprint_free
 from ballbot.geometry import ballbot_robot
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.obstacle_layer import PREFIX, LayerParams, ObstacleLayer, footprint_distance_m
@@ -181,3 +182,28 @@ def test_footprint_distance_is_every_pose_to_every_point():
         [4.0 - FRONT_M, 1.0 - FRONT_M, 0.0],  # turned round: (1, 0) is 4 m ahead
     ]
     np.testing.assert_allclose(got, expected, atol=1e-12)
+
+
+def test_no_shape_is_drawn_over_the_car_and_a_walker_at_it_is_drawn_along_its_way(layer):
+    """No shape over the car; a walker coming at it drawn along its way, up to the car.
+
+    A player 0.6 m from the car is drawn up to just short of its footprint; a walker coming
+    head-on is drawn 3 s along its way, up to just short of the car; one crossing well ahead is
+    drawn 0.8 s along and is not coming at the car.
+    """
+    car = np.array([-9.0, -3.0, 0.0])
+
+    near = track((-9.0 + FRONT_M + 0.6, -3.0))
+    layer.sync([near], (car, ROBOT))
+    assert footprint_free(layer.costmap, car[None], ROBOT)[0]
+    assert layer.drawn[1].radius_m >= 0.5 * near.width_m
+    head_on = track((-4.0, -3.0), velocity=(-1.2, 0.0), track_id=2)
+    crossing = track((-6.0, -5.0), velocity=(0.0, 1.2), track_id=3)
+    layer.sync([head_on, crossing], (car, ROBOT))
+    assert layer.coming_at(head_on) and not layer.coming_at(crossing)
+    assert footprint_free(layer.costmap, car[None], ROBOT)[0]
+    head_sweep = np.hypot(*layer.drawn[2].sweep_m)
+    assert 2.0 < head_sweep < 1.2 * (PARAMS.behind_s + PARAMS.toward_s)  # stops short of the car
+    assert np.hypot(*layer.drawn[3].sweep_m) == pytest.approx(
+        1.2 * (PARAMS.behind_s + PARAMS.predict_s), abs=1e-9
+    )
