@@ -69,6 +69,28 @@ def test_a_goal_beyond_a_player_is_reached_round_the_player(tmp_path, seed):
     assert result.metrics["player_contacts"] == 0
 
 
+def test_a_player_walking_head_on_down_the_way_does_not_walk_into_the_car(tmp_path):
+    """A new user's case: a player walks down the car's way at 1 m/s, straight at it.
+
+    Drawn along its way and planned round as soon as seen, the walker never touches the car
+    (before, it walked into it on every seed). It still passes nearer than half a metre:
+    docs/obstacles.md, Left out.
+    """
+    text = (SCENARIOS / "avoid_player_standing.toml").read_text()
+    text = text.replace("start = [-9.03, -2.97, 1.0]", "start = [-11.03, -2.97, 1.0]")
+    text = text.replace("parked_at = [-9.0, -3.0, 0.0]", "parked_at = [-11.06, -2.94, 0.0]")
+    text = text.replace("path = [[-6.3, -3.0]]", "path = [[-1.0, -3.0], [-8.0, -3.0]]")
+    text = text.replace("heading_deg = 90.0", "speed_mps = 1.0")
+    text = text.replace("position = [-3.5, -3.0]", "position = [-3.5, -6.0]")
+    text = text.replace("ball = [-3.5, -3.0]", "goal = [-3.0, -3.0, 0.0]")
+    path = tmp_path / "walk_towards.toml"
+    path.write_text(text)
+    result = run_scenario(load_scenario(path), make_driver, seed=18)
+    assert result.metrics["player_contacts"] == 0 and result.metrics["collisions"] == 0
+    assert result.metrics["min_player_distance_m"] > 0.2
+    assert result.metrics["arrived"] == 1.0
+
+
 def test_without_the_watch_the_robot_drives_into_the_player():
     """The check that the scenario needs the obstacles: blind to them, the car hits."""
     scenario = load_scenario(SCENARIOS / "avoid_player_standing.toml")
