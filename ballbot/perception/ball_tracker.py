@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from ballbot.perception.cv_kalman import cv_filter, cv_predict
 from ballbot.perception.stereo import BallPosition
 
 CHI2_2DOF_99 = 9.21
@@ -134,11 +135,7 @@ class BallTracker:
         return self.targets(t_s)
 
     def _predict(self, track: Track, dt: float) -> None:
-        track.kf.F = np.array([[1, 0, dt, 0], [0, 1, 0, dt], [0, 0, 1, 0], [0, 0, 0, 1]], float)
-        q = self.params.accel_std_mps2**2
-        g = np.array([[dt**2 / 2, 0], [0, dt**2 / 2], [dt, 0], [0, dt]])
-        track.kf.Q = g @ g.T * q
-        track.kf.predict()
+        cv_predict(track.kf, dt, self.params.accel_std_mps2)
         track.frames += 1
         track.history.append(False)
 
@@ -174,14 +171,9 @@ class BallTracker:
             track.recent.popleft()
 
     def _new_track(self, measurement: BallPosition, t_s: float) -> Track:
-        kf = KalmanFilter(dim_x=4, dim_z=2)
-        kf.x = np.array([[measurement.position_m[0]], [measurement.position_m[1]], [0.0], [0.0]])
-        kf.H = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
-        kf.P = np.diag(
-            [0.0, 0.0, self.params.initial_speed_std_mps**2, self.params.initial_speed_std_mps**2]
+        kf = cv_filter(
+            measurement.position_m, measurement.covariance_m2, self.params.initial_speed_std_mps
         )
-        kf.P[:2, :2] = measurement.covariance_m2
-        kf.R = measurement.covariance_m2
         return Track(track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s)
 
     def _prune(self, t_s: float) -> None:

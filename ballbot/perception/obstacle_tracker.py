@@ -24,8 +24,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
+
+from ballbot.perception.cv_kalman import cv_filter, cv_predict
 
 # (N, 2) court places -> (N,) whether the frame shows each
 InView = Callable[[np.ndarray], np.ndarray]
@@ -141,11 +142,7 @@ class ObstacleTracker:
         self._last_s = t_s
         for track in self.tracks:
             if dt > 0.0:
-                track.kf.F = _transition(dt)
-                track.kf.Q = Q_discrete_white_noise(
-                    2, dt, p.accel_std_mps2**2, block_size=2, order_by_dim=False
-                )
-                track.kf.predict()
+                cv_predict(track.kf, dt, p.accel_std_mps2)
                 self._bound_velocity(track, t_s, dt)
         centres = [self._centre(s) for s in sightings]
         free = set(range(len(sightings)))
@@ -217,11 +214,7 @@ class ObstacleTracker:
 
     def _new(self, t_s: float, centre: np.ndarray, width_m: float) -> ObstacleTrack:
         p = self.params
-        kf = KalmanFilter(dim_x=4, dim_z=2)
-        kf.x = np.array([[centre[0]], [centre[1]], [0.0], [0.0]])
-        kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
-        kf.R = np.eye(2) * p.measurement_std_m**2
-        kf.P = np.diag([p.measurement_std_m**2] * 2 + [1.5**2] * 2)  # a walk, any direction
+        kf = cv_filter(centre, np.eye(2) * p.measurement_std_m**2, 1.5)  # a walk, any way
         track = ObstacleTrack(track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s)
         track.confirmed = p.confirm_hits <= 1
         self._note_width(track, t_s, width_m)
@@ -231,10 +224,3 @@ class ObstacleTracker:
         track.widths.append((t_s, max(width_m, self.params.min_width_m)))
         while track.widths[0][0] < t_s - self.params.width_window_s:
             track.widths.popleft()
-
-
-def _transition(dt: float) -> np.ndarray:
-    """Constant velocity over ``dt``, state (x, y, vx, vy)."""
-    f = np.eye(4)
-    f[0, 2] = f[1, 3] = dt
-    return f
