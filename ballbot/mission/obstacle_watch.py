@@ -32,7 +32,7 @@ from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import StereoFrame
 from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.obstacle_tracker import InView, ObstacleTracker, Sighting, TrackerParams
-from ballbot.perception.obstacles import Detection, ObstacleDetector, ObstacleParams
+from ballbot.perception.obstacles import ObstacleDetector, ObstacleParams
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.obstacle_layer import LayerParams, ObstacleLayer
 from ballbot.planning.results import Path, PlanResult
@@ -77,7 +77,6 @@ class ObstacleWatch:
         self.telemetry = telemetry or NullTelemetry()
         self.frames = 0  # frames looked at
         self.bad_frames = 0  # frames of the wrong size, dropped
-        self.last: Detection | None = None
 
     def known(self, xy_m: np.ndarray) -> np.ndarray:
         """Whether court points lie on what the map holds for good (or past the fence)."""
@@ -103,7 +102,6 @@ class ObstacleWatch:
             self.telemetry.text(f"obstacles: frame at {frame.t_s:.2f} s dropped: {error}")
             return self.on_time(frame.t_s)
         self.frames += 1
-        self.last = detection
         camera = T_court_from_camera(pose, rig, frame.pan_rad, frame.tilt_rad, Side.LEFT)
         width = self._detector.rectified.width_px
         sightings = [
@@ -140,9 +138,13 @@ class ObstacleWatch:
         return in_view
 
     def on_time(self, t_s: float) -> bool:
-        """Forget what has not been seen for the tracker's lifetime; True if the map changed."""
+        """Forget what has not been seen for the tracker's lifetime; True if the map changed.
+
+        Between frames the tracks do not move: the map changes only if one is forgotten.
+        """
+        before = len(self.tracker.tracks)
         self.tracker.forget(t_s)
-        return self._sync()
+        return len(self.tracker.tracks) != before and self._sync()
 
     def _sync(self, car: tuple[np.ndarray, Robot] | None = None) -> bool:
         changed = self.layer.sync(self.tracker.confirmed(), car)

@@ -15,7 +15,7 @@ import pytest
 
 from ballbot.cli.compose import make_driver
 from ballbot.scenario import load_scenario
-from sim.runner import run_scenario
+from sim.runner import RunResult, run_scenario
 
 pytestmark = [pytest.mark.sim, pytest.mark.render]
 SCENARIOS = Path(__file__).parent.parent.parent / "scenarios"
@@ -48,6 +48,29 @@ def test_a_player_who_walks_off_frees_the_direct_way():
     assert result.metrics["distance_m"] <= 5.6  # the detour round the player is 6.2 m
 
 
+def standing_variant(tmp_path: Path, seed: int, start, player: str, goal) -> RunResult:
+    """``avoid_player_standing`` run on ``seed`` with another start, player and goal pose.
+
+    The car is put down 3 cm and 1 deg off the mark it is told; the ball is out of the way.
+    """
+    x, y, deg = start
+    text = (SCENARIOS / "avoid_player_standing.toml").read_text()
+    for old, new in (
+        ("start = [-9.03, -2.97, 1.0]", f"start = [{x}, {y}, {deg + 1.0}]"),
+        (
+            "parked_at = [-9.0, -3.0, 0.0]",
+            f"parked_at = [{round(x - 0.03, 4)}, {round(y + 0.03, 4)}, {deg}]",
+        ),
+        ("path = [[-6.3, -3.0]]", player),
+        ("position = [-3.5, -3.0]", "position = [-3.5, -6.0]"),
+        ("ball = [-3.5, -3.0]", f"goal = {list(goal)}"),
+    ):
+        text = text.replace(old, new)
+    path = tmp_path / "variant.toml"
+    path.write_text(text)
+    return run_scenario(load_scenario(path), make_driver, seed=seed)
+
+
 @pytest.mark.parametrize("seed", [12, 101])
 def test_a_goal_beyond_a_player_is_reached_round_the_player(tmp_path, seed):
     """A new user's case: a goal pose 3 m past a player standing in the way, facing across.
@@ -55,15 +78,9 @@ def test_a_goal_beyond_a_player_is_reached_round_the_player(tmp_path, seed):
     Close by and turning away, the car sees the player run off the image and out of view; it
     keeps the player and goes round, never inside its half metre.
     """
-    text = (SCENARIOS / "avoid_player_standing.toml").read_text()
-    text = text.replace("start = [-9.03, -2.97, 1.0]", "start = [-8.0, -4.5, 91.0]")
-    text = text.replace("parked_at = [-9.0, -3.0, 0.0]", "parked_at = [-8.03, -4.47, 90.0]")
-    text = text.replace("path = [[-6.3, -3.0]]", "path = [[-8.0, -1.5]]")
-    text = text.replace("position = [-3.5, -3.0]", "position = [-3.5, -6.0]")
-    text = text.replace("ball = [-3.5, -3.0]", "goal = [-8.0, 1.5, 90.0]")
-    path = tmp_path / "goal_beyond_player.toml"
-    path.write_text(text)
-    result = run_scenario(load_scenario(path), make_driver, seed=seed)
+    result = standing_variant(
+        tmp_path, seed, (-8.0, -4.5, 90.0), "path = [[-8.0, -1.5]]", (-8.0, 1.5, 90.0)
+    )
     assert result.metrics["arrived"] == 1.0
     assert result.metrics["min_player_distance_m"] >= 0.5
     assert result.metrics["player_contacts"] == 0
@@ -76,16 +93,8 @@ def test_a_player_walking_head_on_down_the_way_does_not_walk_into_the_car(tmp_pa
     (before, it walked into it on every seed). It still passes nearer than half a metre:
     docs/obstacles.md, Left out.
     """
-    text = (SCENARIOS / "avoid_player_standing.toml").read_text()
-    text = text.replace("start = [-9.03, -2.97, 1.0]", "start = [-11.03, -2.97, 1.0]")
-    text = text.replace("parked_at = [-9.0, -3.0, 0.0]", "parked_at = [-11.06, -2.94, 0.0]")
-    text = text.replace("path = [[-6.3, -3.0]]", "path = [[-1.0, -3.0], [-8.0, -3.0]]")
-    text = text.replace("heading_deg = 90.0", "speed_mps = 1.0")
-    text = text.replace("position = [-3.5, -3.0]", "position = [-3.5, -6.0]")
-    text = text.replace("ball = [-3.5, -3.0]", "goal = [-3.0, -3.0, 0.0]")
-    path = tmp_path / "walk_towards.toml"
-    path.write_text(text)
-    result = run_scenario(load_scenario(path), make_driver, seed=18)
+    walking = "path = [[-1.0, -3.0], [-8.0, -3.0]]\nspeed_mps = 1.0"
+    result = standing_variant(tmp_path, 18, (-11.03, -2.97, 0.0), walking, (-3.0, -3.0, 0.0))
     assert result.metrics["player_contacts"] == 0 and result.metrics["collisions"] == 0
     assert result.metrics["min_player_distance_m"] > 0.2
     assert result.metrics["arrived"] == 1.0
