@@ -33,7 +33,7 @@ setup: $(STAMP)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[sim,viz,dev]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[sim,viz,dev,scale]'
 	@touch $@
 
 clean:

@@ -24,6 +24,18 @@ class ConfigError(ValueError):
     """A configuration file is missing, unreadable or invalid; the message says where and why."""
 
 
+class UnknownKey(ConfigError):
+    """A key the format does not have (a typo, or a key from another table).
+
+    Attributes:
+        key: the dotted key, as the message names it (``court.lightning``, ``balls[0].posn``).
+    """
+
+    def __init__(self, message: str, key: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+
 class SettingError(ValueError):
     """A setting that cannot work as given: which setting, what is wrong, how to fix it.
 
@@ -124,6 +136,10 @@ class Table:
             raise self.error(name, f"expected an integer, got {_describe(value)}")
         _check_range(self, name, value, minimum, maximum, False)
         return value
+
+    def raw(self, name: str, default: Any = _MISSING) -> Any:
+        """Read a value of any type, as TOML gave it; the caller checks it."""
+        return self._take(name, default)
 
     def boolean(self, name: str, default: Any = _MISSING) -> bool:
         """Read true or false."""
@@ -248,9 +264,8 @@ class Table:
         for name in self._data:
             if name not in self._read:
                 allowed = sorted(self._read | self._optional)
-                raise self.error(
-                    name, f"unknown key; allowed: {', '.join(allowed)}{_suggest(name, allowed)}"
-                )
+                said = f"unknown key; allowed: {', '.join(allowed)}{_suggest(name, allowed)}"
+                raise UnknownKey(str(self.error(name, said)), self.key(name))
 
 
 def _check_range(

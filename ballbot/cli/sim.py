@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ballbot.cli import sweep
 from ballbot.cli.args import bounded, seed
 from ballbot.cli.compose import make_driver, rerun_telemetry
 from ballbot.cli.errors import EXIT_FAILED, EXIT_OK, CliError, setting_error
@@ -272,3 +273,5 @@ def add_commands(commands: Any) -> None:
     snapshot.add_argument("file", help="scenario file (TOML)")
     snapshot.add_argument("--out", required=True, help="directory for left.png and right.png")
     snapshot.set_defaults(func=cmd_snapshot)
+
+    sweep.add_commands(sim)

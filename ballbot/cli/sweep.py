@@ -1,0 +1,204 @@
+"""``ballbot sim sweep | materialize``: randomized scenario sweeps, and one run written out.
+
+A sweep draws its runs from a spec (``ballbot.scenario.sweep``), runs them on a local process
+pool or a Ray cluster (``sweep_pool``), appends each run's record to ``results.jsonl`` as it
+ends and writes ``summary.json`` and ``summary.png`` (``sweep_results``, ``sweep_plot``). The
+failing runs' scenarios are written to ``failures/`` so that each can be run alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+from ballbot.cli.args import bounded, whole
+from ballbot.cli.errors import EXIT_FAILED, EXIT_OK, CliError
+from ballbot.cli.output import atomic_path, check_folder, check_outputs
+from ballbot.cli.sweep_pool import LocalPool, RayPool, default_workers
+from ballbot.cli.sweep_results import FAILURES, ResultsFile, summarize, write_summary
+from ballbot.config import ConfigError
+from ballbot.scenario.sweep import MAX_RUNS, SweepSpec, draw_run, load_sweep_spec, scenario_toml
+
+DEFAULT_TIMEOUT_FLOOR_S = 120.0  # --timeout-s default: this plus 10 s of wall per sim second
+
+
+def load_spec(path: str, runs: int | None = None) -> SweepSpec:
+    """A sweep spec, or a CliError naming the file and the key."""
+    try:
+        spec = load_sweep_spec(path)
+    except ConfigError as error:
+        raise CliError(str(error)) from None
+    return spec if runs is None else spec.with_runs(runs)
+
+
+class SweepProgress:
+    """One line per finished run (rewritten in place on a terminal): done, pass rate, time left."""
+
+    def __init__(self, total: int, already: int, stream: TextIO = sys.stderr) -> None:
+        self.total, self.already, self._stream = total, already, stream
+        self._tty = hasattr(stream, "isatty") and stream.isatty()
+        self._start = time.monotonic()
+        self.done = self.passed = self.lost = 0
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        """Count one finished run and show the line."""
+        self.done += 1
+        self.passed += bool(record.get("success"))
+        self.lost += record["status"] != "ok"
+        done = self.already + self.done
+        elapsed = time.monotonic() - self._start
+        left_s = elapsed / self.done * (self.total - done)
+        rate = f"{100.0 * self.passed / self.done:5.1f}%"
+        lost = f"   {self.lost} errors/timeouts" if self.lost else ""
+        line = (
+            f"  runs {done:>{len(str(self.total))}} / {self.total}   pass {rate} "
+            f"({self.passed} of {self.done}){lost}   {_duration(left_s)} left"
+        )
+        self._stream.write(("\r" + line) if self._tty else (line + "\n"))
+        self._stream.flush()
+
+    def close(self) -> None:
+        """End the line in place, if one was shown."""
+        if self._tty and self.done:
+            self._stream.write("\n")
+
+
+def _duration(seconds: float) -> str:
+    minutes, secs = divmod(int(round(seconds)), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours} h {minutes:02d} min" if hours else f"{minutes} min {secs:02d} s"
+
+
+def _pool(args: argparse.Namespace, timeout_s: float) -> LocalPool | RayPool:
+    if args.backend == "ray":
+        return RayPool(args.ray_address, args.workers, timeout_s)
+    if args.ray_address:
+        raise CliError("--ray-address is for --backend ray")
+    return LocalPool(args.workers or default_workers(), timeout_s)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run a sweep's missing runs, append their records, write the summary."""
+    spec = load_spec(args.spec, args.runs)
+    out = Path(args.out)
+    check_folder(out)
+    timeout_s = args.timeout_s or DEFAULT_TIMEOUT_FLOOR_S + 10.0 * _longest_s(spec)
+    results = ResultsFile(out, spec, resume=args.resume)
+    if results.dropped_lines:
+        print(f"{results.path}: dropped {results.dropped_lines} broken lines", file=sys.stderr)
+    todo = [i for i in range(spec.runs) if i not in results.records]
+    pool = _pool(args, timeout_s)
+    print(
+        f"sweep {spec.name}: {spec.runs} runs, {len(todo)} to do, {args.backend} backend, "
+        f"timeout {timeout_s:g} s a run",
+        file=sys.stderr,
+    )
+    progress = SweepProgress(spec.runs, spec.runs - len(todo))
+    try:
+        for record in pool.run(spec, todo):
+            results.append(record)
+            progress(record)
+    finally:
+        progress.close()
+    records = [results.records[i] for i in range(spec.runs) if i in results.records]
+    failures = write_failures(spec, out, records)
+    summary = summarize(spec, records, failures)
+    print(f"summary   {write_summary(out, summary)}")
+    png = write_plot(out, spec, records)
+    if png is not None:
+        print(f"plot      {png}")
+    low, high = summary["pass_rate_ci95"]
+    print(
+        f"passed    {summary['passed']} of {summary['done']} "
+        f"({100.0 * (summary['pass_rate'] or 0.0):.1f}%, 95% interval "
+        f"{100.0 * low:.1f}-{100.0 * high:.1f}%)"
+    )
+    for failure in summary["failures"][:10]:
+        print(f"  run {failure['index']}: {failure['why']}\n    {failure['reproduce']}")
+    return EXIT_OK if summary["failed"] == 0 else EXIT_FAILED
+
+
+def _longest_s(spec: SweepSpec) -> float:
+    """The base scenario's sim time (a varied duration is at most what run 0 drew, or the base)."""
+    return max(float(spec.base.get("duration_s", 0.0)), draw_run(spec, 0).scenario.duration_s)
+
+
+def write_failures(spec: SweepSpec, out: Path, records: list[dict[str, Any]]) -> dict[int, Path]:
+    """Each failed run's scenario in ``out/failures/``; the file of each, by index."""
+    files = {}
+    for record in records:
+        if record.get("success"):
+            continue
+        index = record["index"]
+        path = out / FAILURES / f"run_{index:05d}.toml"
+        try:
+            text = scenario_toml(spec, draw_run(spec, index))
+        except ConfigError:  # undrawable: the record says why, and there is no file to run
+            continue
+        _write_text(path, text)
+        files[index] = path
+    return files
+
+
+def _write_text(path: Path, text: str) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as partial:
+            partial.write_text(text, encoding="utf-8")
+    except OSError as error:
+        raise CliError(f"cannot write {path}: {error.strerror or error}") from None
+
+
+def write_plot(out: Path, spec: SweepSpec, records: list[dict[str, Any]]) -> Path | None:
+    """``summary.png``, or None (said on stderr) without matplotlib (the viz extra)."""
+    try:
+        from ballbot.cli.sweep_plot import plot_summary  # noqa: PLC0415 - needs matplotlib
+    except ModuleNotFoundError as error:
+        print(f"summary.png not drawn: {error.name} is missing (pip install -e '.[viz]')")
+        return None
+    path = out / "summary.png"
+    plot_summary(path, spec, records)
+    return path
+
+
+def cmd_materialize(args: argparse.Namespace) -> int:
+    """Write run ``--index`` of a sweep as a plain scenario file."""
+    spec = load_spec(args.spec)
+    out = Path(args.out)
+    check_outputs([Path(args.spec), Path(spec.base_source)], [out])
+    try:
+        run = draw_run(spec, args.index)
+    except ConfigError as error:
+        raise CliError(str(error)) from None
+    _write_text(out, scenario_toml(spec, run))
+    drawn = ", ".join(f"{k} = {v}" for k, v in run.values.items())
+    print(f"{out}  (run {args.index}, seed {run.seed}, {run.redraws} redraws: {drawn})")
+    return EXIT_OK
+
+
+def add_commands(sim: Any) -> None:
+    """``sweep`` and ``materialize`` on the ``ballbot sim`` subparsers."""
+    sweep = sim.add_parser("sweep", help="run a randomized sweep of a scenario")
+    sweep.add_argument("spec", help="sweep spec (TOML; see docs/sweeps.md)")
+    sweep.add_argument("--out", required=True, help="folder for results.jsonl and the summary")
+    sweep.add_argument("--runs", type=whole(1, MAX_RUNS), help="override the spec's runs")
+    sweep.add_argument("--workers", type=whole(1, 4096), help="processes (default: cores)")
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local")
+    sweep.add_argument("--ray-address", metavar="ADDR", help="join this Ray cluster (host:port)")
+    sweep.add_argument(
+        "--timeout-s",
+        type=bounded(0.1, 86400.0),
+        metavar="T",
+        help="kill a run after T wall seconds (default: 120 + 10 per sim second)",
+    )
+    sweep.add_argument("--resume", action="store_true", help="run only what --out lacks")
+    sweep.set_defaults(func=cmd_sweep)
+
+    materialize = sim.add_parser("materialize", help="write one run of a sweep as a scenario")
+    materialize.add_argument("spec", help="sweep spec (TOML)")
+    materialize.add_argument("--index", required=True, type=whole(0, MAX_RUNS - 1))
+    materialize.add_argument("--out", required=True, help="scenario file to write")
+    materialize.set_defaults(func=cmd_materialize)

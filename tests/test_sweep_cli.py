@@ -1,0 +1,185 @@
+"""``ballbot sim sweep | materialize`` end to end, on short runs of the twin."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ballbot.cli import main
+from ballbot.cli.sweep_results import wilson_interval
+from ballbot.scenario import load_scenario
+
+pytestmark = pytest.mark.sim
+
+ROOT = Path(__file__).parent.parent
+WALL_CLOCK = ("wall_time_s", "real_time_factor", "source")  # all a report may vary in
+
+
+def short_spec(folder: Path) -> Path:
+    """Six-second pickups (no cameras): the start drawn in the backcourt, any lighting."""
+    path = folder / "short.toml"
+    path.write_text(
+        f'base = "{ROOT / "scenarios" / "pickup_straight.toml"}"\nruns = 4\nseed = 11\n'
+        '[[vary]]\nkey = "robot.start"\nkind = "pose"\nx = [-9.5, -8.5]\ny = [-3.3, -2.7]\n'
+        "heading_deg = [-8.0, 8.0]\n"
+        '[[vary]]\nkey = "court.lighting"\nkind = "choice"\nvalues = ["midday", "overcast"]\n',
+        encoding="utf-8",
+    )
+    return path
+
+
+def comparable(record: dict) -> dict:
+    """A record without what the wall clock sets."""
+    report = {k: v for k, v in record["report"].items() if k not in WALL_CLOCK}
+    return {**{k: v for k, v in record.items() if k != "wall_s"}, "report": report}
+
+
+def records(out: Path) -> list[dict]:
+    lines = (out / "results.jsonl").read_text().splitlines()
+    return sorted((json.loads(line) for line in lines), key=lambda r: r["index"])
+
+
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory) -> tuple[Path, Path]:
+    folder = tmp_path_factory.mktemp("sweep")
+    spec = short_spec(folder)
+    out = folder / "one"
+    assert main(["sim", "sweep", str(spec), "--out", str(out), "--workers", "1"]) in (0, 1)
+    return spec, out
+
+
+def test_a_sweep_writes_a_record_per_run_and_a_summary(one_worker, capsys):
+    spec, out = one_worker
+    got = records(out)
+    assert [r["index"] for r in got] == [0, 1, 2, 3]
+    assert all(r["status"] == "ok" and r["report"]["sim_time_s"] == 6.0 for r in got)
+    assert len({r["seed"] for r in got}) == 4
+    summary = json.loads((out / "summary.json").read_text())
+    passed = sum(r["success"] for r in got)
+    assert summary["done"] == 4 and summary["passed"] == passed
+    assert summary["pass_rate_ci95"] == pytest.approx(wilson_interval(passed, 4), abs=1e-6)
+    stats = summary["metrics"]["balls_collected"]
+    assert stats["p10"] <= stats["median"] <= stats["p90"] and stats["runs"] == 4
+    assert (out / "summary.png").stat().st_size > 10_000
+
+
+def test_one_and_two_workers_give_the_same_runs(one_worker, tmp_path):
+    spec, out = one_worker
+    two = tmp_path / "two"
+    assert main(["sim", "sweep", str(spec), "--out", str(two), "--workers", "2"]) in (0, 1)
+    assert [comparable(r) for r in records(two)] == [comparable(r) for r in records(out)]
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_the_ray_backend_on_a_local_cluster_gives_the_same_runs(one_worker, tmp_path):
+    pytest.importorskip("ray")
+    spec, out = one_worker
+    ray = str(Path(sys.executable).parent / "ray")
+    port = free_port()
+    start = [ray, "start", "--head", f"--port={port}", "--num-cpus=2", "--disable-usage-stats"]
+    subprocess.run([*start, "--include-dashboard=false"], check=True, capture_output=True)
+    try:
+        argv = ["sim", "sweep", str(spec), "--out", str(tmp_path / "ray"), "--backend", "ray"]
+        assert main([*argv, "--ray-address", f"127.0.0.1:{port}"]) in (0, 1)
+    finally:
+        subprocess.run([ray, "stop", "--force"], check=False, capture_output=True)
+    assert [comparable(r) for r in records(tmp_path / "ray")] == [
+        comparable(r) for r in records(out)
+    ]
+
+
+def test_a_killed_sweep_resumes_losing_nothing_and_repeating_nothing(one_worker, tmp_path):
+    spec, out = one_worker
+    folder = tmp_path / "killed"
+    command = [sys.executable, "-m", "ballbot.cli", "sim", "sweep", str(spec)]
+    command += ["--out", str(folder), "--workers", "1", "--runs", "6"]
+    sweep = subprocess.Popen(command, start_new_session=True, stderr=subprocess.DEVNULL)
+    results = folder / "results.jsonl"
+    deadline = time.monotonic() + 240.0
+    while time.monotonic() < deadline and sweep.poll() is None:
+        if results.exists() and len(results.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.2)
+    os.killpg(sweep.pid, signal.SIGKILL)  # the sweep and its workers, midway
+    sweep.wait()
+    before = results.read_text().splitlines()
+    assert 2 <= len(before) < 6
+    with results.open("a") as file:
+        file.write('{"index": 5, "seed": 12')  # a line the kill cut short
+    resume = ["sim", "sweep", str(spec), "--out", str(folder), "--runs", "6", "--resume"]
+    assert main([*resume, "--workers", "2"]) in (0, 1)
+    after = results.read_text().splitlines()
+    assert after[: len(before)] == before  # nothing lost, nothing rewritten
+    assert sorted(json.loads(line)["index"] for line in after) == list(range(6))
+    assert [comparable(r) for r in records(folder)[:4]] == [comparable(r) for r in records(out)]
+
+
+def test_runs_past_the_timeout_are_recorded_with_a_command_to_run_each_alone(tmp_path, capsys):
+    spec = short_spec(tmp_path)
+    out = tmp_path / "slow"
+    argv = ["sim", "sweep", str(spec), "--out", str(out), "--runs", "2", "--timeout-s", "0.2"]
+    assert main(argv) == 1
+    got = records(out)
+    assert [r["status"] for r in got] == ["timeout", "timeout"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["errors"] == {"timeout": 2} and summary["passed"] == 0
+    for failure, record in zip(summary["failures"], got, strict=True):
+        scenario = load_scenario(failure["scenario"])
+        assert scenario.seed == record["seed"]
+        assert (
+            failure["reproduce"] == f"ballbot sim run {failure['scenario']} --seed {scenario.seed}"
+        )
+    assert "ballbot sim run" in capsys.readouterr().out
+
+
+def test_a_materialized_run_reproduces_its_report(one_worker, tmp_path):
+    spec, out = one_worker
+    scenario_file = tmp_path / "run2.toml"
+    assert main(["sim", "materialize", str(spec), "--index", "2", "--out", str(scenario_file)]) == 0
+    report_file = tmp_path / "report.json"
+    main(["sim", "run", str(scenario_file), "--quiet", "--report", str(report_file)])
+    alone = json.loads(report_file.read_text())
+    swept = records(out)[2]
+    assert comparable({"report": alone})["report"] == comparable(swept)["report"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "said"),
+    [
+        ('[[vary]]\nkey = "robot.strat"\nkind = "pose"\nregion = "court"\n', "robot.strat"),
+        ('[[vary]]\nkey = "duration_s"\nkind = "uniform"\nrange = [4, 4]\n', "empty range"),
+        ('[[vary]]\nkey = "balls[2].position"\nkind = "point"\nregion = "court"\n', "balls[2]"),
+    ],
+)
+def test_bad_specs_exit_2_naming_the_key(tmp_path, capsys, extra, said):
+    spec = short_spec(tmp_path)
+    spec.write_text(spec.read_text() + extra)
+    assert main(["sim", "sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert said in err and "short.toml" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o" / "results.jsonl").exists()
+
+
+def test_a_folder_with_a_sweep_is_not_overwritten_or_mixed(one_worker, tmp_path, capsys):
+    spec, out = one_worker
+    before = (out / "results.jsonl").read_text()
+    assert main(["sim", "sweep", str(spec), "--out", str(out)]) == 2
+    assert "--resume" in capsys.readouterr().err
+    other = tmp_path / "other.toml"
+    other.write_text(spec.read_text().replace("seed = 11", "seed = 12"))
+    assert main(["sim", "sweep", str(other), "--out", str(out), "--resume"]) == 2
+    assert "another spec" in capsys.readouterr().err
+    assert (out / "results.jsonl").read_text() == before
