@@ -27,6 +27,7 @@ bench: setup
 	$(BIN)/python benchmarks/planning.py --json out/bench/planning.json
 	$(BIN)/python benchmarks/tracking.py --json out/bench/tracking.json
 	$(BIN)/python benchmarks/obstacles.py --json out/bench/obstacles.json
+	$(BIN)/python benchmarks/sweep.py --json out/bench/sweep.json
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh
