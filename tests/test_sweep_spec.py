@@ -93,12 +93,16 @@ def test_keep_drops_the_key_with_its_probability(tmp_path):
     path = tmp_path / "spec.toml"
     path.write_text(
         f'base = "{SCENARIOS / "avoid_player_standing.toml"}"\nruns = 50\n'
-        '[[vary]]\nkey = "players"\nkind = "keep"\np = 0.3\n',
+        '[[vary]]\nkey = "players"\nkind = "keep"\np = 0.3\n'
+        '[[vary]]\nkey = "players[0].heading_deg"\nkind = "heading"\n',  # in what is dropped
         encoding="utf-8",
     )
     spec = load_sweep_spec(path)
     kept = [draw_run(spec, i) for i in range(60)]
     assert all(bool(r.scenario.players) == r.values["players"] for r in kept)
+    for run in (r for r in kept if r.values["players"]):
+        drawn = math.radians(run.values["players[0].heading_deg"])
+        assert run.scenario.players[0].heading_rad == pytest.approx(drawn)
     assert 8 <= sum(r.values["players"] for r in kept) <= 30
 
 

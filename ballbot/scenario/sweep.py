@@ -360,12 +360,12 @@ def _applied(spec: SweepSpec, index: int, seed: int, values: dict[str, Any]) -> 
     data = copy.deepcopy(spec.base)
     data["name"] = f"{spec.name}_{index:05d}"
     data["seed"] = seed
+    for vary in spec.vary:  # values first, then drops: a dropped table may hold a drawn key
+        for key in vary.keys if vary.kind != "keep" else ():
+            set_key(data, parse_key(key), copy.deepcopy(values[vary.name]))
     for vary in spec.vary:
-        for key in vary.keys:
-            if vary.kind != "keep":
-                set_key(data, parse_key(key), copy.deepcopy(values[vary.name]))
-            elif not values[vary.name]:
-                drop_key(data, parse_key(key))
+        for key in vary.keys if vary.kind == "keep" and not values[vary.name] else ():
+            drop_key(data, parse_key(key))
     return data
 
 
