@@ -44,6 +44,9 @@ def _axis_aligned_box(line: CourtLine) -> tuple[float, float, float, float]:
     return float(x0), float(x1), float(y0), float(y1)
 
 
+ROWS_PER_BLOCK = 64  # texture rows rasterized at a time: the float32 work stays in the cache
+
+
 def court_texture(
     court: Court,
     colours: SurfaceColours,
@@ -52,6 +55,11 @@ def court_texture(
     texel_m: float = 0.01,
 ) -> np.ndarray:
     """Rasterize the ground texture.
+
+    The court, then each line, is blended over the run-off by the area of each texel it
+    covers, a block of rows at a time (each texel's arithmetic is the same whatever the block:
+    the blocks only keep the float32 work small, which the whole raster in float32, 80 MB of
+    fresh memory at 1 cm texels, was not).
 
     Args:
         court: the court whose lines to draw.
@@ -67,28 +75,43 @@ def court_texture(
     height = round(2.0 * half_y / texel_m)
     x_lo = -half_x + texel_m * np.arange(width)  # left edge of each column
     y_lo = half_y - texel_m * (np.arange(height) + 1)  # bottom edge of each row
-
-    rgb = np.empty((height, width, 3), dtype=np.float32)
-    rgb[:] = np.asarray(colours.runoff_rgb, dtype=np.float32)
-
-    def paint(x0: float, x1: float, y0: float, y1: float, colour: tuple) -> None:
-        """Blend ``colour`` over the rectangle by its coverage, touching only its texels."""
-        cols = np.nonzero(_coverage_1d(x_lo, texel_m, x0, x1))[0]
-        rows = np.nonzero(_coverage_1d(y_lo, texel_m, y0, y1))[0]
-        if cols.size == 0 or rows.size == 0:
-            return
-        r, c = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
-        alpha = np.outer(
-            _coverage_1d(y_lo[r], texel_m, y0, y1), _coverage_1d(x_lo[c], texel_m, x0, x1)
-        ).astype(np.float32)
-        patch = rgb[r, c]
-        patch += alpha[..., None] * (np.asarray(colour, dtype=np.float32) - patch)
-
     hx, hy = court.half_length_m, court.doubles_width_m / 2.0
-    paint(-hx, hx, -hy, hy, colours.court_rgb)
-    for line in court.lines:
-        paint(*_axis_aligned_box(line), colours.line_rgb)
-    np.clip(rgb, 0.0, 1.0, out=rgb)
-    rgb *= 255.0
-    rgb += 0.5
-    return rgb.astype(np.uint8)
+    boxes = [((-hx, hx, -hy, hy), colours.court_rgb)]
+    boxes += [(_axis_aligned_box(line), colours.line_rgb) for line in court.lines]
+    columns = [_columns(x_lo, texel_m, box[0], box[1]) for box, _ in boxes]
+
+    out = np.empty((height, width, 3), dtype=np.uint8)
+    scratch = np.empty((ROWS_PER_BLOCK, width, 3), dtype=np.float32)
+    for start in range(0, height, ROWS_PER_BLOCK):
+        rows = slice(start, min(start + ROWS_PER_BLOCK, height))
+        rgb = scratch[: rows.stop - rows.start]
+        rgb[:] = np.asarray(colours.runoff_rgb, dtype=np.float32)
+        for ((_, _, y0, y1), colour), (cols, x_cover) in zip(boxes, columns, strict=True):
+            _paint(rgb, _coverage_1d(y_lo[rows], texel_m, y0, y1), cols, x_cover, colour)
+        np.clip(rgb, 0.0, 1.0, out=rgb)
+        rgb *= 255.0
+        rgb += 0.5
+        out[rows] = rgb  # the float-to-uint8 cast of astype(np.uint8)
+    return out
+
+
+def _columns(x_lo: np.ndarray, texel_m: float, x0: float, x1: float) -> tuple[slice, np.ndarray]:
+    """The columns [x0, x1] touches and the fraction of each it covers."""
+    cols = np.nonzero(_coverage_1d(x_lo, texel_m, x0, x1))[0]
+    if cols.size == 0:
+        return slice(0, 0), np.empty(0)
+    c = slice(cols[0], cols[-1] + 1)
+    return c, _coverage_1d(x_lo[c], texel_m, x0, x1)
+
+
+def _paint(
+    rgb: np.ndarray, y_cover: np.ndarray, cols: slice, x_cover: np.ndarray, colour: tuple
+) -> None:
+    """Blend ``colour`` over the block ``rgb`` by its coverage, touching only its texels."""
+    rows = np.nonzero(y_cover)[0]
+    if rows.size == 0 or x_cover.size == 0:
+        return
+    r = slice(rows[0], rows[-1] + 1)
+    alpha = np.outer(y_cover[r], x_cover).astype(np.float32)
+    patch = rgb[r, cols]
+    patch += alpha[..., None] * (np.asarray(colour, dtype=np.float32) - patch)

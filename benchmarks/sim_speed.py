@@ -1,12 +1,18 @@
-"""How fast the twin runs: physics alone, and physics with the stereo pair at 15 Hz.
+"""How fast the twin runs: physics alone, with the stereo pair at 15 Hz, and the full stack.
 
     python benchmarks/sim_speed.py --json out/bench/sim_speed.json [--repeats 5] [--sim-s 10]
 
-The workload is the worst case for the contact solver: the car circling at full lock at
+The robot workload is the worst case for the contact solver: the car circling at full lock at
 0.5 m/s on the full scene (court, net, fence, trees, bench, a ball), through SimRobot, so the
-firmware, sensor models and event loop are included. Each configuration runs ``--repeats`` times
-in this process; the table shows medians and the ratio to real time. Targets on the 2-core CI
-machine (issue 2): physics >= 40x real time, physics + stereo at 15 Hz >= 2x.
+firmware, sensor models and event loop are included. The full-stack workload is
+``scenarios/default.toml`` (20 s: both cameras at 15 Hz, the court-line particle filter, the
+scripted fetch) run as ``ballbot sim run`` runs it: ``sim.runner.run_scenario`` with the CLI's
+driver composition, its real-time factor measured as the report's (scene building included).
+Each configuration runs ``--repeats`` times in this process; the table shows medians and the
+ratio to real time. Only the first full-stack run builds the court texture (it is cached per
+process, as in a sweep's worker); ``full_stack_first_rtf`` is that run, what one ``ballbot sim
+run`` gets. Targets on one core of the 2-core CI machine (issues 2 and the speed issue): physics
+>= 40x real time, physics + stereo at 15 Hz >= 2x, the full stack >= 5x.
 """
 
 from __future__ import annotations
@@ -21,14 +27,16 @@ from pathlib import Path
 import numpy as np
 from report import write_json
 
+from ballbot.cli.compose import make_driver
 from ballbot.hal.messages import DriveCommand, Odometry, StereoFrame
-from ballbot.scenario import parse_scenario
-from sim.runner import seed_streams, sim_robot_config
+from ballbot.scenario import load_scenario, parse_scenario
+from sim.runner import run_scenario, seed_streams, sim_robot_config
 from sim.scene import compile_scene
 from sim.sim_robot import SimRobot
 from sim.world import World  # importing sim sets MUJOCO_GL=egl before mujoco loads
 
-TARGETS = {"physics_rtf": 40.0, "render_rtf_15hz": 2.0}
+TARGETS = {"physics_rtf": 40.0, "render_rtf_15hz": 2.0, "full_stack_rtf": 5.0}
+DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "default.toml"
 
 
 def scenario(cameras: bool):
@@ -98,6 +106,12 @@ def measure_render_ms(repeats: int = 60) -> float:
     return statistics.median(times)
 
 
+def run_full_stack(path: Path = DEFAULT_SCENARIO) -> float:
+    """Real-time factor of one scenario run as ``ballbot sim run`` runs it (its report's)."""
+    result = run_scenario(load_scenario(path), lambda brief, rng: make_driver(brief, rng, None))
+    return result.sim_time_s / result.wall_time_s
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, required=True, help="write results here")
@@ -105,6 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sim-s", type=float, default=10.0, help="sim seconds per run")
     args = parser.parse_args(argv)
 
+    full = [run_full_stack() for _ in range(args.repeats)]  # first, so run 0 builds the texture
     physics = [run_robot(False, args.sim_s)[0] for _ in range(args.repeats)]
     rendered = [run_robot(True, args.sim_s) for _ in range(args.repeats)]
     bare = [run_mj_step(args.sim_s) for _ in range(args.repeats)]
@@ -113,9 +128,12 @@ def main(argv: list[str] | None = None) -> int:
         "render_rtf_15hz": round(statistics.median(r[0] for r in rendered), 2),
         "mj_step_rtf": round(statistics.median(bare), 2),
         "stereo_pair_ms": round(measure_render_ms(), 2),
+        "full_stack_rtf": round(statistics.median(full), 2),
+        "full_stack_first_rtf": round(full[0], 2),
         "repeats": args.repeats,
         "sim_s_per_run": args.sim_s,
         "workload": "full scene, full-lock circle at 0.5 m/s through SimRobot",
+        "full_stack_workload": "scenarios/default.toml through run_scenario, CLI drivers",
         "machine": {
             "cpus": os.cpu_count(),
             "python": sys.version.split()[0],
@@ -128,12 +146,14 @@ def main(argv: list[str] | None = None) -> int:
         ("render_rtf_15hz", "SimRobot, stereo at 15 Hz", results["render_rtf_15hz"]),
         ("mj_step_rtf", "bare mj_step (no firmware)", results["mj_step_rtf"]),
         ("stereo_pair_ms", "one stereo pair, ms", results["stereo_pair_ms"]),
+        ("full_stack_rtf", "default.toml, full stack", results["full_stack_rtf"]),
+        ("full_stack_first_rtf", "its first run (cold cache)", results["full_stack_first_rtf"]),
     ]
-    print(f"{'key':<16} {'what':<28} {'median':>8} {'target':>8}")
+    print(f"{'key':<20} {'what':<28} {'median':>8} {'target':>8}")
     for key, what, value in rows:
         target = TARGETS.get(key)
         mark = "" if target is None else (" ok" if value >= target else " MISSED")
-        print(f"{key:<16} {what:<28} {value:>8.2f} {'' if target is None else target:>8}{mark}")
+        print(f"{key:<20} {what:<28} {value:>8.2f} {'' if target is None else target:>8}{mark}")
     write_json(args.json, results)
     return 0
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+import cv2
 import mujoco
 import numpy as np
 
@@ -18,7 +19,9 @@ class StereoRenderer:
     """Renders the left and right cameras of the car into BGR images (OpenCV's order).
 
     One GL context serves both cameras; MUJOCO_GL (egl by default, set in sim/__init__.py)
-    picks the platform. Render only at the camera rate: each frame costs ~10 ms here.
+    picks the platform. Render only at the camera rate, and only what is read: each 320x240
+    image costs ~4 ms here (Mesa llvmpipe, one core), so the camera rig takes the right
+    camera's view with ``hold_right`` and draws it only if the stack reads the image.
     """
 
     def __init__(self, model: mujoco.MjModel, *, width_px: int = 320, height_px: int = 240):
@@ -38,10 +41,32 @@ class StereoRenderer:
         left, right = (self._render(data, camera) for camera in self._cameras)
         return left, right
 
+    def render_left(self, data: mujoco.MjData) -> np.ndarray:
+        """The left camera's BGR uint8 image of the current state."""
+        return self._render(data, self._cameras[0])
+
+    def hold_right(self, data: mujoco.MjData) -> None:
+        """Take the right camera's view of the current state, to draw later with ``render_held``.
+
+        The view (the scene's geoms, lights and camera) is copied out of ``data`` now, so the
+        physics may advance before it is drawn; the next ``render_*`` or ``hold_right`` call
+        replaces it.
+        """
+        self._renderer.update_scene(data, camera=self._cameras[1])
+
+    def render_held(self) -> np.ndarray:
+        """The BGR uint8 image of the view ``hold_right`` took (the same as rendering it then)."""
+        return self._bgr(self._renderer.render())
+
     def _render(self, data: mujoco.MjData, camera: int) -> np.ndarray:
         self._renderer.update_scene(data, camera=camera)
-        # render() reuses its buffer: the reversed-channel view is copied by ascontiguousarray.
-        return np.ascontiguousarray(self._renderer.render()[:, :, ::-1])
+        return self._bgr(self._renderer.render())
+
+    @staticmethod
+    def _bgr(rgb: np.ndarray) -> np.ndarray:
+        # render() reuses its buffer: cvtColor copies it, channels swapped (the same bytes as
+        # ascontiguousarray(rgb[:, :, ::-1]), some forty times faster).
+        return cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
 
     def close(self) -> None:
         """Free the GL context."""

@@ -76,10 +76,28 @@ class ImageModel:
 
     def apply(self, image_bgr: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The image as the camera would record it (a new uint8 array)."""
+        return self.corrupt(image_bgr, self.noise(image_bgr.shape, rng))
+
+    def noise(self, shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray | None:
+        """The sensor noise of one image, float32 digital numbers (None without noise).
+
+        Drawing it apart from ``corrupt`` lets a camera draw an image's noise in its place in
+        the generator's stream and make the image later (sim/camera_rig.py).
+        """
+        if self.noise_std <= 0:
+            return None
+        noise = rng.standard_normal(shape, dtype=np.float32)
+        noise *= self.noise_std  # in place: the float32 product ``noise * noise_std`` would give
+        return noise
+
+    def corrupt(self, image_bgr: np.ndarray, noise: np.ndarray | None) -> np.ndarray:
+        """Blur ``image_bgr`` and add ``noise`` (from ``noise``; consumed) as uint8."""
         out = image_bgr
         if self.blur_sigma_px > 0:
             out = cv2.GaussianBlur(out, (0, 0), self.blur_sigma_px)
-        if self.noise_std > 0:
-            noise = rng.standard_normal(out.shape, dtype=np.float32) * self.noise_std
-            out = np.clip(out.astype(np.float32) + noise, 0, 255).astype(np.uint8)
-        return out
+        if noise is None:
+            return out
+        # In place, the same float32 sums as ``clip(out.astype(float32) + noise, 0, 255)``.
+        noise += out
+        np.clip(noise, 0, 255, out=noise)
+        return noise.astype(np.uint8)

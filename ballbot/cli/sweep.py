@@ -101,8 +101,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         for record in pool.run(spec, todo):
             results.append(record)
             progress(record)
-    finally:
+    except KeyboardInterrupt:
         progress.close()
+        print(
+            f"{len(results.records)} of {spec.runs} runs are kept in {results.path}: "
+            f"add --resume to finish",
+            file=sys.stderr,
+        )
+        raise
+    progress.close()
     records = [results.records[i] for i in range(spec.runs) if i in results.records]
     failures = write_failures(spec, out, records)
     summary = summarize(spec, records, failures)
