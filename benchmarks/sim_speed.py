@@ -53,8 +53,12 @@ def scenario(cameras: bool):
     )
 
 
-def run_robot(cameras: bool, sim_s: float) -> tuple[float, float]:
-    """Real-time factor of SimRobot circling for ``sim_s``; median ms per rendered pair."""
+def run_robot(cameras: bool, sim_s: float, read_right: bool = True) -> tuple[float, float]:
+    """Real-time factor of SimRobot circling for ``sim_s``; median ms per rendered pair.
+
+    ``read_right``: read each frame's right image, as stereo does (the rig makes a right image
+    only when it is read); without it only the left camera is rendered.
+    """
     config = scenario(cameras)
     scene_rng, sensor_rng = seed_streams(0)[:2]
     world = World(compile_scene(config, scene_rng), config)
@@ -67,6 +71,9 @@ def run_robot(cameras: bool, sim_s: float) -> tuple[float, float]:
         event = robot.next_event(sim_s - robot.now_s())
         now = time.perf_counter()
         if isinstance(event, StereoFrame):
+            if read_right:
+                event.right  # noqa: B018 - reading it makes it
+                now = time.perf_counter()
             pair_ms.append((now - last) * 1e3)  # includes the physics since the last event
         last = now
         if isinstance(event, Odometry):
@@ -122,10 +129,12 @@ def main(argv: list[str] | None = None) -> int:
     full = [run_full_stack() for _ in range(args.repeats)]  # first, so run 0 builds the texture
     physics = [run_robot(False, args.sim_s)[0] for _ in range(args.repeats)]
     rendered = [run_robot(True, args.sim_s) for _ in range(args.repeats)]
+    left_only = [run_robot(True, args.sim_s, read_right=False)[0] for _ in range(args.repeats)]
     bare = [run_mj_step(args.sim_s) for _ in range(args.repeats)]
     results = {
         "physics_rtf": round(statistics.median(physics), 2),
         "render_rtf_15hz": round(statistics.median(r[0] for r in rendered), 2),
+        "render_left_rtf_15hz": round(statistics.median(left_only), 2),
         "mj_step_rtf": round(statistics.median(bare), 2),
         "stereo_pair_ms": round(measure_render_ms(), 2),
         "full_stack_rtf": round(statistics.median(full), 2),
@@ -144,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [
         ("physics_rtf", "SimRobot, no cameras", results["physics_rtf"]),
         ("render_rtf_15hz", "SimRobot, stereo at 15 Hz", results["render_rtf_15hz"]),
+        ("render_left_rtf_15hz", "the same, left image only", results["render_left_rtf_15hz"]),
         ("mj_step_rtf", "bare mj_step (no firmware)", results["mj_step_rtf"]),
         ("stereo_pair_ms", "one stereo pair, ms", results["stereo_pair_ms"]),
         ("full_stack_rtf", "default.toml, full stack", results["full_stack_rtf"]),

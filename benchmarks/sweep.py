@@ -58,9 +58,7 @@ def timed(run) -> tuple[float, list[dict]]:
 
 
 def comparable(records: list[dict]) -> list[dict]:
-    return [
-        {k: v for k, v in (r["report"] or {}).items() if k not in WALL_CLOCK} for r in records
-    ]
+    return [{k: v for k, v in (r["report"] or {}).items() if k not in WALL_CLOCK} for r in records]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -14,7 +15,8 @@ from pathlib import Path
 import pytest
 
 from ballbot.cli import main
-from ballbot.cli.sweep_results import wilson_interval
+from ballbot.cli.sweep import _longest_s, load_spec
+from ballbot.cli.sweep_results import ResultsFile, summarize, wilson_interval
 from ballbot.scenario import load_scenario
 
 pytestmark = pytest.mark.sim
@@ -87,15 +89,21 @@ def free_port() -> int:
 def test_the_ray_backend_on_a_local_cluster_gives_the_same_runs(one_worker, tmp_path):
     pytest.importorskip("ray")
     spec, out = one_worker
+    # The cluster and its client agree on authentication, as docs/sweeps.md says to set up a
+    # cluster: a token of this test's own, not whatever ~/.ray holds from another Ray. The
+    # sweep runs in its own process, as a user's does (Ray reads its settings once).
+    env = {**os.environ, "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(32)}
     ray = str(Path(sys.executable).parent / "ray")
     port = free_port()
     start = [ray, "start", "--head", f"--port={port}", "--num-cpus=2", "--disable-usage-stats"]
-    subprocess.run([*start, "--include-dashboard=false"], check=True, capture_output=True)
+    subprocess.run([*start, "--include-dashboard=false"], check=True, capture_output=True, env=env)
     try:
-        argv = ["sim", "sweep", str(spec), "--out", str(tmp_path / "ray"), "--backend", "ray"]
-        assert main([*argv, "--ray-address", f"127.0.0.1:{port}"]) in (0, 1)
+        command = [sys.executable, "-m", "ballbot.cli", "sim", "sweep", str(spec), "--out"]
+        command += [str(tmp_path / "ray"), "--backend", "ray", "--ray-address", f"127.0.0.1:{port}"]
+        sweep = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
     finally:
-        subprocess.run([ray, "stop", "--force"], check=False, capture_output=True)
+        subprocess.run([ray, "stop", "--force"], check=False, capture_output=True, env=env)
+    assert sweep.returncode in (0, 1), sweep.stderr[-2000:]
     assert [comparable(r) for r in records(tmp_path / "ray")] == [
         comparable(r) for r in records(out)
     ]
@@ -183,3 +191,61 @@ def test_a_folder_with_a_sweep_is_not_overwritten_or_mixed(one_worker, tmp_path,
     assert main(["sim", "sweep", str(other), "--out", str(out), "--resume"]) == 2
     assert "another spec" in capsys.readouterr().err
     assert (out / "results.jsonl").read_text() == before
+
+
+def test_a_run_that_cannot_be_drawn_is_a_failure_with_a_command_that_says_why(tmp_path):
+    spec = load_spec(str(short_spec(tmp_path)))
+    undrawable = {"index": 3, "seed": None, "values": {}, "redraws": 101, "status": "error"}
+    undrawable |= {"success": False, "report": None, "error": "Undrawable: no valid scenario"}
+    undrawable |= {"wall_s": 0.1, "redraw_problems": ["key 'balls[0].position': in the net"]}
+    summary = summarize(spec, [undrawable], {})  # no failures/ file for it
+    (failure,) = summary["failures"]
+    assert failure["scenario"] is None and "materialize" in failure["reproduce"]
+    assert "--index 3" in failure["reproduce"]
+    assert summary["redraws"]["by_key"] == {"balls[0].position": 1}
+
+
+def test_broken_records_in_the_middle_are_dropped_and_their_runs_done_again(tmp_path):
+    spec = load_spec(str(short_spec(tmp_path)))
+    out = tmp_path / "out"
+    out.mkdir()
+    whole = {"index": 0, "seed": 1, "values": {}, "redraws": 0, "status": "ok"}
+    whole |= {"success": True, "report": {}, "error": None, "wall_s": 1.0}
+    lines = [
+        whole,
+        {"index": 1},  # valid JSON, but not a record: the summary would fail on it
+        {**whole, "index": True},
+        {**whole, "index": 2, "status": "fine"},
+        whole,  # a repeat
+    ]
+    ResultsFile(out, spec, resume=False)  # the manifest
+    (out / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    results = ResultsFile(out, spec, resume=True)
+    assert sorted(results.records) == [0]
+    assert (results.dropped_lines, results.repeated_lines) == (3, 1)
+    assert (out / "results.jsonl").read_text() == json.dumps(whole) + "\n"
+
+
+def test_bad_options_leave_the_folder_free_for_the_next_sweep(tmp_path, capsys):
+    spec = short_spec(tmp_path)
+    out = tmp_path / "o"
+    argv = ["sim", "sweep", str(spec), "--out", str(out)]
+    assert main([*argv, "--ray-address", "127.0.0.1:1"]) == 2  # needs --backend ray
+    assert "--backend ray" in capsys.readouterr().err
+    assert not (out / "sweep.json").exists()
+    ResultsFile(out, load_spec(str(spec)), resume=False)  # a sweep started, no run ended yet
+    ResultsFile(out, load_spec(str(spec)), resume=False)  # is no sweep to refuse
+
+
+def test_an_out_that_is_a_file_is_refused_as_such(tmp_path, capsys):
+    spec = short_spec(tmp_path)
+    assert main(["sim", "sweep", str(spec), "--out", str(spec)]) == 2
+    assert "not a folder" in capsys.readouterr().err
+
+
+def test_the_default_timeout_allows_for_the_longest_drawn_duration(tmp_path):
+    spec = short_spec(tmp_path)
+    spec.write_text(
+        spec.read_text() + '[[vary]]\nkey = "duration_s"\nkind = "uniform"\nrange = [4, 90]\n'
+    )
+    assert _longest_s(load_spec(str(spec))) == 90.0

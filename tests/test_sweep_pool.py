@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
+import socket
+import subprocess
+import sys
 import time
 from pathlib import Path
 
-from ballbot.cli.sweep_pool import LocalPool
+import pytest
+
+from ballbot.cli.errors import CliError
+from ballbot.cli.sweep_pool import LocalPool, RayPool, _worker_main
 from ballbot.scenario.sweep import draw_run, load_sweep_spec
 
 SCENARIOS = Path(__file__).parent.parent / "scenarios"
@@ -53,3 +60,69 @@ def test_workers_are_kept_for_many_runs(tmp_path):
     records = list(LocalPool(2, timeout_s=30.0, job=faulty_job).run(spec(tmp_path), [0, 4, 5, 6]))
     pids = {r["pid"] for r in records}
     assert len(records) == 4 and 1 <= len(pids) <= 2
+
+
+def sleepy_job(spec, index):
+    """Write this process's id to the file the spec's name says, then run for a long time."""
+    Path(spec.description).write_text(str(os.getpid()))
+    time.sleep(600.0)
+
+
+def test_workers_end_when_the_sweep_is_killed_even_mid_run(tmp_path):
+    sweep = spec(tmp_path)
+    pid_file = tmp_path / "worker.pid"
+    script = (
+        "import dataclasses, sys\n"
+        "from ballbot.cli.sweep_pool import LocalPool\n"
+        "from ballbot.scenario.sweep import load_sweep_spec\n"
+        "from tests.test_sweep_pool import sleepy_job\n"
+        f"spec = dataclasses.replace(load_sweep_spec({str(sweep.source)!r}), "
+        f"description={str(pid_file)!r})\n"
+        "list(LocalPool(1, timeout_s=600.0, job=sleepy_job).run(spec, [0]))\n"
+    )
+    root = Path(__file__).parent.parent
+    parent = subprocess.Popen([sys.executable, "-c", script], cwd=root, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60.0
+    while not pid_file.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    worker = int(pid_file.read_text())
+    parent.kill()  # SIGKILL: no finally runs in the sweep
+    parent.wait()
+    deadline = time.monotonic() + 10.0
+    while running(worker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not running(worker)
+    assert b"Traceback" not in parent.stderr.read()
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (a zombie is not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state != "Z"
+
+
+def test_a_worker_whose_sweep_is_gone_ends_quietly():
+    ours, theirs = multiprocessing.Pipe()
+    ours.close()
+    _worker_main(theirs, None, faulty_job)  # EOF: returns, no EOFError
+
+
+class UnreachableRay:
+    """Ray's init would retry an unreachable head for minutes: it must not be called."""
+
+    def init(self, **options):
+        raise AssertionError("ray.init called for an address nothing listens on")
+
+
+def test_an_unreachable_ray_address_is_refused_in_seconds():
+    with socket.socket() as probe:  # a port nothing listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    start = time.monotonic()
+    for address in (f"127.0.0.1:{port}", "nosuchhost.invalid:6379", "nosuchhost"):
+        with pytest.raises(CliError, match="Ray at|HOST:PORT"):
+            RayPool(address, 1, 10.0)._connect(UnreachableRay())
+    assert time.monotonic() - start < 30.0

@@ -90,6 +90,8 @@ def check_outputs(
 
 def check_folder(folder: Path) -> None:
     """Make ``folder`` if needed and check that files can be written in it; a CliError if not."""
+    if folder.exists() and not folder.is_dir():
+        raise CliError(f"cannot make folder {folder}: not a folder (a file or a device is there)")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:

@@ -17,7 +17,13 @@ from typing import Any, TextIO
 from ballbot.cli.args import bounded, whole
 from ballbot.cli.errors import EXIT_FAILED, EXIT_OK, CliError
 from ballbot.cli.output import atomic_path, check_folder, check_outputs
-from ballbot.cli.sweep_pool import LocalPool, RayPool, default_workers
+from ballbot.cli.sweep_pool import (
+    LocalPool,
+    RayPool,
+    check_reachable,
+    default_workers,
+    import_ray,
+)
 from ballbot.cli.sweep_results import FAILURES, ResultsFile, summarize, write_summary
 from ballbot.config import ConfigError
 from ballbot.scenario.sweep import MAX_RUNS, SweepSpec, draw_run, load_sweep_spec, scenario_toml
@@ -74,6 +80,9 @@ def _duration(seconds: float) -> str:
 
 def _pool(args: argparse.Namespace, timeout_s: float) -> LocalPool | RayPool:
     if args.backend == "ray":
+        import_ray()  # missing or unreachable: said now, before the folder is claimed
+        if args.ray_address:
+            check_reachable(args.ray_address)
         return RayPool(args.ray_address, args.workers, timeout_s)
     if args.ray_address:
         raise CliError("--ray-address is for --backend ray")
@@ -86,11 +95,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_folder(out)
     timeout_s = args.timeout_s or DEFAULT_TIMEOUT_FLOOR_S + 10.0 * _longest_s(spec)
+    pool = _pool(args, timeout_s)  # bad options refused before the folder is claimed
     results = ResultsFile(out, spec, resume=args.resume)
-    if results.dropped_lines:
-        print(f"{results.path}: dropped {results.dropped_lines} broken lines", file=sys.stderr)
+    if results.dropped_lines or results.repeated_lines:
+        print(
+            f"{results.path}: dropped {results.dropped_lines} broken and "
+            f"{results.repeated_lines} repeated lines (the runs of broken ones are done again)",
+            file=sys.stderr,
+        )
     todo = [i for i in range(spec.runs) if i not in results.records]
-    pool = _pool(args, timeout_s)
     print(
         f"sweep {spec.name}: {spec.runs} runs, {len(todo)} to do, {args.backend} backend, "
         f"timeout {timeout_s:g} s a run",
@@ -129,8 +142,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _longest_s(spec: SweepSpec) -> float:
-    """The base scenario's sim time (a varied duration is at most what run 0 drew, or the base)."""
-    return max(float(spec.base.get("duration_s", 0.0)), draw_run(spec, 0).scenario.duration_s)
+    """The longest sim time a run may have: the base's, run 0's, or the most a draw can give."""
+    longest = max(float(spec.base.get("duration_s", 0.0)), draw_run(spec, 0).scenario.duration_s)
+    for vary in spec.vary:
+        if "duration_s" not in vary.keys:
+            continue
+        if vary.kind in ("uniform", "integer"):
+            longest = max(longest, vary.high)
+        elif vary.kind == "choice":
+            numbers = [v for v in vary.values if isinstance(v, int | float)]
+            longest = max([longest, *numbers])
+    return longest
 
 
 def write_failures(spec: SweepSpec, out: Path, records: list[dict[str, Any]]) -> dict[int, Path]:

@@ -12,7 +12,7 @@ import time
 import traceback
 from typing import Any
 
-from ballbot.scenario.sweep import SweepSpec, draw_run
+from ballbot.scenario.sweep import SweepSpec, Undrawable, draw_run
 
 MAX_PROBLEMS = 10  # the redraws' reasons kept in a record (the count is always whole)
 
@@ -25,12 +25,16 @@ def run_job(spec: SweepSpec, index: int) -> dict[str, Any]:
     start = time.perf_counter()
     record: dict[str, Any] = {"index": index, "seed": None, "values": {}, "redraws": 0}
     try:
-        run = draw_run(spec, index)
+        try:
+            run = draw_run(spec, index)
+        except Undrawable as error:  # an error record, with every refused draw counted
+            record.update(redraws=len(error.problems), redraw_problems=_kept(error.problems))
+            raise
         record.update(
             seed=run.seed,
             values=run.values,
             redraws=run.redraws,
-            redraw_problems=list(run.problems[:MAX_PROBLEMS]),
+            redraw_problems=_kept(run.problems),
         )
         runner = import_sim()
         scenario = runner.prepare_scenario(run.scenario, seed=None, hal=None, link_corruption=None)
@@ -43,6 +47,11 @@ def run_job(spec: SweepSpec, index: int) -> dict[str, Any]:
     return record
 
 
+def _kept(problems: tuple[str, ...]) -> list[str]:
+    """The reasons a record keeps: the first MAX_PROBLEMS."""
+    return list(problems[:MAX_PROBLEMS])
+
+
 def lost_record(
     spec: SweepSpec, index: int, status: str, error: str, wall_s: float
 ) -> dict[str, Any]:
@@ -53,7 +62,12 @@ def lost_record(
     record: dict[str, Any] = {"index": index, "seed": None, "values": {}, "redraws": 0}
     try:
         run = draw_run(spec, index)
-        record.update(seed=run.seed, values=run.values, redraws=run.redraws)
+        record.update(
+            seed=run.seed,
+            values=run.values,
+            redraws=run.redraws,
+            redraw_problems=_kept(run.problems),
+        )
     except Exception:  # noqa: BLE001 - the record is kept whatever the draw does
         error += "\n" + traceback.format_exc()
     record.update(status=status, success=False, report=None, error=error, wall_s=round(wall_s, 3))

@@ -16,6 +16,8 @@ import multiprocessing
 import multiprocessing.connection
 import os
 import signal
+import socket
+import threading
 import time
 import traceback
 from collections import deque
@@ -35,18 +37,39 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
+ORPHAN_CHECK_S = 1.0  # how often a worker looks whether the sweep that started it is gone
+
+
 def _worker_main(conn: Any, spec: SweepSpec, job: Job) -> None:
-    """A worker's loop: an index in, a record out, until told to stop (None)."""
+    """A worker's loop: an index in, a record out, until told to stop (None) or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    _exit_when_orphaned(os.getppid())
     while True:
-        index = conn.recv()
+        try:
+            index = conn.recv()
+        except (EOFError, OSError):  # the sweep is gone: nobody to run for
+            return
         if index is None:
             return
         try:
             record = job(spec, index)
         except Exception:  # noqa: BLE001 - a job that raises past its own net: recorded
             record = lost_record(spec, index, "error", traceback.format_exc(), 0.0)
-        conn.send(record)
+        try:
+            conn.send(record)
+        except OSError:  # the sweep is gone (killed): its record has nowhere to go
+            return
+
+
+def _exit_when_orphaned(parent: int) -> None:
+    """End this process (mid-run too) soon after its parent dies, killed or not."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
 
 
 @dataclass(slots=True)
@@ -145,6 +168,27 @@ def import_ray() -> Any:
     return ray
 
 
+RAY_CONNECT_TIMEOUT_S = 10.0
+
+
+def check_reachable(address: str, timeout_s: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """A CliError unless ``address`` (``HOST:PORT``, ``ray://HOST:PORT``) takes a connection.
+
+    ``ray.init`` retries an unreachable address for minutes; this says so in seconds. ``auto``
+    and ``local`` are Ray's own to find.
+    """
+    if address in ("auto", "local"):
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise CliError(f"--ray-address {address}: give the head's HOST:PORT (like 10.0.0.5:6379)")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as error:
+        said = error.strerror or str(error) or type(error).__name__
+        raise CliError(f"cannot reach Ray at {address}: {said}") from None
+
+
 class RayPool:
     """One Ray task per run, on a local Ray started here or on the cluster at ``address``.
 
@@ -161,6 +205,8 @@ class RayPool:
     def _connect(self, ray: Any) -> int:
         """Join or start Ray; how many runs to keep in flight."""
         options = {"include_dashboard": False, "log_to_driver": False}
+        if self.address is not None:
+            check_reachable(self.address)
         try:
             if self.address is None:
                 ray.init(num_cpus=self.workers or default_workers(), **options)
@@ -169,7 +215,14 @@ class RayPool:
                 ray.init(address=self.address, **options)
         except (ConnectionError, RuntimeError, ValueError) as error:
             where = self.address or "this machine"
-            raise CliError(f"cannot start or join Ray at {where}: {error}") from None
+            hint = (
+                "; if the cluster authenticates, set RAY_AUTH_MODE and its token here as on "
+                "its machines (docs/sweeps.md)"
+                if self.address
+                else ""
+            )
+            said = " ".join(str(error).split())
+            raise CliError(f"cannot start or join Ray at {where}: {said}{hint}") from None
         cpus = int(ray.cluster_resources().get("CPU", 1))
         return max(1, min(cpus, self.workers or cpus))
 

@@ -26,6 +26,7 @@ from ballbot.scenario.sweep import SweepSpec
 RESULTS, MANIFEST, SUMMARY, FAILURES = "results.jsonl", "sweep.json", "summary.json", "failures"
 Z_95 = 1.959963984540054  # the standard normal's 97.5th percentile
 _KEY_IN_PROBLEM = re.compile(r"key '([^']+)'")
+STATUSES = ("ok", "error", "timeout", "crash")
 
 
 def fingerprint(spec: SweepSpec) -> str:
@@ -45,11 +46,12 @@ class ResultsFile:
 
     def __init__(self, out: Path, spec: SweepSpec, *, resume: bool) -> None:
         self.path = out / RESULTS
-        self.dropped_lines = 0
+        self.dropped_lines = 0  # broken lines: cut short, not a record, or a record of nothing
+        self.repeated_lines = 0  # records of a run already recorded above them
         self.records: dict[int, dict[str, Any]] = {}
         manifest = out / MANIFEST
         ours = {"spec": spec.source, "fingerprint": fingerprint(spec)}
-        if manifest.exists() or self.path.exists():
+        if self._holds_runs():
             if not resume:
                 raise CliError(
                     f"{out} already holds a sweep: add --resume to finish it, or give another --out"
@@ -58,7 +60,21 @@ class ResultsFile:
             self._read()
         write_json(manifest, ours)
 
+    def _holds_runs(self) -> bool:
+        """Whether the folder has records of a sweep (a sweep.json alone is a start, no more)."""
+        try:
+            return self.path.stat().st_size > 0
+        except FileNotFoundError:
+            return False
+        except OSError as error:
+            raise CliError(f"cannot read {self.path}: {error.strerror or error}") from None
+
     def _check_manifest(self, manifest: Path, ours: dict[str, str]) -> None:
+        if not manifest.exists():
+            raise CliError(
+                f"{manifest.parent} has results but no {MANIFEST}: which spec made them cannot be "
+                "told; give another --out"
+            )
         try:
             theirs = json.loads(manifest.read_text(encoding="utf-8"))
         except (OSError, ValueError) as error:
@@ -79,14 +95,16 @@ class ResultsFile:
         for line in lines:
             try:
                 record = json.loads(line)
-                index = int(record["index"])
-            except (ValueError, KeyError, TypeError):
+            except ValueError:
+                record = None
+            if not is_record(record):
                 self.dropped_lines += 1
-                continue
-            if index not in self.records:
-                self.records[index] = record
+            elif record["index"] in self.records:
+                self.repeated_lines += 1
+            else:
+                self.records[record["index"]] = record
                 kept.append(line)
-        if self.dropped_lines or len(kept) != len(lines):
+        if len(kept) != len(lines):
             with atomic_path(self.path) as partial:
                 partial.write_text("".join(f"{line}\n" for line in kept), encoding="utf-8")
 
@@ -101,6 +119,26 @@ class ResultsFile:
         except OSError as error:
             raise CliError(f"cannot write {self.path}: {error.strerror or error}") from None
         self.records[int(record["index"])] = record
+
+
+def is_record(record: Any) -> bool:
+    """Whether ``record`` is a whole run record: what the summary reads, with its types."""
+    if not isinstance(record, dict):
+        return False
+    index, wall_s = record.get("index"), record.get("wall_s")
+    return (
+        isinstance(index, int)
+        and not isinstance(index, bool)
+        and index >= 0
+        and record.get("status") in STATUSES
+        and isinstance(record.get("success"), bool)
+        and isinstance(wall_s, int | float)
+        and not isinstance(wall_s, bool)
+        and isinstance(record.get("values", {}), dict)
+        and isinstance(record.get("redraws", 0), int)
+        and isinstance(record.get("redraw_problems", []), list)
+        and isinstance(record.get("report") or {}, dict)
+    )
 
 
 def wilson_interval(passed: int, total: int, z: float = Z_95) -> tuple[float, float]:
@@ -133,8 +171,14 @@ def metric_stats(records: list[dict[str, Any]]) -> dict[str, dict[str, float | i
     return stats
 
 
-def failure_entry(record: dict[str, Any], scenario_file: Path) -> dict[str, Any]:
-    """A failed run for people: why, what was drawn, and the command that runs it alone."""
+def failure_entry(
+    spec: SweepSpec, record: dict[str, Any], scenario_file: Path | None
+) -> dict[str, Any]:
+    """A failed run for people: why, what was drawn, and the command that runs it alone.
+
+    A run that could not be drawn has no scenario file; its command is the ``materialize`` that
+    says why.
+    """
     report = record.get("report") or {}
     if record["status"] == "ok":
         failed = [c["name"] for c in report.get("criteria", []) if not c["passed"]]
@@ -143,14 +187,22 @@ def failure_entry(record: dict[str, Any], scenario_file: Path) -> dict[str, Any]
         lines = (record.get("error") or "").strip().splitlines()
         why = f"{record['status']}: {lines[-1] if lines else 'no message'}"
     seed = record.get("seed")
-    command = f"ballbot sim run {scenario_file}" + (f" --seed {seed}" if seed is not None else "")
+    if scenario_file is None:
+        index = record["index"]
+        command = (
+            f"ballbot sim materialize {spec.source} --index {index} --out run_{index:05d}.toml"
+        )
+    else:
+        command = f"ballbot sim run {scenario_file}" + (
+            f" --seed {seed}" if seed is not None else ""
+        )
     return {
         "index": record["index"],
         "seed": seed,
         "status": record["status"],
         "why": why,
         "values": record.get("values", {}),
-        "scenario": str(scenario_file),
+        "scenario": None if scenario_file is None else str(scenario_file),
         "reproduce": command,
     }
 
@@ -189,7 +241,9 @@ def summarize(
             round(float(np.median([r["wall_s"] for r in records])), 3) if records else None
         ),
         "failures": [
-            failure_entry(r, failure_files[r["index"]]) for r in records if not r.get("success")
+            failure_entry(spec, r, failure_files.get(r["index"]))
+            for r in records
+            if not r.get("success")
         ],
     }
 

@@ -30,6 +30,7 @@ REGIONS = court_regions(placement.COURT)
 KINDS = ("uniform", "integer", "choice", "point", "pose", "heading", "keep")
 MAX_RUNS = 1_000_000
 MAX_REDRAWS = 10_000
+MAX_INTEGER = 2**53  # the ends of an integer range: whole in a float, and drawable
 DECIMALS = 4  # drawn numbers are rounded: 0.1 mm, 1e-4 degree; the files stay readable
 _SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
 
@@ -126,7 +127,15 @@ class DrawnRun:
 
 
 class Undrawable(ConfigError):
-    """No valid scenario within the spec's ``max_redraws``: the distributions cannot work."""
+    """No valid scenario within the spec's ``max_redraws``: the distributions cannot work.
+
+    Attributes:
+        problems: why each draw was refused (the loader's message), in order.
+    """
+
+    def __init__(self, message: str, problems: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.problems = problems
 
 
 def load_sweep_spec(path: Path | str) -> SweepSpec:
@@ -170,6 +179,8 @@ def _load_base(base_path: Path, top: Table) -> dict[str, Any]:
         base = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{base_path}: not valid TOML: {error}") from None
+    if "base" in base and "vary" in base:
+        raise ConfigError(f"{base_path}: a sweep spec; a sweep's base is a scenario file")
     parse_scenario(copy.deepcopy(base), source=str(base_path))  # the base must be valid alone
     return base
 
@@ -192,7 +203,7 @@ def _vary(table: Table) -> Vary:
 
 
 def _keys(table: Table) -> tuple[str, ...]:
-    raw = table.raw("key", None)  # a string or an array of them
+    raw = table.raw("key")  # a string or an array of them; missing: said, with a typo's name
     keys = (raw,) if isinstance(raw, str) else tuple(raw) if isinstance(raw, list) else ()
     if not keys or not all(isinstance(k, str) for k in keys):
         raise table.error("key", "give the scenario key to vary: a string, or an array of them")
@@ -214,11 +225,15 @@ def _range_vary(table: Table, keys: tuple[str, ...], kind: str) -> Vary:
     low, high = _range(table, "range", [-180.0, 180.0] if kind == "heading" else None)
     if kind == "integer" and not (low.is_integer() and high.is_integer()):
         raise table.error("range", f"an integer range has whole ends, got [{low:g}, {high:g}]")
+    if kind == "integer" and max(abs(low), abs(high)) > MAX_INTEGER:
+        raise table.error(
+            "range", f"an integer range is within [-2^53, 2^53], got [{low:g}, {high:g}]"
+        )
     return Vary(keys=keys, kind=kind, low=low, high=high)
 
 
 def _choice_vary(table: Table, keys: tuple[str, ...], kind: str) -> Vary:
-    values = table.raw("values", None)
+    values = table.raw("values")  # missing: said, with a misspelt key's name
     if not isinstance(values, list) or not values:
         raise table.error("values", "a choice needs a non-empty array of values")
     weights = None
@@ -231,10 +246,10 @@ def _choice_vary(table: Table, keys: tuple[str, ...], kind: str) -> Vary:
 
 
 def _place_vary(table: Table, keys: tuple[str, ...], kind: str) -> Vary:
-    if table.has("region") == (table.has("x") or table.has("y")):
+    if table.has("region") and (table.has("x") or table.has("y")):
         raise table.error("region", "give a region, or x = [min, max] and y = [min, max]")
-    if table.has("region"):
-        name = table.string("region")
+    if not (table.has("x") or table.has("y")):
+        name = table.string("region")  # missing: said, with a misspelt key's name
         if name not in REGIONS:
             raise table.error(
                 "region", f"unknown region {name!r}; expected one of {', '.join(REGIONS)}"
@@ -270,9 +285,19 @@ def parse_key(key: str, table: Table | None = None) -> Path_:
 
 
 def _check_keys(spec: SweepSpec, top: Table) -> None:
-    """Each key's arrays and their items must be in the base; ``keep`` keys must be there."""
+    """Each key's arrays and their items must be in the base; ``keep`` keys must be there.
+
+    A key is varied by one entry only: each entry's draw is recorded by its first key, and two
+    entries setting one key would leave only the last one's value, recorded under either name.
+    """
+    seen: dict[str, int] = {}
     for index, vary in enumerate(spec.vary):
         for key in vary.keys:
+            if key in seen:
+                raise top.error(
+                    f"vary[{index}].key", f"{key!r} is varied twice (vary[{seen[key]}] too)"
+                )
+            seen[key] = index
             where, problem = _lookup(spec.base, parse_key(key), must_exist=vary.kind == "keep")
             if problem is not None:
                 raise top.error(f"vary[{index}].key", f"{key!r}: {problem} in {spec.base_source}")
@@ -291,7 +316,12 @@ def _lookup(data: Any, path: Path_, *, must_exist: bool) -> tuple[Any, str | Non
         elif not isinstance(node, dict):
             return None, f"{_said_path(path[:depth])} is not a table"
         elif step not in node:
-            return None, (f"the base has no {at} to keep or drop" if must_exist else None)
+            if must_exist:
+                return None, f"the base has no {at} to keep or drop"
+            arrays = [i for i, s in enumerate(path) if isinstance(s, int) and i > depth]
+            if arrays:  # set_key makes missing tables, but not the items of an array
+                return None, f"no {_said_path(path[: arrays[0] + 1])}: the base has 0 of them"
+            return None, None
         else:
             node = node[step]
     return node, None
@@ -312,11 +342,16 @@ def set_key(data: dict[str, Any], path: Path_, value: Any) -> None:
 
 
 def drop_key(data: dict[str, Any], path: Path_) -> None:
-    """Remove the key at ``path`` (a ``keep`` entry's draw said no)."""
+    """Remove the key at ``path`` (a ``keep`` entry's draw said no); gone already: nothing."""
     node: Any = data
-    for step in path[:-1]:
+    for depth, step in enumerate(path):
+        there = step in node if isinstance(node, dict) else step < len(node)
+        if not there:
+            return  # a table or an item above it was dropped by another entry
+        if depth == len(path) - 1:
+            del node[step]
+            return
         node = node[step]
-    del node[path[-1]]
 
 
 def run_seed(spec: SweepSpec, index: int) -> np.random.Generator:
@@ -343,7 +378,7 @@ def draw_run(spec: SweepSpec, index: int) -> DrawnRun:
             continue
         return DrawnRun(
             index=index,
-            seed=seed,
+            seed=scenario.seed,  # the drawn seed, unless an entry varies the seed itself
             values=values,
             redraws=len(problems),
             problems=tuple(problems),
@@ -352,7 +387,8 @@ def draw_run(spec: SweepSpec, index: int) -> DrawnRun:
         )
     raise Undrawable(
         f"{spec.source}: run {index}: no valid scenario in {spec.max_redraws + 1} draws; the "
-        f"last was refused: {problems[-1]}"
+        f"last was refused: {problems[-1]}",
+        tuple(problems),
     )
 
 
@@ -360,12 +396,17 @@ def _applied(spec: SweepSpec, index: int, seed: int, values: dict[str, Any]) -> 
     data = copy.deepcopy(spec.base)
     data["name"] = f"{spec.name}_{index:05d}"
     data["seed"] = seed
-    for vary in spec.vary:  # values first, then drops: a dropped table may hold a drawn key
-        for key in vary.keys if vary.kind != "keep" else ():
-            set_key(data, parse_key(key), copy.deepcopy(values[vary.name]))
+    drops = []
     for vary in spec.vary:
-        for key in vary.keys if vary.kind == "keep" and not values[vary.name] else ():
-            drop_key(data, parse_key(key))
+        for key in vary.keys:
+            if vary.kind != "keep":
+                set_key(data, parse_key(key), copy.deepcopy(values[vary.name]))
+            elif not values[vary.name]:
+                drops.append(parse_key(key))
+    # After every value is set (a dropped table's keys may be drawn too: players and a player's
+    # place); the last items of an array first, so that dropping one does not renumber another.
+    for path in sorted(drops, reverse=True):
+        drop_key(data, path)
     return data
 
 
