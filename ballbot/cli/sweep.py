@@ -41,26 +41,34 @@ def load_spec(path: str, runs: int | None = None) -> SweepSpec:
 
 
 class SweepProgress:
-    """One line per finished run (rewritten in place on a terminal): done, pass rate, time left."""
+    """One line per finished run (rewritten in place on a terminal): done, pass rate, time left.
 
-    def __init__(self, total: int, already: int, stream: TextIO = sys.stderr) -> None:
-        self.total, self.already, self._stream = total, already, stream
+    The counts include the runs a resumed sweep had already done (``earlier``); the time left
+    is estimated from this session's runs.
+    """
+
+    def __init__(
+        self, total: int, earlier: list[dict[str, Any]], stream: TextIO = sys.stderr
+    ) -> None:
+        self.total, self._stream = total, stream
         self._tty = hasattr(stream, "isatty") and stream.isatty()
         self._start = time.monotonic()
-        self.done = self.passed = self.lost = 0
+        self.now = 0  # runs done in this session
+        self.done = len(earlier)
+        self.passed = sum(bool(r.get("success")) for r in earlier)
+        self.lost = sum(r["status"] != "ok" for r in earlier)
 
     def __call__(self, record: dict[str, Any]) -> None:
         """Count one finished run and show the line."""
+        self.now += 1
         self.done += 1
         self.passed += bool(record.get("success"))
         self.lost += record["status"] != "ok"
-        done = self.already + self.done
-        elapsed = time.monotonic() - self._start
-        left_s = elapsed / self.done * (self.total - done)
+        left_s = (time.monotonic() - self._start) / self.now * (self.total - self.done)
         rate = f"{100.0 * self.passed / self.done:5.1f}%"
-        lost = f"   {self.lost} errors/timeouts" if self.lost else ""
+        lost = f"   {self.lost} errors, timeouts or crashes" if self.lost else ""
         line = (
-            f"  runs {done:>{len(str(self.total))}} / {self.total}   pass {rate} "
+            f"  runs {self.done:>{len(str(self.total))}} / {self.total}   pass {rate} "
             f"({self.passed} of {self.done}){lost}   {_duration(left_s)} left"
         )
         self._stream.write(("\r" + line) if self._tty else (line + "\n"))
@@ -68,7 +76,7 @@ class SweepProgress:
 
     def close(self) -> None:
         """End the line in place, if one was shown."""
-        if self._tty and self.done:
+        if self._tty and self.now:
             self._stream.write("\n")
 
 
@@ -109,7 +117,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         f"timeout {timeout_s:g} s a run",
         file=sys.stderr,
     )
-    progress = SweepProgress(spec.runs, spec.runs - len(todo))
+    earlier = [results.records[i] for i in range(spec.runs) if i in results.records]
+    progress = SweepProgress(spec.runs, earlier)
     try:
         for record in pool.run(spec, todo):
             results.append(record)
