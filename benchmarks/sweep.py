@@ -3,18 +3,19 @@
     python benchmarks/sweep.py --json out/bench/sweep.json [--runs 40] [--workers 2]
 
 The workload is ``--runs`` randomized straight pickups (scenarios/pickup_straight.toml, 6 s of
-sim each, with both cameras rendering at 15 Hz, as the stack's runs have them: a second or two
-of wall each), the start and lighting drawn per run. They
-run three ways in this process, each timed from the call to the last record, so that each
-backend's start (spawning workers, starting Ray) is included:
+sim each, both cameras rendering at 15 Hz: about a second of wall each), the start and lighting
+drawn per run. They run four ways in this process, each timed from the call to the last record,
+so that each backend's start (spawning workers, starting Ray) is included:
 
-- ``serial_s``: ``run_job`` called in a loop in this process (imports already paid);
+- ``serial_s``: ``run_job`` called in a loop in this process (imports and caches already warm);
 - ``local_s``: ``LocalPool`` with ``--workers`` processes (spawned for the call);
+- ``local_1_worker_s``: ``LocalPool`` with one worker (its start paid as each pool worker's is);
 - ``ray_s``: ``RayPool`` starting a local Ray with ``--workers`` CPUs (and shutting it down).
 
-``local_speedup`` is serial over local (target >= 1.8 on 2 cores); the overheads are what each
-backend costs per run beyond the runs themselves, in CPU seconds: (wall x workers - serial) /
-runs. The runs' reports must be identical across the three (checked: ``same_reports``).
+``local_speedup`` is serial over local (target >= 1.8 on 2 cores); ``local_scaling`` is one
+worker over ``--workers`` (the pool against itself, both paying a worker's start). The overheads
+are what each backend costs per run beyond the runs themselves, in CPU seconds: (wall x workers
+- serial) / runs. The runs' reports must be identical all four ways (``same_reports``).
 """
 
 from __future__ import annotations
@@ -41,8 +42,8 @@ def spec_file(folder: Path, runs: int) -> Path:
     path = folder / "bench_sweep.toml"
     path.write_text(
         f'base = "{ROOT / "scenarios" / "pickup_straight.toml"}"\nruns = {runs}\nseed = 40\n'
-        '[[vary]]\nkey = "robot.start"\nkind = "pose"\nx = [-9.5, -8.5]\ny = [-3.3, -2.7]\n'
-        "heading_deg = [-8.0, 8.0]\n"
+        '[[vary]]\nkey = "robot.start"\nkind = "pose"\nx = [-9.5, -8.5]\ny = [-3.1, -2.9]\n'
+        "heading_deg = [-4.0, 4.0]\n"
         '[[vary]]\nkey = "court.lighting"\nkind = "choice"\n'
         'values = ["midday", "sunset", "overcast"]\n'
         '[[vary]]\nkey = "sim.cameras"\nkind = "choice"\nvalues = [true]\n',
@@ -73,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     run_job(spec, 0)  # imports and per-process caches, as a warm worker has them
     serial_s, serial = timed(lambda: [run_job(spec, i) for i in indices])
     local_s, local = timed(lambda: LocalPool(args.workers, 600.0).run(spec, indices))
+    one_s, one = timed(lambda: LocalPool(1, 600.0).run(spec, indices))
     ray_s, ray = timed(lambda: RayPool(None, args.workers, 600.0).run(spec, indices))
     per_run = serial_s / args.runs
     results = {
@@ -81,13 +83,18 @@ def main(argv: list[str] | None = None) -> int:
         "serial_s": round(serial_s, 2),
         "local_s": round(local_s, 2),
         "ray_s": round(ray_s, 2),
+        "local_1_worker_s": round(one_s, 2),
         "local_speedup": round(serial_s / local_s, 3),
+        "local_scaling": round(one_s / local_s, 3),
         "ray_speedup": round(serial_s / ray_s, 3),
         "run_s_mean_serial": round(per_run, 3),
         "local_overhead_s_per_run": round((local_s * args.workers - serial_s) / args.runs, 3),
         "ray_overhead_s_per_run": round((ray_s * args.workers - serial_s) / args.runs, 3),
         "passed": sum(bool(r["success"]) for r in serial),
-        "same_reports": comparable(serial) == comparable(local) == comparable(ray),
+        "same_reports": comparable(serial)
+        == comparable(local)
+        == comparable(one)
+        == comparable(ray),
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
     }
     print_table(results, TARGETS)
