@@ -17,6 +17,7 @@ import numpy as np
 
 from ballbot.control.reference import Reference, reference_path
 from ballbot.geometry import Robot, regulation_ball
+from ballbot.planning.costmap import Circle
 from ballbot.planning.goals import Goal, pose_goal
 from ballbot.planning.results import Path
 
@@ -93,3 +94,23 @@ def settle(
     if aside <= 0.5 * tolerance_m and heading <= tolerance_rad:
         return "creep", why
     return "fail", why
+
+
+def ball_obstacle(ball: np.ndarray | None) -> Circle | None:
+    """The ball as an obstacle for a plan's search (None: no ball)."""
+    return None if ball is None else Circle((float(ball[0]), float(ball[1])), BALL_RADIUS_M)
+
+
+def ball_taken(pose: np.ndarray, ball: np.ndarray | None, robot: Robot) -> bool:
+    """Whether the ball lies past the rollers' pinch, within their opening: the intake has it.
+
+    Past the pinch is behind ``Robot.intake_x_m`` plus a ball's radius (where the run-in stops
+    the car) and ahead of the rear axle; a goto that leaves its path there has its ball.
+    """
+    if ball is None:
+        return False
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    dx, dy = ball[0] - pose[0], ball[1] - pose[1]
+    along, across = c * dx + s * dy, -s * dx + c * dy
+    inside = robot.roller_opening_m / 2.0 - BALL_RADIUS_M
+    return 0.0 <= along <= robot.intake_x_m + BALL_RADIUS_M and abs(across) <= inside

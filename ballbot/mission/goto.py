@@ -43,8 +43,8 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
+from ballbot.mission import approach
 from ballbot.mission.approach import (
-    BALL_RADIUS_M,
     RUN_IN_M,
     approach_reference,
     contact_s_m,
@@ -55,7 +55,6 @@ from ballbot.mission.driver import Tracking
 from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.obstacle_watch import Action, Avoidance, AvoidParams, ObstacleWatch
 from ballbot.perception.ball_sighting import BallSighter, nearest_to
-from ballbot.planning.costmap import Circle
 from ballbot.planning.goals import Goal
 from ballbot.planning.planner import Planner
 from ballbot.planning.results import Path, PlanResult
@@ -249,8 +248,9 @@ class GotoDriver:
 
     def _react(self, t_s: float, follow: FollowCommand, pose: np.ndarray) -> None:
         """Arrive, replan (off the path, or blocked for long), wait or detour, or go on."""
-        if follow.status is FollowStatus.ARRIVED:
-            self._arrive(t_s)
+        status, taken = follow.status, approach.ball_taken(pose, self._ball, self.parts.robot)
+        if status is FollowStatus.ARRIVED or (status is FollowStatus.OFF_PATH and taken):
+            self._arrive(t_s)  # off the run-in's end with the ball past the rollers: taken
             return
         if follow.status is FollowStatus.OFF_PATH:
             self._replan(t_s, follow.status.value)
@@ -375,11 +375,10 @@ class GotoDriver:
         is added after, with the ball off the map again.
         """
         planner, costmap = self.parts.planner, self.parts.planner.costmap
-        if self._ball is None:
+        obstacle = approach.ball_obstacle(self._ball)
+        if obstacle is None:
             return planner.plan(pose, self._planning_goal())
-        costmap.add(
-            BALL_OBSTACLE, Circle((float(self._ball[0]), float(self._ball[1])), BALL_RADIUS_M)
-        )
+        costmap.add(BALL_OBSTACLE, obstacle)
         try:
             return planner.plan(pose, self._planning_goal())
         finally:
