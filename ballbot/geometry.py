@@ -238,6 +238,7 @@ class Robot:
     pickup_boxes_m: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...]
     tube_capacity: int
     intake_x_m: float
+    roller_reach_m: float
     encoder_counts_per_m: float
     mount_position_m: tuple[float, float, float]
     stereo_baseline_m: float
@@ -322,6 +323,7 @@ def ballbot_robot() -> Robot:
         # car that stops up to 11 cm short (its pose estimate's error, 4-6 cm, and its own)
         # still leaves the ball in the rollers' reach; the intake pulls it in from there.
         intake_x_m=0.30,
+        roller_reach_m=0.414,  # a ball centred nearer than this touches the top roller
         encoder_counts_per_m=204.0,
         mount_position_m=(0.10, 0.0, 0.30),
         stereo_baseline_m=0.162,

@@ -102,10 +102,11 @@ def ball_obstacle(ball: np.ndarray | None) -> Circle | None:
 
 
 def ball_taken(pose: np.ndarray, ball: np.ndarray | None, robot: Robot) -> bool:
-    """Whether the ball lies past the rollers' pinch, within their opening: the intake has it.
+    """Whether the ball is in the rollers' reach: the intake has it, or is taking it.
 
-    Past the pinch is behind ``Robot.intake_x_m`` plus a ball's radius (where the run-in stops
-    the car) and ahead of the rear axle; a goto that leaves its path there has its ball.
+    In reach is ahead of the rear axle, nearer than where the top roller first touches a ball
+    (``Robot.roller_reach_m``), and within the rollers' opening. A goto that leaves its path
+    or is blocked (by the net it drove up to) there has its ball.
     """
     if ball is None:
         return False
@@ -113,4 +114,4 @@ def ball_taken(pose: np.ndarray, ball: np.ndarray | None, robot: Robot) -> bool:
     dx, dy = ball[0] - pose[0], ball[1] - pose[1]
     along, across = c * dx + s * dy, -s * dx + c * dy
     inside = robot.roller_opening_m / 2.0 - BALL_RADIUS_M
-    return 0.0 <= along <= robot.intake_x_m + BALL_RADIUS_M and abs(across) <= inside
+    return 0.0 <= along <= robot.roller_reach_m and abs(across) <= inside

@@ -68,6 +68,7 @@ LOST_TIMEOUT_S = 10.0  # with no pose to drive on this long, mid-route, the goto
 # from where it is expected is another ball (or none); the median of the last SIGHTINGS is the
 # ball, followed once it moves SIGHT_MOVE_M.
 SIGHT_WITHIN_M, SIGHT_GATE_M, SIGHTINGS, SIGHT_MOVE_M = (0.5, 3.5), 0.5, 5, 0.01
+STUCK = (FollowStatus.OFF_PATH, FollowStatus.BLOCKED)  # with the ball in the rollers: arrived
 BALL_OBSTACLE = "goto_ball"  # the ball's name in the cost map while a plan is searched
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
 CHOOSE_EVERY_S = 0.5  # stopped for an obstacle: wait or detour, decided again this often
@@ -249,8 +250,8 @@ class GotoDriver:
     def _react(self, t_s: float, follow: FollowCommand, pose: np.ndarray) -> None:
         """Arrive, replan (off the path, or blocked for long), wait or detour, or go on."""
         status, taken = follow.status, approach.ball_taken(pose, self._ball, self.parts.robot)
-        if status is FollowStatus.ARRIVED or (status is FollowStatus.OFF_PATH and taken):
-            self._arrive(t_s)  # off the run-in's end with the ball past the rollers: taken
+        if status is FollowStatus.ARRIVED or (taken and status in STUCK):
+            self._arrive(t_s)  # off the path or blocked, with the ball in the rollers: taken
             return
         if follow.status is FollowStatus.OFF_PATH:
             self._replan(t_s, follow.status.value)

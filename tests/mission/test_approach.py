@@ -20,18 +20,20 @@ def ahead(pose, along_m: float, across_m: float = 0.0) -> np.ndarray:
 
 
 @pytest.mark.parametrize("heading", [0.0, 1.46, -2.5])
-def test_a_ball_past_the_rollers_pinch_within_their_opening_is_taken(heading):
-    # A randomized sweep's run: off the run-in's end with the ball in the tube, the goto
-    # replanned towards the ball it had, found its start occupied by it, and gave up.
+def test_a_ball_in_the_rollers_reach_within_their_opening_is_taken(heading):
+    # Randomized sweep runs: off the run-in's end with the ball in the tube, or blocked by the
+    # net with the ball at the rollers, the goto replanned towards the ball it had, found its
+    # start occupied by it, and gave up.
     pose = (-1.64, -2.84, heading)
     assert ball_taken(pose, ahead(pose, ROBOT.intake_x_m), ROBOT)
+    assert ball_taken(pose, ahead(pose, 0.413, 0.007), ROBOT)  # touching the top roller
     assert ball_taken(pose, ahead(pose, 0.1, 0.05), ROBOT)
 
 
 @pytest.mark.parametrize(
     ("along", "across", "why"),
     [
-        (ROBOT.intake_x_m + BALL_RADIUS_M + 0.02, 0.0, "still ahead of the pinch"),
+        (ROBOT.roller_reach_m + 0.01, 0.0, "short of the top roller"),
         (0.6, 0.0, "in front of the car"),
         (ROBOT.intake_x_m, ROBOT.roller_opening_m / 2.0, "at the opening's edge: not in"),
         (ROBOT.intake_x_m, -0.3, "beside the car"),
