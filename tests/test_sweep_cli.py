@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import secrets
@@ -133,6 +134,46 @@ def test_a_killed_sweep_resumes_losing_nothing_and_repeating_nothing(one_worker,
     assert after[: len(before)] == before  # nothing lost, nothing rewritten
     assert sorted(json.loads(line)["index"] for line in after) == list(range(6))
     assert [comparable(r) for r in records(folder)[:4]] == [comparable(r) for r in records(out)]
+
+
+def children_of(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux's /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError, IndexError, ValueError):
+            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                found.append(int(stat.parent.name))
+    return found
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is alive (not gone, not a zombie left for a parent that is gone)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+def test_a_terminated_sweep_stops_its_workers_and_says_how_to_resume(one_worker, tmp_path):
+    spec, _ = one_worker
+    folder = tmp_path / "terminated"
+    command = [sys.executable, "-m", "ballbot.cli", "sim", "sweep", str(spec)]
+    command += ["--out", str(folder), "--workers", "2", "--runs", "6"]
+    sweep = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    results = folder / "results.jsonl"
+    deadline = time.monotonic() + 240.0
+    while time.monotonic() < deadline and not (results.exists() and results.read_text()):
+        time.sleep(0.2)
+    workers = children_of(sweep.pid)
+    assert workers
+    sweep.terminate()  # SIGTERM, as a batch queue's time limit sends
+    _, err = sweep.communicate(timeout=60)
+    assert sweep.returncode == 130 and "--resume" in err
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and any(running(pid) for pid in workers):
+        time.sleep(0.2)
+    assert not [pid for pid in workers if running(pid)]
 
 
 def test_runs_past_the_timeout_are_recorded_with_a_command_to_run_each_alone(tmp_path, capsys):

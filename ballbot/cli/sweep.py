@@ -9,8 +9,12 @@ failing runs' scenarios are written to ``failures/`` so that each can be run alo
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -120,9 +124,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     earlier = [results.records[i] for i in range(spec.runs) if i in results.records]
     progress = SweepProgress(spec.runs, earlier)
     try:
-        for record in pool.run(spec, todo):
-            results.append(record)
-            progress(record)
+        with _terminate_as_interrupt():  # a batch queue's kill: as Ctrl-C, workers stopped too
+            for record in pool.run(spec, todo):
+                results.append(record)
+                progress(record)
     except KeyboardInterrupt:
         progress.close()
         print(
@@ -148,6 +153,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for failure in summary["failures"][:10]:
         print(f"  run {failure['index']}: {failure['why']}\n    {failure['reproduce']}")
     return EXIT_OK if summary["failed"] == 0 else EXIT_FAILED
+
+
+def _interrupted(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt meanwhile (in the main thread; elsewhere, nothing)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _interrupted)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _longest_s(spec: SweepSpec) -> float:
