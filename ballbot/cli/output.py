@@ -20,7 +20,11 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
 
     The file is written whole or not at all: a full disk leaves the previous one as it was.
     """
-    text = json.dumps(data, indent=2) + "\n"
+    write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write UTF-8 ``text``, making the folder, whole or not at all; a CliError if it cannot."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as partial:

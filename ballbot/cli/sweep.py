@@ -20,7 +20,7 @@ from typing import Any, TextIO
 
 from ballbot.cli.args import bounded, whole
 from ballbot.cli.errors import EXIT_FAILED, EXIT_OK, CliError
-from ballbot.cli.output import atomic_path, check_folder, check_outputs
+from ballbot.cli.output import check_folder, check_outputs, write_text
 from ballbot.cli.sweep_pool import (
     LocalPool,
     RayPool,
@@ -198,18 +198,9 @@ def write_failures(spec: SweepSpec, out: Path, records: list[dict[str, Any]]) ->
             text = scenario_toml(spec, draw_run(spec, index))
         except ConfigError:  # undrawable: the record says why, and there is no file to run
             continue
-        _write_text(path, text)
+        write_text(path, text)
         files[index] = path
     return files
-
-
-def _write_text(path: Path, text: str) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(path) as partial:
-            partial.write_text(text, encoding="utf-8")
-    except OSError as error:
-        raise CliError(f"cannot write {path}: {error.strerror or error}") from None
 
 
 def write_plot(out: Path, spec: SweepSpec, records: list[dict[str, Any]]) -> Path | None:
@@ -233,7 +224,7 @@ def cmd_materialize(args: argparse.Namespace) -> int:
         run = draw_run(spec, args.index)
     except ConfigError as error:
         raise CliError(str(error)) from None
-    _write_text(out, scenario_toml(spec, run))
+    write_text(out, scenario_toml(spec, run))
     drawn = ", ".join(f"{k} = {v}" for k, v in run.values.items())
     print(f"{out}  (run {args.index}, seed {run.seed}, {run.redraws} redraws: {drawn})")
     return EXIT_OK

@@ -52,14 +52,18 @@ def load_scenario(path: Path | str) -> Scenario:
             the file, the key and what was expected.
     """
     path = Path(path)
-    text = read_text_file(path, "scenario file", MAX_SCENARIO_BYTES)
+    return parse_scenario(read_toml_file(path, "scenario file"), source=str(path))
+
+
+def read_toml_file(path: Path, what: str, max_bytes: int | None = None) -> dict:
+    """A TOML file's tables (``read_text_file``'s checks first); a ConfigError naming it."""
+    text = read_text_file(path, what, MAX_SCENARIO_BYTES if max_bytes is None else max_bytes)
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML: {error}") from None
     except RecursionError:
-        raise ConfigError(f"{path}: not a scenario: its tables or arrays nest too deep") from None
-    return parse_scenario(data, source=str(path))
+        raise ConfigError(f"{path}: not a {what}: its tables or arrays nest too deep") from None
 
 
 def read_text_file(path: Path, what: str, max_bytes: int) -> str:

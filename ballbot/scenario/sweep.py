@@ -13,7 +13,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ import numpy as np
 
 from ballbot.config import ConfigError, Table, UnknownKey
 from ballbot.scenario import placement
-from ballbot.scenario.loader import MAX_SCENARIO_BYTES, parse_scenario, read_text_file
+from ballbot.scenario.loader import parse_scenario, read_toml_file
 from ballbot.scenario.regions import Rect, court_regions, shrunk
 from ballbot.scenario.schema import Scenario
 
@@ -146,12 +145,7 @@ def load_sweep_spec(path: Path | str) -> SweepSpec:
             scenario format does not have; an empty range; no valid draw in ``max_redraws``.
     """
     path = Path(path)
-    text = read_text_file(path, "sweep spec", MAX_SCENARIO_BYTES)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path}: not valid TOML: {error}") from None
-    top = Table(path, data)
+    top = Table(path, read_toml_file(path, "sweep spec"))
     base_path = path.parent / top.string("base")
     base = _load_base(base_path, top)
     spec = SweepSpec(
@@ -174,11 +168,7 @@ def load_sweep_spec(path: Path | str) -> SweepSpec:
 
 
 def _load_base(base_path: Path, top: Table) -> dict[str, Any]:
-    text = read_text_file(base_path, "base scenario", MAX_SCENARIO_BYTES)
-    try:
-        base = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{base_path}: not valid TOML: {error}") from None
+    base = read_toml_file(base_path, "base scenario")
     if "base" in base and "vary" in base:
         raise ConfigError(f"{base_path}: a sweep spec; a sweep's base is a scenario file")
     parse_scenario(copy.deepcopy(base), source=str(base_path))  # the base must be valid alone
