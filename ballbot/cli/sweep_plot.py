@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no global figure state, no display
 
 from ballbot.scenario import placement
-from ballbot.scenario.sweep import SweepSpec
+from ballbot.scenario.sweep import SweepSpec, Vary
 
 PASS, FAIL = "#2a9d55", "#d1495b"
 MAX_METRIC_PANELS = 9
@@ -23,7 +23,7 @@ MAX_METRIC_PANELS = 9
 
 def plot_summary(path: Path, spec: SweepSpec, records: list[dict[str, Any]]) -> None:
     """Draw the summary figure of ``records`` to ``path`` (PNG)."""
-    varied = [v for v in spec.vary if not (v.kind == "choice" and len(v.values) == 1)]
+    varied = [v for v in spec.vary if not _constant(v)]
     metrics = sorted({n for r in records for n in ((r.get("report") or {}).get("metrics") or {})})[
         :MAX_METRIC_PANELS
     ]
@@ -54,6 +54,13 @@ def plot_summary(path: Path, spec: SweepSpec, records: list[dict[str, Any]]) -> 
     )
     figure.tight_layout()
     figure.savefig(path, dpi=80)
+
+
+def _constant(vary: Vary) -> bool:
+    """An entry that sets its key alike in every run: no panel (a choice of one, keep at 0 or 1)."""
+    return (vary.kind == "choice" and len(vary.values) == 1) or (
+        vary.kind == "keep" and vary.p in (0.0, 1.0)
+    )
 
 
 def _numeric(values: list[Any], passed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
