@@ -19,6 +19,7 @@ from ballbot.cli import main
 from ballbot.cli.sweep import _longest_s, load_spec
 from ballbot.cli.sweep_results import ResultsFile, summarize, wilson_interval
 from ballbot.scenario import load_scenario
+from tests.test_sweep_pool import running
 
 pytestmark = pytest.mark.sim
 
@@ -144,15 +145,6 @@ def children_of(pid: int) -> list[int]:
             if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
                 found.append(int(stat.parent.name))
     return found
-
-
-def running(pid: int) -> bool:
-    """Whether ``pid`` is alive (not gone, not a zombie left for a parent that is gone)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
 
 
 def test_a_terminated_sweep_stops_its_workers_and_says_how_to_resume(one_worker, tmp_path):

@@ -96,10 +96,10 @@ def test_workers_end_when_the_sweep_is_killed_even_mid_run(tmp_path):
 
 
 def running(pid: int) -> bool:
-    """Whether ``pid`` is a live process (a zombie is not)."""
+    """Whether ``pid`` is alive (not gone, not a zombie left for a parent that is gone)."""
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, IndexError):
+    except (OSError, IndexError):
         return False
     return state != "Z"
 

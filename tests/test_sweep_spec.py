@@ -151,6 +151,23 @@ def test_a_materialized_run_loads_as_the_same_scenario(tmp_path):
             "no valid scenario",
         ),  # fmt: skip
         ("", "at least one [[vary]]"),
+        # An array the base lacks altogether (pickup_straight has no players, no start x).
+        ('[[vary]]\nkey = "players[0].path"\nkind = "point"\nregion = "court"\n', "players[0]"),
+        (
+            '[[vary]]\nkey = "kidnap[0].to"\nkind = "pose"\nregion = "court"\n',
+            "no kidnap[0]: the base has 0 of them",
+        ),
+        # Two entries for one key: the first's draw would be recorded but never used.
+        (
+            '[[vary]]\nkey = ["robot.start", "robot.parked_at"]\nkind = "pose"\nregion = "court"\n'
+            '[[vary]]\nkey = "robot.parked_at"\nkind = "pose"\nregion = "near_half"\n',
+            "'robot.parked_at' is varied twice",
+        ),
+        ('[[vary]]\nkey = "seed"\nkind = "integer"\nrange = [0, 1e30]\n', "2^53"),
+        # Misspelt keys are named, not taken for missing ones.
+        ('[[vary]]\nkey = "court.lighting"\nkind = "choice"\nvaleus = ["x"]\n', "'vary[0].valeus'"),
+        ('[[vary]]\nkey = "balls[0].position"\nkind = "point"\nregoin = "court"\n', "regoin"),
+        ('[[vary]]\nkeys = "duration_s"\nkind = "uniform"\nrange = [1, 2]\n', "'vary[0].keys'"),
     ],
 )
 def test_bad_specs_are_refused_naming_what_is_wrong(tmp_path, vary, named):
@@ -202,34 +219,6 @@ def test_a_dropped_table_may_have_its_keys_drawn_and_array_items_drop_in_any_ord
     for run in (draw_run(spec, i) for i in range(20)):
         kept = [x for x, k in ((-9.0, "balls[0]"), (-8.4, "balls[1]")) if run.values[k]] + [-7.8]
         assert [b.position_m[0] for b in run.scenario.balls] == kept
-
-
-@pytest.mark.parametrize(
-    ("vary", "named"),
-    [
-        # An array the base lacks altogether (pickup_straight has no players, no start x).
-        ('[[vary]]\nkey = "players[0].path"\nkind = "point"\nregion = "court"\n', "players[0]"),
-        (
-            '[[vary]]\nkey = "kidnap[0].to"\nkind = "pose"\nregion = "court"\n',
-            "no kidnap[0]: the base has 0 of them",
-        ),
-        # Two entries for one key: the first's draw would be recorded but never used.
-        (
-            '[[vary]]\nkey = ["robot.start", "robot.parked_at"]\nkind = "pose"\nregion = "court"\n'
-            '[[vary]]\nkey = "robot.parked_at"\nkind = "pose"\nregion = "near_half"\n',
-            "'robot.parked_at' is varied twice",
-        ),
-        ('[[vary]]\nkey = "seed"\nkind = "integer"\nrange = [0, 1e30]\n', "2^53"),
-        # Misspelt keys are named, not taken for missing ones.
-        ('[[vary]]\nkey = "court.lighting"\nkind = "choice"\nvaleus = ["x"]\n', "'vary[0].valeus'"),
-        ('[[vary]]\nkey = "balls[0].position"\nkind = "point"\nregoin = "court"\n', "regoin"),
-        ('[[vary]]\nkeys = "duration_s"\nkind = "uniform"\nrange = [1, 2]\n', "'vary[0].keys'"),
-    ],
-)
-def test_more_bad_specs_are_refused_naming_what_is_wrong(tmp_path, vary, named):
-    with pytest.raises(ConfigError, match="spec.toml") as caught:
-        load_sweep_spec(write_spec(tmp_path, vary))
-    assert named in str(caught.value)
 
 
 def test_a_sweep_spec_as_the_base_is_refused_as_such(tmp_path):
