@@ -67,6 +67,40 @@ class Tracking:
     note: str = ""
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MissionStatus:
+    """What a mission driver (the ball boy) is doing and has done, in its own words.
+
+    Produced on request (``mission_status``) for whoever runs the stack: the progress line,
+    telemetry, and the referee's ``gave_up``. Never read back by the stack.
+
+    Attributes:
+        phase: the match as the robot reads it (``live``, ``dead``, ``unknown``).
+        branch: the behaviour tree's active branch (``safety``, ``wait``, ``fetch``, ...).
+        target_m: (2,) the ball it is after, where it believes it is (None: none).
+        carrying: balls it believes are in its pickup.
+        delivered: balls it has ejected at the delivery pose.
+        gave_up: balls it gave up on (after its retries).
+        known: dead balls it knows of and has not fetched.
+        note: its last decision, in words.
+    """
+
+    phase: str
+    branch: str
+    target_m: np.ndarray | None = None
+    carrying: int = 0
+    delivered: int = 0
+    gave_up: int = 0
+    known: int = 0
+    note: str = ""
+
+
+def mission_status(driver: object) -> MissionStatus | None:
+    """A driver's mission status, if it runs a mission (offers ``mission()``), else None."""
+    mission = getattr(driver, "mission", None)
+    return mission() if callable(mission) else None
+
+
 class Driver(Protocol):
     """The stack's side of a run: reacts to each event by commanding the robot."""
 

@@ -6,7 +6,7 @@ from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import DriveCommand, Estimator, Event, PoseEstimate
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-from ballbot.mission.driver import Driver, Tracking
+from ballbot.mission.driver import Driver, MissionStatus, Tracking, mission_status
 
 
 class LocalizingDriver:
@@ -45,3 +45,7 @@ class LocalizingDriver:
     def tracking(self) -> Tracking | None:
         """The wrapped driver's."""
         return self.driver.tracking()
+
+    def mission(self) -> MissionStatus | None:
+        """The wrapped driver's (None: it runs no mission)."""
+        return mission_status(self.driver)
