@@ -34,6 +34,8 @@ from ballbot.control.steering import SteeringLaw
 from ballbot.localization.court_model import court_model
 from ballbot.localization.localizer import Localizer
 from ballbot.localization.priors import StartPrior
+from ballbot.mission.ball_boy import BallBoyDriver, BallBoyParts
+from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.brief import Brief
 from ballbot.mission.driver import Driver
 from ballbot.mission.goto import GotoDriver, GotoParts
@@ -119,10 +121,41 @@ def goto_driver(brief: Brief, parts: DriverParts) -> Driver:
     return GotoDriver(task, goto_parts)
 
 
+def ball_boy_driver(brief: Brief, parts: DriverParts) -> Driver:
+    """The ball boy: legs of goto (Stanley, the stereo obstacles) over one cost map and planner.
+
+    Raises:
+        SettingError: the brief does not localize (key ``localization``).
+    """
+    task = brief.task
+    assert isinstance(task, BallBoyTask)
+    if parts.localizer is None:
+        raise SettingError(
+            "the ball boy drives on the particle filter's pose",
+            key="localization",
+            hint="set [localization] enabled = true",
+        )
+    costmap = CostMap(brief.court)
+    planner = make_planner(costmap, tables=shared_tables())
+    goto_parts = GotoParts(
+        planner=planner,
+        law=Stanley(),
+        localizer=parts.localizer,
+        telemetry=parts.telemetry,
+        known_start=brief.prior in (StartPrior.PARKED, StartPrior.CORNER),
+        watch=ObstacleWatch(costmap, planner.graph.robot, telemetry=parts.telemetry),
+    )
+    ball_boy = BallBoyParts(
+        goto=goto_parts, court=brief.court, tilt_rad=brief.mount_rad[1], telemetry=parts.telemetry
+    )
+    return BallBoyDriver(task, ball_boy, start_s=parts.start_s)
+
+
 # [driver] kind -> the driver of that task.
 DRIVERS: dict[str, Callable[[Brief, DriverParts], Driver]] = {
     ScriptTask.kind: script_driver,
     GotoTask.kind: goto_driver,
+    BallBoyTask.kind: ball_boy_driver,
 }
 
 

@@ -64,7 +64,9 @@ class BallBoyTask:
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be positive, got {value}")
         if not (1 <= self.max_balls <= 3):
-            raise ValueError(f"max_balls must be 1 to 3 (the tube holds three), got {self.max_balls}")
+            raise ValueError(
+                f"max_balls must be 1 to 3 (the tube holds three), got {self.max_balls}"
+            )
         if not (0 <= self.retries <= 5):
             raise ValueError(f"retries must be 0 to 5, got {self.retries}")
         if not (0.05 <= self.cruise_mps <= 2.0):

@@ -16,12 +16,13 @@ from dataclasses import dataclass, field
 from ballbot.court_raster import SurfaceColours
 from ballbot.geometry import Court, itf_doubles_court
 from ballbot.localization.priors import StartPrior
+from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.script import ScriptTask
 
 # What the stack can be told to do: one frozen dataclass per ``[driver] kind``, each with a
 # ``kind`` class attribute. New kinds join the union and the composition's registry.
-Task = ScriptTask | GotoTask
+Task = ScriptTask | GotoTask | BallBoyTask
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

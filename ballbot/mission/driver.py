@@ -82,6 +82,7 @@ class MissionStatus:
         delivered: balls it has ejected at the delivery pose.
         gave_up: balls it gave up on (after its retries).
         known: dead balls it knows of and has not fetched.
+        attempts: pickups it has tried (each approach into a ball).
         note: its last decision, in words.
     """
 
@@ -92,6 +93,7 @@ class MissionStatus:
     delivered: int = 0
     gave_up: int = 0
     known: int = 0
+    attempts: int = 0
     note: str = ""
 
 

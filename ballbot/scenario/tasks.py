@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 from ballbot.config import Table
 from ballbot.hal.messages import Pickup
+from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.brief import Task
 from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.script import ScriptStep, ScriptTask
@@ -87,9 +88,47 @@ def _goto(table: Table) -> GotoTask:
     )
 
 
+def _pose(table: Table, key: str) -> tuple[float, float, float]:
+    """A ``[x, y, heading_deg]`` pose where the car fits (inside the fence, off the net)."""
+    x, y, heading = table.numbers(key, 3)
+    pose = (x, y, math.radians(heading))
+    problem = placement.robot_pose_problem(placement.COURT, placement.ROBOT, pose)
+    if problem is not None:
+        raise table.error(key, problem)
+    return pose
+
+
+def _ball_boy(table: Table) -> BallBoyTask:
+    """``park`` and ``deliver`` poses, and the match rules' thresholds (docs/ball_boy.md)."""
+    defaults = BallBoyTask(park=(0.0, 0.0, 0.0), deliver=(0.0, 0.0, 0.0))
+
+    def number(key: str, low: float, high: float) -> float:
+        return table.number(key, getattr(defaults, key), minimum=low, maximum=high)
+
+    return BallBoyTask(
+        park=_pose(table, "park"),
+        deliver=_pose(table, "deliver"),
+        tick_hz=number("tick_hz", 1.0, 50.0),
+        dead_after_s=number("dead_after_s", 0.5, 10.0),
+        live_ball_mps=number("live_ball_mps", 0.3, 20.0),
+        live_player_mps=number("live_player_mps", 0.3, 8.0),
+        quiet_s=number("quiet_s", 0.5, 30.0),
+        player_clear_m=number("player_clear_m", 0.1, 5.0),
+        max_balls=table.integer("max_balls", defaults.max_balls, minimum=1, maximum=3),
+        retries=table.integer("retries", defaults.retries, minimum=0, maximum=5),
+        cruise_mps=number("cruise_mps", 0.05, 2.0),
+        deliver_wait_s=number("deliver_wait_s", 0.0, 60.0),
+    )
+
+
 def check_goto(scenario: Scenario, top: Table) -> None:
     """A goto's pose source must exist; tracking metrics need a goto to measure."""
     task = scenario.driver
+    if isinstance(task, BallBoyTask) and not scenario.localization.enabled:
+        raise top.error(
+            "driver.kind", "the ball boy drives on the particle filter: set [localization] "
+            "enabled = true",
+        )  # fmt: skip
     if isinstance(task, GotoTask):
         if task.pose is PoseSource.MOCAP and not scenario.sim.mocap:
             raise top.error(
@@ -111,4 +150,8 @@ def check_goto(scenario: Scenario, top: Table) -> None:
 
 
 # ``[driver] kind`` -> the reader of the rest of the table (``kind`` itself is read already).
-TASK_READERS: dict[str, Callable[[Table], Task]] = {ScriptTask.kind: _script, GotoTask.kind: _goto}
+TASK_READERS: dict[str, Callable[[Table], Task]] = {
+    ScriptTask.kind: _script,
+    GotoTask.kind: _goto,
+    BallBoyTask.kind: _ball_boy,
+}

@@ -1,0 +1,476 @@
+"""The ball boy (``[driver] kind = "ball_boy"``): wait off court, fetch, deliver, re-park.
+
+The paper's robot never had this job done end to end (its mission waited for a keypress before
+each pickup and each drive). Here a behaviour tree (``ball_boy_tree``) decides, at the task's
+rate, over what perception tells it:
+
+- the **match model** (``match_phase``): live or dead play, and the dead balls known, from the
+  ball tracks (``ball_watch``) and the players the stereo obstacle watch tracks;
+- the **pose** from the particle filter, trusted as a ``goto`` trusts it;
+- the link: odometry arriving.
+
+Every drive is a *leg*: a ``GotoDriver`` (plan, follow, avoid players, approach a ball with the
+rollers on) made for one goal and dropped when the tree moves on. While play is live, every leg
+that starts off the court plans round the court's lines (a keep-out polygon in the cost map),
+so the car never drives onto the court during a point; a leg that starts on the court (after a
+fetch) plans without it, and if play restarts on the way the tree sends the car off first.
+
+Parked, the car sweeps the court with the pan/tilt mount (``SCAN_PANS_DEG``); a point over and
+nothing seen after a sweep, it tours viewpoints round the court (``ballbot.mission.viewpoints``)
+and looks from each. Times are the HAL clock's; nothing here reads any other.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from py_trees.common import Status
+
+from ballbot.geometry import Court, Robot, ballbot_robot
+from ballbot.hal.messages import (
+    DriveCommand,
+    Estimator,
+    Event,
+    MountCommand,
+    Odometry,
+    Pickup,
+    PoseEstimate,
+    StereoFrame,
+)
+from ballbot.hal.robot import RobotCommands
+from ballbot.localization.localizer import Localizer
+from ballbot.mission import approach, viewpoints
+from ballbot.mission.ball_boy_task import BallBoyTask
+from ballbot.mission.ball_boy_tree import active_branch, build_tree
+from ballbot.mission.ball_watch import BallWatch
+from ballbot.mission.driver import MissionStatus, Tracking
+from ballbot.mission.goto import GotoParts
+from ballbot.mission.goto_task import GotoTask
+from ballbot.mission.legs import Legs
+from ballbot.mission.match_phase import KnownBall, MatchModel, PhaseParams, Players
+from ballbot.telemetry import NullTelemetry, Telemetry
+
+STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
+SCAN_PANS_DEG = (0.0, 40.0, 75.0, 40.0, 0.0, -40.0, -75.0, -40.0)  # parked: the mount's sweep
+SCAN_DWELL_S = 1.9  # at each pan: longer than the dead-ball rule's stationary window
+VIEW_PANS_DEG = (0.0, 60.0, -60.0)  # at a viewpoint
+LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
+LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
+LOST_AFTER_S = 2.0  # ... for this long
+CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
+MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
+EJECT_S, EJECT_GAP_S = 0.5, 1.2  # one EJECT, then the next ball rolls into the pinch
+PARK_TOLERANCE = (0.08, math.radians(6.0))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BallBoyParts:
+    """What the ball boy is built with (the composition's choices): a goto's parts, the court."""
+
+    goto: GotoParts
+    court: Court
+    tilt_rad: float
+    robot: Robot = field(default_factory=ballbot_robot)
+    telemetry: Telemetry | None = None
+    balls: BallWatch | None = None  # None: the left camera's sightings, tracked
+
+
+class BallBoyDriver:
+    """The ball boy (see the module docstring); a ``Driver`` and the tree's ``Mission``."""
+
+    def __init__(self, task: BallBoyTask, parts: BallBoyParts, *, start_s: float = 0.0) -> None:
+        if parts.goto.localizer is None:
+            raise ValueError("the ball boy localizes: it needs the localizer")
+        self.task, self.parts = task, parts
+        self.telemetry = parts.telemetry or NullTelemetry()
+        self.localizer: Localizer = parts.goto.localizer
+        params = PhaseParams(
+            dead_after_s=task.dead_after_s,
+            live_ball_mps=task.live_ball_mps,
+            live_player_mps=task.live_player_mps,
+            quiet_s=task.quiet_s,
+            player_clear_m=task.player_clear_m,
+        )
+        self.balls = parts.balls or BallWatch(params.tracker())
+        self.match = MatchModel(params, start_s, self._fetchable)
+        self.tree = build_tree(self)
+        self.legs = Legs(parts.goto, parts.court, self.telemetry)
+        self.last_command, self._sent_s, self._now_s = STOP, -math.inf, start_s
+        self._tick_s, self._odometry_s, self._lost_since = start_s, start_s, None
+        self._pose: np.ndarray | None = None
+        self.target: KnownBall | None = None
+        self.carrying = self.delivered = self.gave_up = self.attempts = 0
+        self._arrived_s: float | None = None  # on the target ball
+        self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
+        self._parked = False
+        self._scan_i, self._scan_s = 0, start_s
+        self._mount_pan = 0.0
+        self._searched = False  # the viewpoints toured since play was last live
+        self._view_i = 0  # the next viewpoint
+        self._view_s: float | None = None  # when the look from a viewpoint began
+        self._scanned = False  # a whole sweep from the parking spot since play was live
+        self.note, self.branch = "", ""
+        self._views = viewpoints.tour(parts.court, task.park)
+        self._players = Players.none()
+        self._robot: RobotCommands | None = None
+
+    # --- the Driver Protocol -----------------------------------------------------------------
+
+    def estimates(self) -> dict[Estimator, PoseEstimate]:
+        """None of its own (the localizer's come through its wrapper)."""
+        return {}
+
+    def tracking(self) -> Tracking | None:
+        """The leg's path (None between legs)."""
+        return None if self.legs.leg is None else self.legs.leg.goto.tracking()
+
+    def mission(self) -> MissionStatus:
+        """What it is doing, for the progress line, telemetry and the referee."""
+        return MissionStatus(
+            phase=self.match.phase(self._now_s).value,
+            branch=self.branch,
+            target_m=None if self.target is None else self.target.position_m.copy(),
+            carrying=self.carrying,
+            delivered=self.delivered,
+            gave_up=self.gave_up,
+            known=len(self.match.known),
+            attempts=self.attempts,
+            note=self.note,
+        )
+
+    def on_event(self, event: Event, robot: RobotCommands) -> None:
+        """Hand the event to the leg; perceive on frames; tick the tree when it is due."""
+        self._now_s = event.t_s
+        if isinstance(event, Odometry):
+            self._odometry_s = event.t_s
+        if self.legs.leg is not None:
+            self.legs.leg.goto.on_event(event, robot)
+            self.last_command = self.legs.leg.goto.last_command
+        if isinstance(event, StereoFrame):
+            self._perceive(event, robot)
+        self._tick(event.t_s, robot)
+
+    def on_tick(self, now_s: float, robot: RobotCommands) -> None:
+        """Tick the tree when due; keep the watchdog fed."""
+        self._now_s = now_s
+        self._tick(now_s, robot)
+        if self.legs.leg is not None:
+            self.legs.leg.goto.on_tick(now_s, robot)
+            self.last_command = self.legs.leg.goto.last_command
+        elif now_s - self._sent_s >= 0.05:
+            self._send(now_s, robot, self._own_command(now_s))
+
+    # --- perception --------------------------------------------------------------------------
+
+    def _perceive(self, frame: StereoFrame, robot: RobotCommands) -> None:
+        pose = self.pose()
+        watch = self.parts.goto.watch
+        if watch is not None and self.legs.leg is None:  # a leg's goto runs the watch itself
+            watch.on_frame(frame, robot.calibration(), pose)
+        if watch is not None:
+            confirmed = watch.tracker.confirmed()
+            self._players = Players(
+                centres_m=np.array([t.centre_m for t in confirmed]).reshape(-1, 2),
+                velocities_mps=np.array([t.velocity_mps for t in confirmed]).reshape(-1, 2),
+            )
+        shown = self.balls.on_frame(frame, robot.calibration(), pose)
+        tracker = self.balls.tracker
+        was_live = self.match.live(frame.t_s)
+        for ball in self.match.update(
+            frame.t_s, tracker.targets(frame.t_s), tracker.stationary(frame.t_s), self._players,
+            shown,
+        ):  # fmt: skip
+            self._say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
+        if self.match.live(frame.t_s) and not was_live:
+            self._say("play is live")
+        if self.match.live(frame.t_s):
+            self._searched = self._scanned = False
+
+    def pose(self) -> np.ndarray | None:
+        """The pose to act on: the filter's, as a goto would trust it (None: none yet)."""
+        estimate = self.localizer.estimates().get(Estimator.MCL)
+        if estimate is None or estimate.pose is None:
+            return None
+        return np.array(estimate.pose)
+
+    def _fetchable(self, xy_m: np.ndarray) -> np.ndarray:
+        """Where a dead ball may lie to be fetched: in the fence, off the net, not delivered."""
+        return viewpoints.fetchable(self.parts.court, self.task.deliver, xy_m)
+
+    # --- the tree's conditions and actions (``ball_boy_tree.Mission``) -------------------------
+
+    def trouble(self) -> str | None:
+        """Why the car must hold still: the link quiet, or the fix lost for a while."""
+        now = self._now_s
+        if now - self._odometry_s > LINK_TIMEOUT_S:
+            return f"no odometry for {now - self._odometry_s:.1f} s"
+        estimate = self.localizer.estimates().get(Estimator.MCL)
+        poor = estimate is None or estimate.pose is None
+        if not poor and not estimate.localized and estimate.quality is not None:
+            poor = estimate.quality < LOST_QUALITY
+        if not poor:
+            self._lost_since = None
+            return None
+        self._lost_since = now if self._lost_since is None else self._lost_since
+        return "localization lost" if now - self._lost_since >= LOST_AFTER_S else None
+
+    def hold_step(self) -> Status:
+        """Stand still; sweep the mount so the court's lines come into view."""
+        self.stop_leg(self.trouble() or "trouble")
+        self._sweep_mount(self._now_s, VIEW_PANS_DEG)
+        return Status.RUNNING
+
+    def must_clear_court(self) -> bool:
+        """Play live (or not known dead) with the footprint on the court's lines."""
+        pose = self.pose()
+        return pose is not None and self.match.live(self._now_s) and self._on_court(pose)
+
+    def clear_step(self) -> Status:
+        """Drive to the nearest pose off the court (no keep-out: the car is on it)."""
+        pose = self.pose()
+        if self._leg_is("clear court"):
+            return self._leg_status()
+        assert pose is not None
+        exit_pose = viewpoints.nearest_exit(self.parts.court, self.parts.robot, pose)
+        self._start_leg("clear court", GotoTask(goal=exit_pose, tolerance_m=0.3,
+                                                tolerance_rad=math.pi), keep_out=False)  # fmt: skip
+        return Status.RUNNING
+
+    def should_deliver(self) -> bool:
+        """Balls aboard, and the tube full, no fetchable ball known, or play live."""
+        if self.carrying == 0:
+            return False
+        if self._eject_from_s is not None or self._leg_is("deliver"):
+            return True
+        return self.carrying >= self.task.max_balls or not self.can_fetch()
+
+    def deliver_step(self) -> Status:
+        """To the delivery pose; there, one EJECT per ball, spaced for the next to roll in."""
+        now = self._now_s
+        if self._eject_from_s is None:
+            if not self._leg_is("deliver"):
+                self._start_leg("deliver", self._pose_task(self.task.deliver))
+                return Status.RUNNING
+            status = self._leg_status()
+            if status is not Status.SUCCESS:
+                return status
+            self.stop_leg("at the delivery pose")
+            self._eject_from_s = now + self.task.deliver_wait_s
+            self._say(f"ejecting {self.carrying}")
+        if now < self._eject_from_s + self.carrying * (EJECT_S + EJECT_GAP_S):
+            return Status.RUNNING
+        self.delivered += self.carrying
+        self._say(f"delivered {self.carrying}; {self.delivered} in all")
+        self.carrying, self._eject_from_s = 0, None
+        return Status.SUCCESS
+
+    def can_fetch(self) -> bool:
+        """The point over and a ball known that no player stands over (or one targeted)."""
+        if self.match.live(self._now_s) or self.carrying >= self.task.max_balls:
+            return False
+        if self.target is not None and any(b is self.target for b in self.match.known):
+            return True
+        return self._choose_target() is not None
+
+    def fetch_step(self) -> Status:
+        """Drive into the target; after arriving, confirm; a miss is retried, then given up."""
+        if self.target is None or not any(b is self.target for b in self.match.known):
+            self.target = self._choose_target()
+            self._arrived_s = None
+            if self.target is None:
+                return Status.FAILURE
+        ball = self.target
+        if self._arrived_s is None:
+            if not self._leg_is("fetch"):
+                self.attempts += 1
+                ball.attempts += 1
+                self._say(f"fetching #{ball.ball_id} (try {ball.attempts})")
+                task = GotoTask(ball=tuple(ball.position_m), cruise_mps=self.task.cruise_mps)
+                self._start_leg("fetch", task, keep_out=False)
+                return Status.RUNNING
+            status = self._leg_status()
+            if status is Status.RUNNING:
+                return status
+            if status is Status.FAILURE:
+                return self._missed(ball, f"the approach failed: {self.note}")
+            self._arrived_s = self._now_s
+        if self._now_s - self._arrived_s < CONFIRM_S:
+            return Status.RUNNING  # the leg's goto holds still with the rollers on
+        left = self._left_behind(ball)
+        if left is not None:
+            self.match.move(ball, left)
+            return self._missed(ball, "the ball is still there")
+        self.stop_leg("ball taken")
+        self.carrying += 1
+        self._searched = True  # this point's balls were found: no tour until the next
+        self.match.remove(ball)
+        self.target, self._arrived_s = None, None
+        self._say(f"took #{ball.ball_id}; {self.carrying} aboard")
+        return Status.SUCCESS
+
+    def should_search(self) -> bool:
+        """The point over, nothing known, a sweep from the parking spot done, not yet toured."""
+        if self.match.live(self._now_s) or self.match.known or self._searched:
+            return False
+        return self._scanned or self._leg_is("search") or self._view_s is not None
+
+    def search_step(self) -> Status:
+        """Drive to the next viewpoint and look from it; after the last, the search is done."""
+        if self._view_i >= len(self._views):
+            self._searched, self._view_i = True, 0
+            self._say("searched every viewpoint: nothing")
+            return Status.FAILURE
+        if self._view_s is None:
+            if not self._leg_is("search"):
+                self._start_leg("search", self._pose_task(self._views[self._view_i]))
+                return Status.RUNNING
+            status = self._leg_status()
+            if status is Status.RUNNING:
+                return status
+            self.stop_leg("at a viewpoint")
+            self._view_s = self._now_s
+        if self._sweep_mount(self._view_s, VIEW_PANS_DEG):
+            self._view_s, self._view_i = None, self._view_i + 1
+        return Status.RUNNING
+
+    def park_step(self) -> Status:
+        """Back to the parking spot; SUCCESS once there (within a goto's park tolerance)."""
+        if self._leg_is("re-park"):
+            status = self._leg_status()
+            if status is Status.SUCCESS:
+                self.stop_leg("parked")
+                self._parked = True
+            return Status.RUNNING if status is Status.RUNNING else Status.SUCCESS
+        if self._parked:
+            return Status.SUCCESS
+        self._start_leg("re-park", self._pose_task(self.task.park))
+        return Status.RUNNING
+
+    def scan_step(self) -> Status:
+        """Parked: sweep the mount over the court; a whole sweep sets ``_scanned``."""
+        if self._sweep_mount(self._scan_s, SCAN_PANS_DEG):
+            self._scan_s, self._scanned = self._now_s, True
+        return Status.RUNNING
+
+    def stop_leg(self, why: str, owner: str | None = None) -> None:
+        """Drop the leg under way (``owner``'s only, if given)."""
+        self.legs.stop(why, owner)
+
+    # --- the work ----------------------------------------------------------------------------
+
+    def _tick(self, now_s: float, robot: RobotCommands) -> None:
+        if now_s - self._tick_s < 1.0 / self.task.tick_hz - 1e-9:
+            return
+        self._tick_s = now_s
+        self._robot: RobotCommands | None = robot
+        self.tree.tick()
+        branch = active_branch(self.tree)
+        if branch != self.branch:
+            self._say(f"branch: {branch}")
+            self.branch = branch
+        self._publish(now_s)
+
+    def _start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
+        """Start a drive, pan forward; off the court, it plans round it (``legs``)."""
+        self._parked = False
+        if keep_out is None:
+            pose = self.pose()
+            keep_out = not (pose is not None and self._on_court(pose))
+        self._point_mount(0.0)
+        self.legs.start(name, task, keep_out=keep_out)
+
+    def _leg_is(self, name: str) -> bool:
+        return self.legs.is_(name)
+
+    def _leg_status(self) -> Status:
+        status, note = self.legs.status()
+        if status is Status.FAILURE:
+            self._say(f"the leg failed: {note}")
+        return status
+
+    def _pose_task(self, goal: tuple[float, float, float]) -> GotoTask:
+        tolerance_m, tolerance_rad = PARK_TOLERANCE
+        return GotoTask(
+            goal=goal,
+            cruise_mps=self.task.cruise_mps,
+            tolerance_m=tolerance_m,
+            tolerance_rad=tolerance_rad,
+            max_replans=8,
+        )
+
+    def _choose_target(self) -> KnownBall | None:
+        pose = self.pose()
+        if pose is None:
+            return None
+        return self.match.nearest(pose[:2], self._players)
+
+    def _missed(self, ball: KnownBall, why: str) -> Status:
+        self.stop_leg(why)
+        self._arrived_s = None
+        if ball.attempts > self.task.retries:
+            self.gave_up += 1
+            self.match.give_up(ball)
+            self.target = None
+            self._say(f"gave up on #{ball.ball_id} after {ball.attempts} tries ({why})")
+            return Status.FAILURE
+        self._say(f"missed #{ball.ball_id} ({why}): trying again")
+        return Status.RUNNING
+
+    def _left_behind(self, ball: KnownBall) -> np.ndarray | None:
+        """Where a ball still lies near the target, out of the rollers' reach (None: none)."""
+        pose = self.pose()
+        for track in self.balls.tracker.targets(self._now_s):
+            xy = track.position_m
+            near = float(np.hypot(*(xy - ball.position_m))) < MISSED_WITHIN_M
+            if near and not (pose is not None and approach.ball_taken(pose, xy, self.parts.robot)):
+                return xy
+        return None
+
+    def _on_court(self, pose: np.ndarray) -> bool:
+        return viewpoints.footprint_on_court(self.parts.court, self.parts.robot, pose)
+
+    def _sweep_mount(self, since_s: float, pans_deg: tuple[float, ...]) -> bool:
+        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held."""
+        i = int((self._now_s - since_s) // SCAN_DWELL_S)
+        if i >= len(pans_deg):
+            return True
+        self._point_mount(math.radians(pans_deg[i]))
+        return False
+
+    def _point_mount(self, pan_rad: float) -> None:
+        robot = self._robot
+        if robot is None or abs(pan_rad - self._mount_pan) < 1e-6:
+            return
+        self._mount_pan = pan_rad
+        robot.send_mount(MountCommand(pan_rad=pan_rad, tilt_rad=self.parts.tilt_rad))
+
+    def _own_command(self, now_s: float) -> DriveCommand:
+        """Between legs: standing still; at the delivery pose, an EJECT pulse per ball."""
+        pickup = Pickup.OFF
+        if self._eject_from_s is not None and now_s >= self._eject_from_s:
+            period = EJECT_S + EJECT_GAP_S
+            k, into = divmod(now_s - self._eject_from_s, period)
+            if k < self.carrying and into < EJECT_S:
+                pickup = Pickup.EJECT
+        return replace(STOP, pickup=pickup)
+
+    def _send(self, t_s: float, robot: RobotCommands, cmd: DriveCommand) -> None:
+        self._sent_s = t_s
+        self.last_command = robot.send_drive(cmd)
+
+    def _say(self, message: str) -> None:
+        self.note = message
+        self.telemetry.text(f"ball boy @ {self._now_s:.1f} s: {message}")
+
+    def _publish(self, now_s: float) -> None:
+        if isinstance(self.telemetry, NullTelemetry):
+            return
+        self.telemetry.set_time(now_s)
+        self.telemetry.scalar("mission/live", float(self.match.live(now_s)))
+        self.telemetry.scalar("mission/carrying", float(self.carrying))
+        if self.target is not None:
+            self.telemetry.point("mission/target", self.target.position_m)
+        known = [b.position_m for b in self.match.known]
+        self.telemetry.outlines("mission/known", [viewpoints.mark(p) for p in known])

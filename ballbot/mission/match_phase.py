@@ -1,0 +1,214 @@
+"""The match as the robot reads it: live or dead, and the dead balls it knows of.
+
+Pure bookkeeping over what perception hands it each frame (ball tracks and player tracks in the
+court frame, and which court places the frame showed well); no images, no I/O.
+
+- **Live play**: a tracked ball moving faster than ``live_ball_mps``, or a player moving faster
+  than ``live_player_mps`` (running), is live play; the point is over once ``quiet_s`` has passed
+  without either. Until then (and from the start, before anything has been seen for that long)
+  the point is taken as live: the robot keeps off the court while it does not know.
+- **A dead ball**: a confirmed track at rest (the tracker's stationary test over
+  ``dead_after_s``) while the point is over, inside the fenced area, outside what is never
+  fetched (the delivery zone), with no player within ``player_clear_m`` of it. Dead balls are
+  remembered where they were seen, after their tracks are gone (the cameras look elsewhere).
+- **Forgetting**: a remembered ball that frames showing its place well have not seen for
+  ``forget_s`` is gone (a player picked it up, or it was never there).
+"""
+
+from __future__ import annotations
+
+import enum
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballbot.perception.ball_tracker import Track, TrackerParams
+
+Places = Callable[[np.ndarray], np.ndarray]  # (N, 2) court points -> (N,) bool
+SAME_BALL_M = 0.4  # a stationary track this near a remembered ball is that ball
+
+
+class MatchPhase(enum.Enum):
+    """Whether a point is being played, as far as the robot can tell."""
+
+    UNKNOWN = "unknown"  # not watched for long enough yet: treated as live
+    LIVE = "live"
+    DEAD = "dead"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PhaseParams:
+    """The match-phase rules' thresholds (the ball boy's task carries them)."""
+
+    dead_after_s: float = 1.5
+    live_ball_mps: float = 2.0
+    live_player_mps: float = 1.6
+    quiet_s: float = 2.0
+    player_clear_m: float = 1.0
+    forget_s: float = 1.5
+
+    def tracker(self) -> TrackerParams:
+        """The ball tracker's parameters for this rule (its stationary window)."""
+        return TrackerParams(stationary_after_s=self.dead_after_s)
+
+
+@dataclass(slots=True)
+class KnownBall:
+    """A dead ball the robot knows of.
+
+    Attributes:
+        ball_id: its number (never reused).
+        position_m: (2,) where it was last seen at rest (court frame).
+        seen_s: when it was last seen there.
+        missed_s: how long frames that showed its place well have not seen it, since then.
+        attempts: pickups tried on it.
+    """
+
+    ball_id: int
+    position_m: np.ndarray
+    seen_s: float
+    missed_s: float = 0.0
+    attempts: int = 0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Players:
+    """Players as the obstacle tracker has them: (P, 2) centres and (P, 2) velocities."""
+
+    centres_m: np.ndarray
+    velocities_mps: np.ndarray
+
+    @staticmethod
+    def none() -> Players:
+        """No players seen."""
+        return Players(centres_m=np.zeros((0, 2)), velocities_mps=np.zeros((0, 2)))
+
+
+class MatchModel:
+    """Live or dead, and the dead balls (see the module docstring).
+
+    Args:
+        params: the thresholds.
+        start_s: when watching began (the point counts as live for ``quiet_s`` after it).
+        fetchable: which court points a dead ball may lie on to be fetched (inside the fence,
+            off the net, outside the delivery zone).
+    """
+
+    def __init__(self, params: PhaseParams, start_s: float, fetchable: Places) -> None:
+        self.params = params
+        self.fetchable = fetchable
+        self.last_live_s = start_s
+        self.seen_live = False
+        self.known: list[KnownBall] = []
+        self.given_up: list[np.ndarray] = []  # where balls lie that were given up on
+        self._ids = itertools.count(1)
+        self._last_s = start_s
+
+    def phase(self, now_s: float) -> MatchPhase:
+        """The phase at ``now_s``."""
+        if now_s - self.last_live_s < self.params.quiet_s:
+            return MatchPhase.LIVE if self.seen_live else MatchPhase.UNKNOWN
+        return MatchPhase.DEAD
+
+    def live(self, now_s: float) -> bool:
+        """Whether the robot must keep off the court (live, or not yet known)."""
+        return self.phase(now_s) is not MatchPhase.DEAD
+
+    def update(
+        self,
+        t_s: float,
+        tracks: list[Track],
+        stationary: list[Track],
+        players: Players,
+        shown: Places | None,
+    ) -> list[KnownBall]:
+        """Take one frame's perception; returns the balls newly known dead.
+
+        Args:
+            t_s: the frame's time.
+            tracks: the ball tracker's confirmed tracks seen lately.
+            stationary: those of them at rest.
+            players: the obstacle tracker's confirmed tracks.
+            shown: which court places this frame showed well (None: it showed nothing: no
+                pose to place them by).
+        """
+        dt, self._last_s = max(0.0, t_s - self._last_s), t_s
+        p = self.params
+        fast_ball = any(track.speed_mps > p.live_ball_mps for track in tracks)
+        speeds = np.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
+        if fast_ball or bool(np.any(speeds > p.live_player_mps)):
+            self.last_live_s, self.seen_live = t_s, True
+        new = []
+        if self.phase(t_s) is MatchPhase.DEAD:
+            new = self._note_dead(t_s, stationary, players)
+        self._forget(t_s, dt, tracks, shown)
+        return new
+
+    def player_near(self, ball: KnownBall, players: Players) -> bool:
+        """Whether a player stands within ``player_clear_m`` of ``ball``."""
+        if len(players.centres_m) == 0:
+            return False
+        gaps = np.hypot(*(players.centres_m - ball.position_m).T)
+        return bool(np.min(gaps) < self.params.player_clear_m)
+
+    def remove(self, ball: KnownBall) -> None:
+        """Forget ``ball`` (taken)."""
+        self.known = [b for b in self.known if b.ball_id != ball.ball_id]
+
+    def give_up(self, ball: KnownBall) -> None:
+        """Forget ``ball`` and never take a ball at rest where it lies for one again."""
+        self.remove(ball)
+        self.given_up.append(ball.position_m.copy())
+
+    def move(self, ball: KnownBall, xy_m: np.ndarray) -> None:
+        """``ball`` is seen at ``xy_m`` now (pushed): other known balls there are this one."""
+        ball.position_m = np.asarray(xy_m, dtype=float).copy()
+        self.known = [
+            b
+            for b in self.known
+            if b is ball or float(np.hypot(*(b.position_m - ball.position_m))) >= SAME_BALL_M
+        ]
+
+    def nearest(self, xy_m: np.ndarray, players: Players) -> KnownBall | None:
+        """The known dead ball nearest ``xy_m`` that no player stands over (None: none)."""
+        free = [b for b in self.known if not self.player_near(b, players)]
+        if not free:
+            return None
+        return min(free, key=lambda b: float(np.hypot(*(b.position_m - xy_m))))
+
+    def _note_dead(self, t_s: float, stationary: list[Track], players: Players) -> list[KnownBall]:
+        new = []
+        for track in stationary:
+            xy = track.position_m
+            if not bool(self.fetchable(xy[None])[0]) or self._given_up_at(xy):
+                continue
+            same = [b for b in self.known if np.hypot(*(b.position_m - xy)) < SAME_BALL_M]
+            if same:
+                same[0].position_m, same[0].seen_s, same[0].missed_s = xy, t_s, 0.0
+                continue
+            ball = KnownBall(ball_id=next(self._ids), position_m=xy, seen_s=t_s)
+            if self.player_near(ball, players):
+                continue
+            self.known.append(ball)
+            new.append(ball)
+        return new
+
+    def _given_up_at(self, xy: np.ndarray) -> bool:
+        return any(float(np.hypot(*(xy - place))) < SAME_BALL_M for place in self.given_up)
+
+    def _forget(self, t_s: float, dt: float, tracks: list[Track], shown: Places | None) -> None:
+        if shown is None or not self.known:
+            return
+        places = np.array([b.position_m for b in self.known])
+        in_view = shown(places)
+        seen = np.array([t.position_m for t in tracks]).reshape(-1, 2)
+        for ball, showing in zip(list(self.known), in_view, strict=True):
+            near = len(seen) and float(np.min(np.hypot(*(seen - ball.position_m).T))) < SAME_BALL_M
+            if near:
+                ball.missed_s, ball.seen_s = 0.0, t_s
+            elif showing:
+                ball.missed_s += dt
+                if ball.missed_s >= self.params.forget_s:
+                    self.remove(ball)

@@ -1,0 +1,127 @@
+"""The ball boy's court geometry: viewpoints to search from, the keep-out, exits, what is fetched.
+
+Pure functions of the court (``ballbot.geometry.Court``), the car's footprint and poses; one
+place for where the ball boy may stand, look and drive while a match is on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ballbot.geometry import Court, Robot
+from ballbot.planning.costmap import Polygon
+
+SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
+SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
+BACK_OFF_M = 1.5  # and this far behind each baseline
+EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
+FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
+NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
+DELIVERED_M = 3.0  # balls within this of the delivery pose's front are the delivered ones
+
+
+def keep_out(court: Court) -> Polygon:
+    """The court's doubles rectangle, lines included: no footprint inside it while play is on."""
+    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    return Polygon(((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)))
+
+
+def footprint_corners(robot: Robot, pose: np.ndarray) -> np.ndarray:
+    """(4, 2) the footprint's corners at ``pose`` (court frame)."""
+    rear, front, half = robot.footprint_m
+    local = np.array([[rear, -half], [front, -half], [front, half], [rear, half]])
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return pose[:2] + local @ np.array([[c, s], [-s, c]])
+
+
+def footprint_on_court(court: Court, robot: Robot, pose: np.ndarray) -> bool:
+    """Whether any of the footprint is inside the court's lines (its outer edges included).
+
+    The footprint is a convex rectangle and the court an axis-aligned one: they overlap unless
+    one of the four axes separates them (the court's two, the footprint's two).
+    """
+    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    corners = footprint_corners(robot, pose)
+    if corners[:, 0].min() > hx or corners[:, 0].max() < -hx:
+        return False
+    if corners[:, 1].min() > hy or corners[:, 1].max() < -hy:
+        return False
+    court_corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    for axis in (np.array([c, s]), np.array([-s, c])):
+        a, b = corners @ axis, court_corners @ axis
+        if a.min() > b.max() or a.max() < b.min():
+            return False
+    return True
+
+
+def nearest_exit(court: Court, robot: Robot, pose: np.ndarray) -> tuple[float, float, float]:
+    """The nearest pose with the footprint off the court, across the nearest side.
+
+    Straight across the nearest sideline or baseline, the footprint ``EXIT_MARGIN_M`` past it,
+    at the car's own heading (it backs out or drives out, whichever way it faces; the planner
+    turns it where it must), inside the fence and clear of the net posts.
+    """
+    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    rear, front, half = robot.footprint_m
+    reach = math.hypot(max(front, -rear), half) + EXIT_MARGIN_M
+    x, y, heading = float(pose[0]), float(pose[1]), float(pose[2])
+    ax, ay = court.area_half_extent_m
+    candidates = [(hx + reach, y), (-hx - reach, y), (x, hy + reach), (x, -hy - reach)]
+    if abs(x) < 0.8:  # beside the net: out past a sideline, clear of the post
+        candidates[2:] = [(math.copysign(1.0, x or 1.0), cy) for _, cy in candidates[2:]]
+    inside = [
+        (min(max(cx, -ax + 0.6), ax - 0.6), min(max(cy, -ay + 0.6), ay - 0.6))
+        for cx, cy in candidates
+    ]
+    best = min(inside, key=lambda p: math.hypot(p[0] - x, p[1] - y))
+    return (best[0], best[1], heading)
+
+
+def tour(court: Court, park: tuple[float, float, float]) -> list[tuple[float, float, float]]:
+    """Viewpoints round the court, nearest to the parking spot first, each facing the court.
+
+    Two beside each sideline (either side of the net) and one behind each baseline: from each,
+    the mount's sweep sees the part of the court a parked car cannot.
+    """
+    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    side = math.copysign(1.0, park[1] or 1.0)
+    near, far = side * (hy + SIDE_OFF_M), -side * (hy + SIDE_OFF_M)
+    face_near, face_far = -side * math.pi / 2, side * math.pi / 2
+    loop = [
+        (-SIDE_X_M, near, face_near),
+        (SIDE_X_M, near, face_near),
+        (hx + BACK_OFF_M, 0.0, math.pi),
+        (SIDE_X_M, far, face_far),
+        (-SIDE_X_M, far, face_far),
+        (-(hx + BACK_OFF_M), 0.0, 0.0),
+    ]
+    first = min(
+        range(len(loop)), key=lambda i: math.hypot(loop[i][0] - park[0], loop[i][1] - park[1])
+    )
+    return loop[first:] + loop[:first]
+
+
+def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarray) -> np.ndarray:
+    """(N,) whether each court point is a ball to fetch.
+
+    Inside the fence by ``FENCE_MARGIN_M``, off the net's plane by ``NET_MARGIN_M`` (between the
+    posts), and not among the delivered balls (within ``DELIVERED_M`` of the delivery pose's
+    front).
+    """
+    xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
+    ax, ay = court.area_half_extent_m
+    inside = (np.abs(xy[:, 0]) < ax - FENCE_MARGIN_M) & (np.abs(xy[:, 1]) < ay - FENCE_MARGIN_M)
+    at_net = (np.abs(xy[:, 0]) < NET_MARGIN_M) & (np.abs(xy[:, 1]) <= court.post_y_m + 0.1)
+    front = np.array(deliver[:2]) + 1.5 * np.array([math.cos(deliver[2]), math.sin(deliver[2])])
+    delivered = np.hypot(*(xy - front).T) < DELIVERED_M
+    return inside & ~at_net & ~delivered
+
+
+def mark(xy_m: np.ndarray, radius_m: float = 0.25) -> np.ndarray:
+    """(5, 2) a small closed square round a point (telemetry's mark for a known ball)."""
+    r = radius_m
+    square = np.array([[-r, -r], [r, -r], [r, r], [-r, r], [-r, -r]])
+    return np.asarray(xy_m, dtype=float)[:2] + square

@@ -1,0 +1,104 @@
+"""The ball boy on the kinematic car, over scripted matches (tests/mission/ball_boy_world.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ballbot.geometry import ballbot_robot, itf_doubles_court
+from ballbot.mission.ball_boy_task import BallBoyTask
+from ballbot.mission.driver import run_driver
+from ballbot.mission.viewpoints import footprint_on_court
+from tests.mission.ball_boy_world import (
+    DELIVER,
+    PARK,
+    Match,
+    QuietLink,
+    ScriptedBall,
+    ball_boy,
+)
+
+COURT, ROBOT = itf_doubles_court(), ballbot_robot()
+
+
+def run(driver, robot, balls, until_s: float) -> Match:
+    match = Match(robot, balls, driver)
+    run_driver(robot, driver, poll_s=0.02, until_s=until_s, hooks=match)
+    return match
+
+
+def test_a_dead_ball_is_fetched_delivered_and_the_car_reparks():
+    driver, robot, balls, _ = ball_boy([ScriptedBall(position=np.array([-3.0, -2.0]))])
+    match = run(driver, robot, balls, until_s=75.0)
+    assert balls.balls[0].taken
+    status = driver.mission()
+    assert (status.carrying, status.delivered, status.gave_up, status.attempts) == (0, 1, 0, 1)
+    assert len(match.ejects) == 1  # one EJECT pulse for the one ball, at the delivery pose
+    _, eject_pose = match.ejects[0]
+    assert math.hypot(eject_pose[0] - DELIVER[0], eject_pose[1] - DELIVER[1]) < 0.3
+    end = robot.pose()
+    assert math.hypot(end[0] - PARK[0], end[1] - PARK[1]) < 0.15
+    assert abs(math.remainder(end[2] - PARK[2], math.tau)) < math.radians(8.0)
+
+
+def test_a_ball_is_not_dead_while_play_is_live():
+    """A ball at rest while another rolls fast: no fetch until the roll has been over a while."""
+    rolling = ScriptedBall(
+        position=np.array([-8.0, 3.0]), roll_s=0.0, velocity=(2.5, 0.0), roll_for_s=5.5
+    )
+    still = ScriptedBall(position=np.array([-3.0, -2.0]))
+    driver, robot, balls, _ = ball_boy([still, rolling])
+    match = run(driver, robot, balls, until_s=9.0)
+    moved = [t for t, pose in match.poses if math.hypot(*(pose[:2] - np.array(PARK[:2]))) > 0.2]
+    quiet_from = 5.5 + driver.task.quiet_s
+    assert moved and moved[0] >= quiet_from - 0.05  # waited for the point to be over
+    assert driver.mission().attempts >= 1
+
+
+def test_play_restarting_sends_the_car_off_the_court_and_keeps_it_off():
+    far = ScriptedBall(position=np.array([-3.0, 2.5]))
+    restart = ScriptedBall(
+        position=np.array([9.0, 3.0]), roll_s=6.0, velocity=(0.0, -3.0), roll_for_s=6.0
+    )
+    driver, robot, balls, _ = ball_boy([far, restart])
+    match = run(driver, robot, balls, until_s=20.0)
+    on_court = [(t, footprint_on_court(COURT, ROBOT, pose)) for t, pose in match.poses]
+    assert any(on for t, on in on_court if t < 6.0)  # it was out fetching when play restarted
+    assert not far.taken
+    # Play is live from 6 s (seen at once): backed off the court within 6 s, and kept off.
+    assert not any(on for t, on in on_court if 12.0 <= t < 14.0)
+
+
+def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():
+    stuck = ScriptedBall(position=np.array([-3.0, -2.5]), takeable=False)
+    driver, robot, balls, _ = ball_boy([stuck], task=BallBoyTask(park=PARK, deliver=DELIVER))
+    run(driver, robot, balls, until_s=90.0)
+    status = driver.mission()
+    assert status.attempts == 3
+    assert status.gave_up == 1
+    assert status.delivered == 0 and status.carrying == 0
+
+
+def test_a_lost_fix_stops_the_car_where_it_is():
+    driver, robot, balls, truth = ball_boy([ScriptedBall(position=np.array([-3.0, 1.0]))])
+    truth.lost_from_s, truth.lost_for_s = 5.0, 30.0
+    match = run(driver, robot, balls, until_s=12.0)
+    assert driver.branch == "safety"
+    later = [pose for t, pose in match.poses if t >= 8.0]
+    assert np.ptp(np.array(later)[:, :2], axis=0).max() < 0.02  # standing still
+    assert driver.last_command.speed_mps == 0.0
+
+
+@pytest.mark.parametrize("quiet", [(6.0, 9.0)])
+def test_a_quiet_link_stops_the_car(quiet):
+    driver, robot, balls, _ = ball_boy(
+        [ScriptedBall(position=np.array([-3.0, 1.0]))], robot_type=QuietLink, quiet=quiet
+    )
+    match = run(driver, robot, balls, until_s=quiet[1] - 0.1)
+    assert driver.branch == "safety"
+    assert driver.last_command.speed_mps == 0.0
+    moving = [t for t, pose in match.poses if t > quiet[0] + 1.5]
+    speeds = np.diff(np.array([p[:2] for t, p in match.poses if t > quiet[0] + 1.5]), axis=0)
+    assert moving and np.abs(speeds).max() < 1e-3

@@ -1,0 +1,119 @@
+"""The match model: live play from fast balls and running players; dead balls; forgetting."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ballbot.geometry import ballbot_robot, itf_doubles_court
+from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, Players
+from ballbot.mission.viewpoints import fetchable, footprint_on_court, nearest_exit, tour
+from tests.mission.ball_boy_world import DELIVER, FakeTrack
+
+COURT, ROBOT = itf_doubles_court(), ballbot_robot()
+PARAMS = PhaseParams()
+
+
+def model() -> MatchModel:
+    return MatchModel(PARAMS, 0.0, lambda xy: fetchable(COURT, DELIVER, xy))
+
+
+def still(x: float, y: float) -> FakeTrack:
+    return FakeTrack(position_m=np.array([x, y]), speed_mps=0.0)
+
+
+def players(*centres, speed=(0.0, 0.0)) -> Players:
+    c = np.array(centres, dtype=float).reshape(-1, 2)
+    return Players(centres_m=c, velocities_mps=np.tile(speed, (len(c), 1)))
+
+
+def feed(m: MatchModel, t0: float, t1: float, tracks, stationary, who=None, shown=None):
+    new, who = [], who or Players.none()
+    for t in np.arange(t0, t1, 1 / 15):
+        new += m.update(float(t), tracks, stationary, who, shown)
+    return new
+
+
+def test_the_phase_is_unknown_until_quiet_then_dead():
+    m = model()
+    assert m.phase(0.5) is MatchPhase.UNKNOWN and m.live(0.5)
+    assert m.phase(PARAMS.quiet_s + 0.01) is MatchPhase.DEAD
+
+
+def test_a_fast_ball_or_a_running_player_makes_play_live_for_quiet_s():
+    for tracks, who in [
+        ([FakeTrack(position_m=np.array([3.0, 1.0]), speed_mps=5.0)], Players.none()),
+        ([], players((3.0, 1.0), speed=(0.0, 3.0))),
+    ]:
+        m = model()
+        feed(m, 5.0, 6.0, tracks, [], who)
+        assert m.phase(6.0) is MatchPhase.LIVE
+        assert m.phase(6.0 + PARAMS.quiet_s) is MatchPhase.DEAD
+
+
+def test_a_walking_player_is_not_live_play():
+    m = model()
+    feed(m, 3.0, 6.0, [], [], players((3.0, 1.0), speed=(1.2, 0.0)))
+    assert m.phase(6.0) is MatchPhase.DEAD
+
+
+def test_a_ball_at_rest_is_dead_only_once_play_is_over():
+    m = model()
+    ball = [still(-3.0, 2.0)]
+    assert feed(m, 0.0, 1.9, ball, ball) == []  # not yet known to be over
+    new = feed(m, 1.9, 3.0, ball, ball)
+    assert len(new) == 1 and np.allclose(new[0].position_m, (-3.0, 2.0))
+    assert feed(m, 3.0, 4.0, ball, ball) == []  # the same ball, not a second
+
+
+def test_no_ball_is_dead_with_a_player_standing_over_it():
+    m = model()
+    ball = [still(-3.0, 2.0)]
+    assert feed(m, 2.5, 4.0, ball, ball, players((-3.3, 2.2))) == []
+    assert len(feed(m, 4.0, 5.0, ball, ball, players((-6.0, 2.2)))) == 1
+
+
+def test_balls_in_the_net_past_the_fence_or_delivered_are_not_fetched():
+    places = np.array([[0.0, 1.0], [-18.2, 0.0], [DELIVER[0] - 1.5, DELIVER[1]], [-0.5, 1.0]])
+    assert fetchable(COURT, DELIVER, places).tolist() == [False, False, False, True]
+
+
+def test_a_known_ball_whose_place_is_shown_empty_is_forgotten():
+    m = model()
+    ball = [still(-3.0, 2.0)]
+    feed(m, 2.5, 3.0, ball, ball)
+    assert len(m.known) == 1
+    feed(m, 3.0, 3.0 + PARAMS.forget_s - 0.2, [], [], shown=lambda p: np.ones(len(p), bool))
+    assert len(m.known) == 1  # not yet
+    feed(m, 4.3, 5.0, [], [], shown=lambda p: np.ones(len(p), bool))
+    assert m.known == []
+
+
+def test_a_ball_given_up_on_is_not_taken_up_again():
+    m = model()
+    ball = [still(-3.0, 2.0)]
+    feed(m, 2.5, 3.0, ball, ball)
+    m.give_up(m.known[0])
+    assert feed(m, 3.0, 5.0, ball, ball) == []
+
+
+def test_footprint_on_court_counts_a_nose_over_the_sideline():
+    half = COURT.doubles_width_m / 2
+    _, front, _ = ROBOT.footprint_m
+    outside = np.array([0.0 - 3.0, -half - front - 0.02, math.pi / 2])
+    assert not footprint_on_court(COURT, ROBOT, outside)
+    assert footprint_on_court(COURT, ROBOT, outside + [0.0, 0.05, 0.0])
+
+
+def test_the_nearest_exit_is_off_the_court_across_the_nearest_side():
+    for pose in ([-3.0, -4.0, 1.0], [10.5, 1.0, 0.0], [-0.3, 4.5, 2.0]):
+        exit_pose = nearest_exit(COURT, ROBOT, np.array(pose))
+        assert not footprint_on_court(COURT, ROBOT, np.array(exit_pose))
+        assert math.hypot(exit_pose[0] - pose[0], exit_pose[1] - pose[1]) < 3.0
+
+
+def test_the_tour_starts_nearest_the_parking_spot_and_every_viewpoint_is_off_court():
+    views = tour(COURT, (-1.2, -6.6, math.pi / 2))
+    assert len(views) == 6 and views[0][1] < 0
+    assert not any(footprint_on_court(COURT, ROBOT, np.array(v)) for v in views)
