@@ -222,6 +222,41 @@ class Table:
             )
         return tuple((float(p[0]), float(p[1])) for p in value)
 
+    def rows(
+        self, name: str, columns: str, *, min_count: int, max_count: int = 1000
+    ) -> tuple[tuple[float, ...], ...]:
+        """Read an array of ``min_count`` to ``max_count`` rows of finite numbers.
+
+        Args:
+            name: the key.
+            columns: what each row holds, comma-separated (``"t_s, x, y"``): its width.
+            min_count: the fewest rows.
+            max_count: the most rows.
+        """
+        width = len(columns.split(","))
+        value = self._take(name, _MISSING)
+        if isinstance(value, list) and len(value) > max_count:
+            raise self.error(name, f"at most {max_count} rows, got {len(value)}")
+        if (
+            not isinstance(value, list)
+            or len(value) < min_count
+            or not all(
+                isinstance(row, list)
+                and len(row) == width
+                and all(
+                    isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                    for v in row
+                )
+                for row in value
+            )
+        ):
+            least = f"at least {min_count} " if min_count else ""
+            raise self.error(
+                name,
+                f"expected an array of {least}[{columns}] rows of numbers, got {_describe(value)}",
+            )
+        return tuple(tuple(float(v) for v in row) for row in value)
+
     def has(self, name: str) -> bool:
         """Return whether the table sets ``name`` (without reading it; it is an allowed key)."""
         self._optional.add(name)

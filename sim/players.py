@@ -1,7 +1,9 @@
-"""Scripted players: kinematic obstacles walking a polyline at constant speed, in their kit.
+"""Scripted players: kinematic obstacles walking a path or keeping a schedule, in their kit.
 
-Also what the referee knows of a player's body: a vertical cylinder about where they stand,
-as wide as the farthest any of their geoms reaches sideways (``body_radius_m``).
+Where a player is at a time is ``player_pose``, defined once in ``ballbot.scenario.players``
+(the loader checks placements with it) and taken from here by the twin and the referee. Also
+what the referee knows of a player's body: a vertical cylinder about where they stand, as wide
+as the farthest any of their geoms reaches sideways (``body_radius_m``).
 """
 
 from __future__ import annotations
@@ -12,7 +14,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ballbot.scenario import Kit, PlayerConfig
+from ballbot.scenario import Kit
+from ballbot.scenario.players import player_pose
+
+__all__ = ["KITS", "KitColours", "body_radius_m", "player_pose"]
 
 RGBA = tuple[float, float, float, float]
 
@@ -41,33 +46,6 @@ KITS: dict[Kit, KitColours] = {
         shoes_rgba=(0.08, 0.08, 0.09, 1.0),
     ),
 }
-
-
-def player_pose(player: PlayerConfig, t_s: float) -> tuple[float, float, float]:
-    """Where a player is at ``t_s``: (x_m, y_m, heading_rad) along its path.
-
-    The player stands at the first waypoint until ``start_s``, walks the path at
-    ``speed_mps``, and then stands at the end, or (``loop``) walks back to the start and
-    round again. A path of one point: standing there for good, facing ``heading_rad``.
-    """
-    points = np.asarray(player.path_m, dtype=float)
-    if len(points) == 1:  # standing
-        return float(points[0, 0]), float(points[0, 1]), player.heading_rad
-    if player.loop:
-        points = np.vstack([points, points[:1]])
-    legs = np.diff(points, axis=0)
-    lengths = np.hypot(legs[:, 0], legs[:, 1])
-    total = float(lengths.sum())
-    travelled = max(0.0, t_s - player.start_s) * player.speed_mps
-    if player.loop and total > 0.0:
-        travelled = math.fmod(travelled, total)
-    travelled = min(travelled, total)
-    ends = np.cumsum(lengths)
-    leg = min(int(np.searchsorted(ends, travelled, side="right")), len(legs) - 1)
-    into = travelled - (ends[leg] - lengths[leg])
-    fraction = into / lengths[leg] if lengths[leg] > 0 else 0.0
-    x_m, y_m = points[leg] + fraction * legs[leg]
-    return float(x_m), float(y_m), float(math.atan2(legs[leg][1], legs[leg][0]))
 
 
 # Horizontal directions the support functions are sampled in: 0.1 deg apart, so the reach is

@@ -18,6 +18,7 @@ from ballbot.hal.messages import PoseEstimate
 from ballbot.mission.driver import Tracking
 from ballbot.scenario import Criterion, MetricConfig, MetricKind
 from sim.contacts import ContactEpisode
+from sim.match_metrics import MATCH_METRICS, MatchLog
 from sim.obstacle_metrics import OBSTACLE_METRICS, ObstacleLog, obstacle_log
 from sim.world import Truth
 
@@ -45,6 +46,7 @@ class TruthLog:
         tracking_arrived: (N,) whether the stack said it had arrived.
         paths: ``path_id`` -> the last ``Tracking`` the stack gave for that path.
         obstacles: the players at each sample and what the car touched (obstacle_metrics).
+        match: the live windows, the ball boy's poses, what its mission said (match_metrics).
     """
 
     t_s: np.ndarray
@@ -64,6 +66,7 @@ class TruthLog:
     tracking_arrived: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     paths: dict[int, Tracking] = field(default_factory=dict)
     obstacles: ObstacleLog = field(default_factory=ObstacleLog)
+    match: MatchLog = field(default_factory=MatchLog)
 
 
 class TruthRecorder:
@@ -430,6 +433,7 @@ ESTIMATE_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig]
     MetricKind.LOCALIZED_FRACTION: _localized_fraction,
     MetricKind.LINK_COUNTER: _link_counter,
     **OBSTACLE_METRICS,
+    **MATCH_METRICS,
 }
 
 METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray], float]] = {

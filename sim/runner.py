@@ -22,9 +22,10 @@ from ballbot.config import SettingError
 from ballbot.hal.messages import Event, Odometry, StereoFrame
 from ballbot.hal.robot import Robot
 from ballbot.mission.brief import Brief
-from ballbot.mission.driver import Driver, LoopHooks, LoopResult, run_driver
+from ballbot.mission.driver import Driver, LoopHooks, LoopResult, mission_status, run_driver
 from ballbot.scenario import MAX_LINK_CORRUPTION, Scenario
 from ballbot.telemetry import NullTelemetry, Telemetry
+from sim.match_metrics import MatchRecorder
 from sim.mocap import MocapModel, MocapRobot
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
 from sim.scene import compile_scene
@@ -232,6 +233,7 @@ class _Referee(LoopHooks):
         self.scenario, self.world, self.driver, self.telemetry = scenario, world, driver, telemetry
         self._kidnaps = sorted(scenario.kidnaps, key=lambda k: k.at_s)
         self.recorder = TruthRecorder(len(scenario.balls))
+        self.match = MatchRecorder(scenario)  # what the mission says, with each truth sample
         self.period_s = 1.0 / scenario.sim.odometry_rate_hz
         self._next_truth_s = 0.0
         self._encoder_m = 0.0
@@ -272,6 +274,7 @@ class _Referee(LoopHooks):
                 estimates=self.driver.estimates(),
                 tracking=self.driver.tracking(),
             )
+            self.match.record(mission_status(self.driver))
             self._next_truth_s += self.period_s
         if self._progress is None:
             return
@@ -419,6 +422,7 @@ def run_scenario(
         player_radius_m=world.player_radius_m,
         contacts=world.contacts.episodes,
     )
+    log = replace(log, match=referee.match.log())
     return replace(
         _judged(scenario, hal, world, log, seen, link, wall_start), failure=referee.failure
     )

@@ -15,6 +15,7 @@ import numpy as np
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.scenario import Distractor, Scenario
 from sim import names
+from sim.ball_schedule import BallSchedule, ball_start
 from sim.contacts import ContactMonitor
 from sim.players import body_radius_m, player_pose
 from sim.scene import CompiledScene, distractor_model
@@ -202,10 +203,9 @@ class World:
         self._gyro_adr = m.sensor_adr[gyro]
         self._diff_adr = m.sensor_adr[diff]
         self._start_mount(scenario)
+        self.balls_due = BallSchedule(scenario.balls)  # the balls still to come
         for index, ball in enumerate(scenario.balls):
-            self.place_ball(
-                index, (*ball.position_m, self.ball_radius_m), (*ball.velocity_mps, 0.0)
-            )
+            self.place_ball(index, *ball_start(ball, index, self.ball_radius_m))
         self.update_players()
         mujoco.mj_forward(self.model, self.data)
         self.tyres.update(self.model, self.data)
@@ -236,7 +236,8 @@ class World:
 
         The tyres' lateral law is refreshed every ``tyres.period_steps`` steps counted from the
         start, whatever ``n`` the caller steps by: the physics does not depend on how it is
-        stepped (with cameras or without). Every step's contacts go to ``contacts``.
+        stepped (with cameras or without). Every step's contacts go to ``contacts``. A ball
+        whose ``appear_s`` has come is put on the court before the step (``balls_due``).
         """
         period = self.tyres.period_steps
         while n > 0:
@@ -244,6 +245,8 @@ class World:
                 self.tyres.update(self.model, self.data)
             chunk = min(n, period - self._steps % period)
             for _ in range(chunk):
+                if self.data.time >= self.balls_due.next_s - 1e-9:
+                    self.balls_due.release(self)
                 mujoco.mj_step(self.model, self.data)
                 self.contacts.observe(self.data)
             self._steps += chunk

@@ -265,9 +265,9 @@ def test_a_misspelt_optional_key_is_named_with_the_key_it_meant(overrides, key, 
 
 def test_an_unknown_driver_kind_is_refused_by_name():
     with pytest.raises(
-        ConfigError, match="unknown driver 'ball_boy'; expected one of script, goto"
+        ConfigError, match="unknown driver 'fetch'; expected one of script, goto, ball_boy"
     ):
-        scenario_from({"driver": {"kind": "ball_boy"}})
+        scenario_from({"driver": {"kind": "fetch"}})
 
 
 JUDGED = """

@@ -62,7 +62,9 @@ LOST_AFTER_S = 2.0  # ... for this long
 CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
 MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
 EJECT_S, EJECT_GAP_S = 0.5, 1.2  # one EJECT, then the next ball rolls into the pinch
-PARK_TOLERANCE = (0.08, math.radians(6.0))
+PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad)
+PARKED_NEAR = (0.3, math.radians(25.0))  # a re-park that stops this near is parked
+REPARK_RETRY_S = 3.0  # a re-park that stopped farther is tried again this much later
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -105,6 +107,7 @@ class BallBoyDriver:
         self._arrived_s: float | None = None  # on the target ball
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
         self._parked = False
+        self._park_retry_s = -math.inf
         self._scan_i, self._scan_s = 0, start_s
         self._mount_pan = 0.0
         self._searched = False  # the viewpoints toured since play was last live
@@ -336,17 +339,35 @@ class BallBoyDriver:
         return Status.RUNNING
 
     def park_step(self) -> Status:
-        """Back to the parking spot; SUCCESS once there (within a goto's park tolerance)."""
-        if self._leg_is("re-park"):
-            status = self._leg_status()
-            if status is Status.SUCCESS:
-                self.stop_leg("parked")
-                self._parked = True
-            return Status.RUNNING if status is Status.RUNNING else Status.SUCCESS
+        """Back to the parking spot; SUCCESS once there.
+
+        A re-park that stops short, near enough (``PARKED_NEAR``), is parked; farther, it is
+        tried again after ``REPARK_RETRY_S``.
+        """
         if self._parked:
             return Status.SUCCESS
+        if self._leg_is("re-park"):
+            status = self._leg_status()
+            if status is Status.RUNNING:
+                return status
+            self.stop_leg("parked")
+            if status is Status.FAILURE and not self._near_park():
+                self._park_retry_s = self._now_s + REPARK_RETRY_S
+                return Status.FAILURE
+            self._parked = True
+            return Status.SUCCESS
+        if self._now_s < self._park_retry_s:
+            return Status.FAILURE
         self._start_leg("re-park", self._pose_task(self.task.park))
         return Status.RUNNING
+
+    def _near_park(self) -> bool:
+        pose = self.pose()
+        if pose is None:
+            return False
+        park = np.array(self.task.park)
+        turn = abs(math.remainder(float(pose[2] - park[2]), math.tau))
+        return float(np.hypot(*(pose[:2] - park[:2]))) <= PARKED_NEAR[0] and turn <= PARKED_NEAR[1]
 
     def scan_step(self) -> Status:
         """Parked: sweep the mount over the court; a whole sweep sets ``_scanned``."""

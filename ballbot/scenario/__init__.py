@@ -6,6 +6,7 @@
 
 from ballbot.scenario.loader import load_scenario, parse_scenario
 from ballbot.scenario.schema import (
+    BALL_BOY_METRICS,
     LINK_COUNTERS,
     LOCALIZATION_METRICS,
     MAX_LINK_CORRUPTION,
@@ -18,6 +19,7 @@ from ballbot.scenario.schema import (
     Kit,
     Lighting,
     LinkConfig,
+    MatchConfig,
     MetricConfig,
     MetricKind,
     Op,
@@ -29,6 +31,7 @@ from ballbot.scenario.schema import (
 from ballbot.scenario.tasks import TASK_READERS
 
 __all__ = [
+    "BALL_BOY_METRICS",
     "LINK_COUNTERS",
     "MAX_LINK_CORRUPTION",
     "LOCALIZATION_METRICS",
@@ -42,6 +45,7 @@ __all__ = [
     "Kit",
     "Lighting",
     "LinkConfig",
+    "MatchConfig",
     "MetricConfig",
     "MetricKind",
     "Op",

@@ -20,6 +20,8 @@ from ballbot.hal.protocol import CONTROL_RATE_HZ
 from ballbot.localization.priors import KNOWN_POSE_PRIORS, StartPrior
 from ballbot.mission.brief import LocalizationConfig
 from ballbot.scenario import placement
+from ballbot.scenario.match import check_match, read_match
+from ballbot.scenario.players import player_pose, read_player
 from ballbot.scenario.schema import (
     LINK_COUNTERS,
     LOCALIZATION_METRICS,
@@ -30,13 +32,11 @@ from ballbot.scenario.schema import (
     Criterion,
     Distractor,
     Kidnap,
-    Kit,
     Lighting,
     LinkConfig,
     MetricConfig,
     MetricKind,
     Op,
-    PlayerConfig,
     RobotStart,
     Scenario,
     SimConfig,
@@ -109,8 +109,8 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         duration_s=duration_s,
         court=_court(top.table("court", {})),
         robot=_robot(top.table("robot")),
-        balls=top.tables("balls", _ball, max_count=MAX_BALLS),
-        players=top.tables("players", _player, max_count=MAX_PLAYERS),
+        balls=top.tables("balls", lambda t: _ball(t, duration_s), max_count=MAX_BALLS),
+        players=top.tables("players", read_player, max_count=MAX_PLAYERS),
         driver=read_task(top.table("driver", {})),
         sim=_sim(top.table("sim", {})),
         link=_link(top.table("link", {}), duration_s),
@@ -118,12 +118,14 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         kidnaps=top.tables("kidnap", lambda t: _kidnap(t, duration_s), max_count=100),
         metrics=top.tables("metrics", lambda t: _metric(t, duration_s), max_count=100),
         criteria=top.tables("criteria", _criterion, max_count=100),
+        match=read_match(top.table("match", {}), duration_s),
     )
     top.finish()
     _check_placements(scenario, top)
     _check_criteria_refer_to_metrics(scenario, top)
     _check_localization_metrics(scenario, top)
     check_goto(scenario, top)
+    check_match(scenario, top)
     return scenario
 
 
@@ -162,12 +164,6 @@ def _distractor(table: Table, name: str) -> Distractor:
             "distractors", f"unknown distractor {name!r}; expected any of {', '.join(allowed)}"
         )
     return Distractor(name)
-
-
-def _within_area(table: Table, name: str, xy: tuple[float, ...]) -> None:
-    problem = placement.outside_area_problem(COURT, xy)
-    if problem is not None:
-        raise table.error(name, problem)
 
 
 def _robot_at(table: Table, name: str, pose: tuple[float, float, float]) -> None:
@@ -217,7 +213,7 @@ def _prior_spread(table: Table, prior: StartPrior) -> tuple[float, float] | None
     )
 
 
-def _ball(table: Table) -> BallConfig:
+def _ball(table: Table, duration_s: float) -> BallConfig:
     position = table.numbers("position", 2)
     problem = placement.ball_position_problem(COURT, BALL_RADIUS_M, position)
     if problem is not None:
@@ -229,30 +225,8 @@ def _ball(table: Table) -> BallConfig:
             f"{math.hypot(*velocity):g} m/s is faster than any ball is hit "
             f"(at most {placement.MAX_BALL_SPEED_MPS:g} m/s)",
         )
-    return BallConfig(position_m=position, velocity_mps=velocity)
-
-
-def _player(table: Table) -> PlayerConfig:
-    path = table.points("path", min_count=1)
-    for point in path:
-        _within_area(table, "path", point)
-    loop = table.boolean("loop", False)
-    legs = list(zip(path, path[1:] + path[:1] if loop else path[1:], strict=False))
-    for index, (a, b) in enumerate(legs):
-        if placement.path_crosses_net(COURT, a, b):
-            raise table.error(
-                "path",
-                f"the leg from ({a[0]:g}, {a[1]:g}) to ({b[0]:g}, {b[1]:g}) (leg {index}) walks "
-                "through the net: go round the posts",
-            )
-    return PlayerConfig(
-        path_m=path,
-        speed_mps=table.number("speed_mps", 1.0, minimum=0.0, maximum=8.0, exclusive_minimum=True),
-        start_s=table.number("start_s", 0.0, minimum=0.0),
-        loop=loop,
-        kit=table.choice("kit", Kit, Kit.WHITE.value, what="kit"),
-        heading_rad=math.radians(table.number("heading_deg", 0.0, minimum=-360.0, maximum=360.0)),
-    )
+    appear_s = _before_the_end(table, "appear_s", duration_s) if table.has("appear_s") else 0.0
+    return BallConfig(position_m=position, velocity_mps=velocity, appear_s=appear_s)
 
 
 def _divides(table: Table, name: str, value: float, whole: float, what: str) -> float:
@@ -409,32 +383,43 @@ def _criterion(table: Table) -> Criterion:
 
 
 def _check_placements(scenario: Scenario, top: Table) -> None:
-    """Balls cannot start inside the robot or inside each other, nor players on either."""
+    """No ball starts inside the robot, nor appears inside another ball or a player.
+
+    A ball is checked where it appears, against the players where they are then (a ball due
+    where the car stands waits for it to leave: sim/world.py), and against the balls due at the
+    same time; a player is checked against the robot at its start.
+    """
     start = scenario.robot.pose
     for index, player in enumerate(scenario.players):
-        if placement.player_on_robot(ROBOT, start, player.path_m[0]):
+        key = f"players[{index}].{'schedule' if player.schedule_s else 'path'}"
+        if placement.player_on_robot(ROBOT, start, player_pose(player, 0.0)[:2]):
             raise top.error(
-                f"players[{index}].path",
+                key,
                 f"{list(player.path_m[0])}: the player would stand on the robot at its start "
                 f"{list(start[:2])} (a player reaches {placement.PLAYER_REACH_M:g} m)",
             )
-        for ball in scenario.balls:
-            reach = placement.PLAYER_REACH_M + BALL_RADIUS_M
-            if math.dist(player.path_m[0], ball.position_m) < reach:
-                raise top.error(
-                    f"players[{index}].path",
-                    f"{list(player.path_m[0])}: the player would stand on the ball at "
-                    f"{list(ball.position_m)} (a player reaches {placement.PLAYER_REACH_M:g} m)",
-                )
+        for ball_index, ball in enumerate(scenario.balls):
+            there = player_pose(player, ball.appear_s)[:2]
+            if math.dist(there, ball.position_m) < placement.PLAYER_REACH_M + BALL_RADIUS_M:
+                said = f"{list(ball.position_m)} (a player reaches {placement.PLAYER_REACH_M:g} m)"
+                if ball.appear_s > 0.0:
+                    raise top.error(
+                        f"balls[{ball_index}].appear_s",
+                        f"players[{index}] stands at {[round(c, 3) for c in there]} at "
+                        f"{ball.appear_s:g} s: the ball would appear on the player at {said}",
+                    )
+                raise top.error(key, f"{list(there)}: the player would stand on the ball at {said}")
     for index, ball in enumerate(scenario.balls):
-        if placement.ball_on_robot(ROBOT, start, BALL_RADIUS_M, ball.position_m):
+        if ball.appear_s == 0.0 and placement.ball_on_robot(
+            ROBOT, start, BALL_RADIUS_M, ball.position_m
+        ):
             raise top.error(
                 f"balls[{index}].position",
                 f"{list(ball.position_m)} is under the robot at its start {list(start[:2])}",
             )
         for other in range(index):
             gap = math.dist(ball.position_m, scenario.balls[other].position_m)
-            if gap < 2.0 * BALL_RADIUS_M:
+            if gap < 2.0 * BALL_RADIUS_M and ball.appear_s == scenario.balls[other].appear_s:
                 raise top.error(
                     f"balls[{index}].position",
                     f"overlaps balls[{other}] ({gap:.3f} m apart, a ball is "

@@ -68,6 +68,14 @@ class MetricKind(enum.Enum):
     MIN_PLAYER_DISTANCE = "min_player_distance_m"
     PLAYER_CONTACTS = "player_contacts"
     COLLISIONS = "collisions"
+    DEAD_BALLS = "dead_balls"
+    BALLS_RETRIEVED = "balls_retrieved"
+    RETRIEVAL_TIME_MEAN = "retrieval_time_mean"
+    RETRIEVAL_TIME_MAX = "retrieval_time_max"
+    INCURSIONS_DURING_PLAY = "incursions_during_play"
+    REPARK_ERROR = "repark_error"
+    REPARK_HEADING_ERROR = "repark_heading_error"
+    GAVE_UP = "gave_up"
 
 
 LOCALIZATION_METRICS = (
@@ -85,6 +93,15 @@ TRACKING_METRICS = (
     MetricKind.GOAL_POSITION_ERROR,
     MetricKind.GOAL_HEADING_ERROR,
     MetricKind.ARRIVED,
+)
+
+# What only a ball boy (``[driver] kind = "ball_boy"``: its delivery and parking poses) has.
+BALL_BOY_METRICS = (
+    MetricKind.BALLS_RETRIEVED,
+    MetricKind.RETRIEVAL_TIME_MEAN,
+    MetricKind.RETRIEVAL_TIME_MAX,
+    MetricKind.REPARK_ERROR,
+    MetricKind.REPARK_HEADING_ERROR,
 )
 
 # The serial link's counters a ``link_counter`` metric may name (the report's ``link`` keys).
@@ -156,17 +173,26 @@ class RobotStart:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BallConfig:
-    """A ball on the court at t = 0."""
+    """A ball put on the court at ``appear_s`` (0: there from the start) with a velocity.
+
+    Until ``appear_s`` the ball is out of the scene (sim/world.py parks it far outside the
+    fence); then it is put down at ``position_m`` with ``velocity_mps``: a serve into the net, a
+    rally ball rolling to the fence.
+    """
 
     position_m: tuple[float, float]
     velocity_mps: tuple[float, float]
+    appear_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PlayerConfig:
     """A scripted player walking a path of waypoints (court frame), in a kit.
 
-    A path of one point is a player standing there, facing ``heading_rad``.
+    A path of one point is a player standing there, facing ``heading_rad``. With
+    ``schedule_s`` (one time per point of ``path_m``) the player keeps a timetable instead:
+    at the first point until its time, moving straight from point to point to be at each at
+    its time, at the last from then on (``speed_mps``, ``start_s`` and ``loop`` unused).
     """
 
     path_m: tuple[tuple[float, float], ...]
@@ -175,6 +201,19 @@ class PlayerConfig:
     loop: bool
     kit: Kit = Kit.WHITE
     heading_rad: float = 0.0
+    schedule_s: tuple[float, ...] = ()  # a timetable: when the player is at each point
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MatchConfig:
+    """The match the referee knows of (truth, never told to the stack).
+
+    Attributes:
+        live_s: the live points, (t0_s, t1_s) each, sorted and apart: play is on from t0
+            until t1.
+    """
+
+    live_s: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -287,11 +326,13 @@ class Scenario:
     kidnaps: tuple[Kidnap, ...]
     metrics: tuple[MetricConfig, ...]
     criteria: tuple[Criterion, ...]
+    match: MatchConfig = MatchConfig()
 
     def brief(self) -> Brief:
         """What the stack is told: the prior, the court's colours, the mount, the task.
 
-        Never the truth: the start pose, the balls and the players stay with the twin.
+        Never the truth: the start pose, the balls, the players and the match stay with the
+        twin.
         """
         court = self.court
         return Brief(
