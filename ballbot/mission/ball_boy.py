@@ -108,12 +108,11 @@ class BallBoyDriver:
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
         self._parked = False
         self._park_retry_s = -math.inf
-        self._scan_i, self._scan_s = 0, start_s
+        self._scan_s: float | None = None  # parked: when the mount's sweep began
         self._mount_pan = 0.0
         self._searched = False  # the viewpoints toured since play was last live
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
-        self._scanned = False  # a whole sweep from the parking spot since play was live
         self.note, self.branch = "", ""
         self._views = viewpoints.tour(parts.court, task.park)
         self._players = Players.none()
@@ -188,8 +187,8 @@ class BallBoyDriver:
             self._say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
         if self.match.live(frame.t_s) and not was_live:
             self._say("play is live")
-        if self.match.live(frame.t_s):
-            self._searched = self._scanned = False
+        if self.match.live(frame.t_s):  # a new point: a whole sweep again before any tour
+            self._searched = False
 
     def pose(self) -> np.ndarray | None:
         """The pose to act on: the filter's, as a goto would trust it (None: none yet)."""
@@ -317,7 +316,7 @@ class BallBoyDriver:
         """The point over, nothing known, a sweep from the parking spot done, not yet toured."""
         if self.match.live(self._now_s) or self.match.known or self._searched:
             return False
-        return self._scanned or self._leg_is("search") or self._view_s is not None
+        return self._swept() or self._leg_is("search") or self._view_s is not None
 
     def search_step(self) -> Status:
         """Drive to the next viewpoint and look from it; after the last, the search is done."""
@@ -370,10 +369,19 @@ class BallBoyDriver:
         return float(np.hypot(*(pose[:2] - park[:2]))) <= PARKED_NEAR[0] and turn <= PARKED_NEAR[1]
 
     def scan_step(self) -> Status:
-        """Parked: sweep the mount over the court; a whole sweep sets ``_scanned``."""
-        if self._sweep_mount(self._scan_s, SCAN_PANS_DEG):
-            self._scan_s, self._scanned = self._now_s, True
+        """Parked: sweep the mount over the court, round and round (always RUNNING)."""
+        if self._scan_s is None:
+            self._scan_s = self._now_s
+        period = len(SCAN_PANS_DEG) * SCAN_DWELL_S
+        self._sweep_mount(self._scan_s, SCAN_PANS_DEG, cycle=period)
         return Status.RUNNING
+
+    def _swept(self) -> bool:
+        """Whether a whole sweep has been seen from the parking spot since play was last live."""
+        if self._scan_s is None:
+            return False
+        since = max(self._scan_s, self.match.last_live_s)
+        return self._now_s - since >= len(SCAN_PANS_DEG) * SCAN_DWELL_S
 
     def stop_leg(self, why: str, owner: str | None = None) -> None:
         """Drop the leg under way (``owner``'s only, if given)."""
@@ -395,7 +403,7 @@ class BallBoyDriver:
 
     def _start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
         """Start a drive, pan forward; off the court, it plans round it (``legs``)."""
-        self._parked = False
+        self._parked, self._scan_s = False, None
         if keep_out is None:
             pose = self.pose()
             keep_out = not (pose is not None and self._on_court(pose))
@@ -452,9 +460,17 @@ class BallBoyDriver:
     def _on_court(self, pose: np.ndarray) -> bool:
         return viewpoints.footprint_on_court(self.parts.court, self.parts.robot, pose)
 
-    def _sweep_mount(self, since_s: float, pans_deg: tuple[float, ...]) -> bool:
-        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held."""
-        i = int((self._now_s - since_s) // SCAN_DWELL_S)
+    def _sweep_mount(
+        self, since_s: float, pans_deg: tuple[float, ...], cycle: float | None = None
+    ) -> bool:
+        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held.
+
+        With ``cycle`` (s), round and round.
+        """
+        elapsed = self._now_s - since_s
+        if cycle is not None:
+            elapsed %= cycle
+        i = int(elapsed // SCAN_DWELL_S)
         if i >= len(pans_deg):
             return True
         self._point_mount(math.radians(pans_deg[i]))

@@ -45,7 +45,7 @@ class BallBoyTask:
     player_clear_m: float = 1.0
     max_balls: int = 3
     retries: int = 2
-    cruise_mps: float = 1.0
+    cruise_mps: float = 1.5
     deliver_wait_s: float = 0.0
 
     def __post_init__(self) -> None:

@@ -3,7 +3,8 @@
 Pure bookkeeping over what perception hands it each frame (ball tracks and player tracks in the
 court frame, and which court places the frame showed well); no images, no I/O.
 
-- **Live play**: a tracked ball moving faster than ``live_ball_mps``, or a player moving faster
+- **Live play**: a tracked ball moving faster than ``live_ball_mps`` (and seen to cover
+  ``MOVED_M``: a jumpy track is not play), or a player moving faster
   than ``live_player_mps`` (running), is live play; the point is over once ``quiet_s`` has passed
   without either. Until then (and from the start, before anything has been seen for that long)
   the point is taken as live: the robot keeps off the court while it does not know.
@@ -28,6 +29,7 @@ from ballbot.perception.ball_tracker import Track, TrackerParams
 
 Places = Callable[[np.ndarray], np.ndarray]  # (N, 2) court points -> (N,) bool
 SAME_BALL_M = 0.4  # a stationary track this near a remembered ball is that ball
+MOVED_M = 0.6  # a fast track is live play once its recent sightings span this much
 
 
 class MatchPhase(enum.Enum):
@@ -136,7 +138,7 @@ class MatchModel:
         """
         dt, self._last_s = max(0.0, t_s - self._last_s), t_s
         p = self.params
-        fast_ball = any(track.speed_mps > p.live_ball_mps for track in tracks)
+        fast_ball = any(self._moving(track) for track in tracks)
         speeds = np.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
         if fast_ball or bool(np.any(speeds > p.live_player_mps)):
             self.last_live_s, self.seen_live = t_s, True
@@ -145,6 +147,13 @@ class MatchModel:
             new = self._note_dead(t_s, stationary, players)
         self._forget(t_s, dt, tracks, shown)
         return new
+
+    def _moving(self, track: Track) -> bool:
+        """Fast now, and gone ``MOVED_M`` across its recent window (not one jumpy sighting)."""
+        if track.speed_mps <= self.params.live_ball_mps or len(track.recent) < 2:
+            return False
+        points = np.array([xy for _, xy in track.recent])
+        return float(np.hypot(*(points.max(axis=0) - points.min(axis=0)))) >= MOVED_M
 
     def player_near(self, ball: KnownBall, players: Players) -> bool:
         """Whether a player stands within ``player_clear_m`` of ``ball``."""

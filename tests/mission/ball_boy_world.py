@@ -53,6 +53,11 @@ class FakeTrack:
     position_m: np.ndarray
     speed_mps: float
 
+    @property
+    def recent(self) -> list[tuple[float, np.ndarray]]:
+        """Its last second: as far as it rolls in one."""
+        return [(0.0, self.position_m - self.speed_mps), (1.0, self.position_m)]
+
 
 @dataclass(slots=True)
 class ScriptedBalls:

@@ -60,15 +60,15 @@ def test_a_ball_is_not_dead_while_play_is_live():
 def test_play_restarting_sends_the_car_off_the_court_and_keeps_it_off():
     far = ScriptedBall(position=np.array([-3.0, 2.5]))
     restart = ScriptedBall(
-        position=np.array([9.0, 3.0]), roll_s=6.0, velocity=(0.0, -3.0), roll_for_s=6.0
+        position=np.array([9.0, 4.0]), roll_s=6.0, velocity=(-0.5, -2.1), roll_for_s=10.0
     )
     driver, robot, balls, _ = ball_boy([far, restart])
-    match = run(driver, robot, balls, until_s=20.0)
+    match = run(driver, robot, balls, until_s=17.5)
     on_court = [(t, footprint_on_court(COURT, ROBOT, pose)) for t, pose in match.poses]
     assert any(on for t, on in on_court if t < 6.0)  # it was out fetching when play restarted
     assert not far.taken
-    # Play is live from 6 s (seen at once): backed off the court within 6 s, and kept off.
-    assert not any(on for t, on in on_court if 12.0 <= t < 14.0)
+    # Play is live from 6 s (seen at once): backed off the court (at 0.5 m/s) within 8 s, kept off.
+    assert not any(on for t, on in on_court if 14.0 <= t < 17.5)
 
 
 def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():
