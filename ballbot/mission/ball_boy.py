@@ -49,7 +49,13 @@ from ballbot.mission.driver import MissionStatus, Tracking
 from ballbot.mission.goto import GotoParts
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.legs import Legs
-from ballbot.mission.match_phase import KnownBall, MatchModel, PhaseParams, Players
+from ballbot.mission.match_phase import (
+    KnownBall,
+    MatchModel,
+    PhaseParams,
+    PlayerMotion,
+    Players,
+)
 from ballbot.telemetry import NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -116,6 +122,7 @@ class BallBoyDriver:
         self.note, self.branch = "", ""
         self._views = viewpoints.tour(parts.court, task.park)
         self._players = Players.none()
+        self._motion = PlayerMotion()
         self._robot: RobotCommands | None = None
 
     # --- the Driver Protocol -----------------------------------------------------------------
@@ -172,11 +179,7 @@ class BallBoyDriver:
         if watch is not None and self.legs.leg is None:  # a leg's goto runs the watch itself
             watch.on_frame(frame, robot.calibration(), pose)
         if watch is not None:
-            confirmed = watch.tracker.confirmed()
-            self._players = Players(
-                centres_m=np.array([t.centre_m for t in confirmed]).reshape(-1, 2),
-                velocities_mps=np.array([t.velocity_mps for t in confirmed]).reshape(-1, 2),
-            )
+            self._players = self._motion.update(frame.t_s, watch.tracker.confirmed())
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
         was_live = self.match.live(frame.t_s)
@@ -186,7 +189,7 @@ class BallBoyDriver:
         ):  # fmt: skip
             self._say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
         if self.match.live(frame.t_s) and not was_live:
-            self._say("play is live")
+            self._say(f"play is live: {self.match.cue}")
         if self.match.live(frame.t_s):  # a new point: a whole sweep again before any tour
             self._searched = False
 

@@ -88,6 +88,37 @@ class Players:
         return Players(centres_m=np.zeros((0, 2)), velocities_mps=np.zeros((0, 2)))
 
 
+class PlayerMotion:
+    """Players' velocities from how far each obstacle track moved over the last ``window_s``.
+
+    A tracker's filtered velocity flickers for a standing obstacle seen from a moving, panning
+    car (a bench read at 1.7 m/s); the distance covered over a second does not.
+    """
+
+    def __init__(self, window_s: float = 1.0) -> None:
+        self.window_s = window_s
+        self._seen: dict[int, list[tuple[float, np.ndarray]]] = {}
+
+    def update(self, t_s: float, tracks: list) -> Players:
+        """The confirmed obstacle ``tracks`` (``track_id``, ``centre_m``) seen at ``t_s``."""
+        centres, velocities, seen = [], [], {}
+        for track in tracks:
+            history = [h for h in self._seen.get(track.track_id, []) if t_s - h[0] <= self.window_s]
+            history.append((t_s, track.centre_m))
+            seen[track.track_id] = history
+            span = history[-1][0] - history[0][0]
+            velocity = np.zeros(2)
+            if span >= 0.8 * self.window_s:
+                velocity = (history[-1][1] - history[0][1]) / span
+            centres.append(track.centre_m)
+            velocities.append(velocity)
+        self._seen = seen
+        return Players(
+            centres_m=np.array(centres).reshape(-1, 2),
+            velocities_mps=np.array(velocities).reshape(-1, 2),
+        )
+
+
 class MatchModel:
     """Live or dead, and the dead balls (see the module docstring).
 
@@ -103,6 +134,7 @@ class MatchModel:
         self.fetchable = fetchable
         self.last_live_s = start_s
         self.seen_live = False
+        self.cue = ""  # what last said play is live, in words
         self.known: list[KnownBall] = []
         self.given_up: list[np.ndarray] = []  # where balls lie that were given up on
         self._ids = itertools.count(1)
@@ -138,9 +170,16 @@ class MatchModel:
         """
         dt, self._last_s = max(0.0, t_s - self._last_s), t_s
         p = self.params
-        fast_ball = any(self._moving(track) for track in tracks)
+        fast = [track for track in tracks if self._moving(track)]
         speeds = np.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
-        if fast_ball or bool(np.any(speeds > p.live_player_mps)):
+        running = np.flatnonzero(speeds > p.live_player_mps)
+        if fast:
+            xy, speed = fast[0].position_m.round(1).tolist(), fast[0].speed_mps
+            self.cue = f"a ball at {xy} moving {speed:.1f} m/s"
+        elif len(running):
+            xy, speed = players.centres_m[running[0]].round(1).tolist(), speeds[running[0]]
+            self.cue = f"a player at {xy} running {speed:.1f} m/s"
+        if fast or len(running):
             self.last_live_s, self.seen_live = t_s, True
         new = []
         if self.phase(t_s) is MatchPhase.DEAD:

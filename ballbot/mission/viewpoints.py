@@ -16,6 +16,7 @@ from ballbot.planning.costmap import Polygon
 SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
 SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
 BACK_OFF_M = 1.5  # and this far behind each baseline
+PARKED_SEES_M = 6.0  # a viewpoint this near the parking spot adds nothing to its sweep
 EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
@@ -83,8 +84,9 @@ def nearest_exit(court: Court, robot: Robot, pose: np.ndarray) -> tuple[float, f
 def tour(court: Court, park: tuple[float, float, float]) -> list[tuple[float, float, float]]:
     """Viewpoints round the court, nearest to the parking spot first, each facing the court.
 
-    Two beside each sideline (either side of the net) and one behind each baseline: from each,
-    the mount's sweep sees the part of the court a parked car cannot.
+    Two beside each sideline (either side of the net) and one behind each baseline, less those
+    within ``PARKED_SEES_M`` of the parking spot: from each, the mount's sweep sees the part of
+    the court a parked car cannot.
     """
     hx, hy = court.half_length_m, court.doubles_width_m / 2.0
     side = math.copysign(1.0, park[1] or 1.0)
@@ -98,6 +100,7 @@ def tour(court: Court, park: tuple[float, float, float]) -> list[tuple[float, fl
         (-SIDE_X_M, far, face_far),
         (-(hx + BACK_OFF_M), 0.0, 0.0),
     ]
+    loop = [v for v in loop if math.hypot(v[0] - park[0], v[1] - park[1]) >= PARKED_SEES_M]
     first = min(
         range(len(loop)), key=lambda i: math.hypot(loop[i][0] - park[0], loop[i][1] - park[1])
     )
