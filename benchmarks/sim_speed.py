@@ -5,7 +5,7 @@
 The robot workload is the worst case for the contact solver: the car circling at full lock at
 0.5 m/s on the full scene (court, net, fence, trees, bench, a ball), through SimRobot, so the
 firmware, sensor models and event loop are included. The full-stack workload is
-``scenarios/default.toml`` (20 s: both cameras at 15 Hz, the court-line particle filter, the
+``scenarios/pickup_return.toml`` (20 s: both cameras at 15 Hz, the court-line particle filter, the
 scripted fetch) run as ``ballbot sim run`` runs it: ``sim.runner.run_scenario`` with the CLI's
 driver composition, its real-time factor measured as the report's (scene building included).
 Each configuration runs ``--repeats`` times in this process; the table shows medians and the
@@ -36,7 +36,7 @@ from sim.sim_robot import SimRobot
 from sim.world import World  # importing sim sets MUJOCO_GL=egl before mujoco loads
 
 TARGETS = {"physics_rtf": 40.0, "render_rtf_15hz": 2.0, "full_stack_rtf": 5.0}
-DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "default.toml"
+DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "pickup_return.toml"
 
 
 def scenario(cameras: bool):
@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         "repeats": args.repeats,
         "sim_s_per_run": args.sim_s,
         "workload": "full scene, full-lock circle at 0.5 m/s through SimRobot",
-        "full_stack_workload": "scenarios/default.toml through run_scenario, CLI drivers",
+        "full_stack_workload": "scenarios/pickup_return.toml through run_scenario, CLI drivers",
         "machine": {
             "cpus": os.cpu_count(),
             "python": sys.version.split()[0],
@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         ("render_left_rtf_15hz", "the same, left image only", results["render_left_rtf_15hz"]),
         ("mj_step_rtf", "bare mj_step (no firmware)", results["mj_step_rtf"]),
         ("stereo_pair_ms", "one stereo pair, ms", results["stereo_pair_ms"]),
-        ("full_stack_rtf", "default.toml, full stack", results["full_stack_rtf"]),
+        ("full_stack_rtf", "pickup_return.toml, full stack", results["full_stack_rtf"]),
         ("full_stack_first_rtf", "its first run (cold cache)", results["full_stack_first_rtf"]),
     ]
     print(f"{'key':<20} {'what':<28} {'median':>8} {'target':>8}")

@@ -22,7 +22,14 @@ from ballbot.config import SettingError
 from ballbot.hal.messages import Event, Odometry, StereoFrame
 from ballbot.hal.robot import Robot
 from ballbot.mission.brief import Brief
-from ballbot.mission.driver import Driver, LoopHooks, LoopResult, mission_status, run_driver
+from ballbot.mission.driver import (
+    Driver,
+    LoopHooks,
+    LoopResult,
+    MissionStatus,
+    mission_status,
+    run_driver,
+)
 from ballbot.scenario import MAX_LINK_CORRUPTION, Scenario
 from ballbot.telemetry import NullTelemetry, Telemetry
 from sim.match_metrics import MatchRecorder
@@ -47,6 +54,7 @@ class Progress:
     sim_time_s: float
     duration_s: float
     wall_time_s: float
+    status: str = ""  # the mission's, in a few words ("" when the driver runs none)
 
     @property
     def real_time_factor(self) -> float:
@@ -286,6 +294,7 @@ class _Referee(LoopHooks):
                     sim_time_s=now_s,
                     duration_s=self.scenario.duration_s,
                     wall_time_s=wall_s - self._wall_start,
+                    status=status_line(mission_status(self.driver)),
                 )
             )
 
@@ -297,6 +306,16 @@ class _Referee(LoopHooks):
             if estimate.pose is not None:
                 error = float(np.hypot(estimate.pose[0] - truth[0], estimate.pose[1] - truth[1]))
                 self.telemetry.scalar(f"series/position_error_m/{name}", error)
+
+
+def status_line(status: MissionStatus | None) -> str:
+    """A mission's status in a few words, for the progress line ("" for none)."""
+    if status is None:
+        return ""
+    return (
+        f"play {status.phase}, {status.branch or '-'}: {status.carrying} aboard, "
+        f"{status.delivered} delivered, {status.known} known, {status.gave_up} given up"
+    )
 
 
 # MuJoCo's warnings that the state blew up (it then resets the simulation and goes on).

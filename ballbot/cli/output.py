@@ -144,13 +144,24 @@ class ProgressLine:
         self._stream = stream
         self._tty = hasattr(stream, "isatty") and stream.isatty()
         self._shown = False
+        self._width = 0
 
     def __call__(self, progress: Any) -> None:
-        """Show one progress value (``sim_time_s``, ``duration_s``, ``real_time_factor``)."""
+        """Show one progress value (``sim_time_s``, ``duration_s``, ``real_time_factor``).
+
+        A ``status`` (the mission's, in a few words) follows, if it has one; on a terminal the
+        line is padded so a shorter one overwrites a longer.
+        """
         line = (
             f"  sim {progress.sim_time_s:6.1f} / {progress.duration_s:.1f} s   "
             f"{progress.real_time_factor:5.1f}x real time"
         )
+        status = getattr(progress, "status", "")
+        if status:
+            line += f"   {status}"
+        if self._tty:
+            line = line.ljust(self._width)
+            self._width = len(line)
         self._stream.write(("\r" + line) if self._tty else (line + "\n"))
         self._stream.flush()
         self._shown = True

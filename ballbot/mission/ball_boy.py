@@ -41,16 +41,16 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-from ballbot.mission import approach, viewpoints
+from ballbot.mission import viewpoints
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.ball_boy_tree import active_branch, build_tree
 from ballbot.mission.ball_watch import BallWatch
 from ballbot.mission.driver import MissionStatus, Tracking
+from ballbot.mission.fetch import Fetch
 from ballbot.mission.goto import GotoParts
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.legs import Legs
 from ballbot.mission.match_phase import (
-    KnownBall,
     MatchModel,
     PhaseParams,
     PlayerMotion,
@@ -65,8 +65,6 @@ VIEW_PANS_DEG = (0.0, 60.0, -60.0)  # at a viewpoint
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
 LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
 LOST_AFTER_S = 2.0  # ... for this long
-CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
-MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
 EJECT_S, EJECT_GAP_S = 0.5, 1.2  # one EJECT, then the next ball rolls into the pinch
 PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad)
 PARKED_NEAR = (0.3, math.radians(25.0))  # a re-park that stops this near is parked
@@ -105,23 +103,22 @@ class BallBoyDriver:
         self.match = MatchModel(params, start_s, self._fetchable)
         self.tree = build_tree(self)
         self.legs = Legs(parts.goto, parts.court, self.telemetry)
-        self.last_command, self._sent_s, self._now_s = STOP, -math.inf, start_s
+        self.last_command, self._sent_s, self.now_s = STOP, -math.inf, start_s
         self._tick_s, self._odometry_s, self._lost_since = start_s, start_s, None
         self._pose: np.ndarray | None = None
-        self.target: KnownBall | None = None
-        self.carrying = self.delivered = self.gave_up = self.attempts = 0
-        self._arrived_s: float | None = None  # on the target ball
+        self.carrying = self.delivered = 0
+        self.fetch = Fetch(self)
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
         self._parked = False
         self._park_retry_s = -math.inf
         self._scan_s: float | None = None  # parked: when the mount's sweep began
         self._mount_pan = 0.0
-        self._searched = False  # the viewpoints toured since play was last live
+        self.searched = False  # the viewpoints toured since play was last live
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
         self.note, self.branch = "", ""
         self._views = viewpoints.tour(parts.court, task.park)
-        self._players = Players.none()
+        self.players = Players.none()
         self._motion = PlayerMotion()
         self._robot: RobotCommands | None = None
 
@@ -137,21 +134,22 @@ class BallBoyDriver:
 
     def mission(self) -> MissionStatus:
         """What it is doing, for the progress line, telemetry and the referee."""
+        target = self.fetch.target
         return MissionStatus(
-            phase=self.match.phase(self._now_s).value,
+            phase=self.match.phase(self.now_s).value,
             branch=self.branch,
-            target_m=None if self.target is None else self.target.position_m.copy(),
+            target_m=None if target is None else target.position_m.copy(),
             carrying=self.carrying,
             delivered=self.delivered,
-            gave_up=self.gave_up,
+            gave_up=self.fetch.gave_up,
             known=len(self.match.known),
-            attempts=self.attempts,
+            attempts=self.fetch.attempts,
             note=self.note,
         )
 
     def on_event(self, event: Event, robot: RobotCommands) -> None:
         """Hand the event to the leg; perceive on frames; tick the tree when it is due."""
-        self._now_s = event.t_s
+        self.now_s = event.t_s
         if isinstance(event, Odometry):
             self._odometry_s = event.t_s
         if self.legs.leg is not None:
@@ -163,7 +161,7 @@ class BallBoyDriver:
 
     def on_tick(self, now_s: float, robot: RobotCommands) -> None:
         """Tick the tree when due; keep the watchdog fed."""
-        self._now_s = now_s
+        self.now_s = now_s
         self._tick(now_s, robot)
         if self.legs.leg is not None:
             self.legs.leg.goto.on_tick(now_s, robot)
@@ -179,19 +177,19 @@ class BallBoyDriver:
         if watch is not None and self.legs.leg is None:  # a leg's goto runs the watch itself
             watch.on_frame(frame, robot.calibration(), pose)
         if watch is not None:
-            self._players = self._motion.update(frame.t_s, watch.tracker.confirmed())
+            self.players = self._motion.update(frame.t_s, watch.tracker.confirmed())
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
         was_live = self.match.live(frame.t_s)
         for ball in self.match.update(
-            frame.t_s, tracker.targets(frame.t_s), tracker.stationary(frame.t_s), self._players,
+            frame.t_s, tracker.targets(frame.t_s), tracker.stationary(frame.t_s), self.players,
             shown,
         ):  # fmt: skip
-            self._say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
+            self.say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
         if self.match.live(frame.t_s) and not was_live:
-            self._say(f"play is live: {self.match.cue}")
+            self.say(f"play is live: {self.match.cue}")
         if self.match.live(frame.t_s):  # a new point: a whole sweep again before any tour
-            self._searched = False
+            self.searched = False
 
     def pose(self) -> np.ndarray | None:
         """The pose to act on: the filter's, as a goto would trust it (None: none yet)."""
@@ -208,7 +206,7 @@ class BallBoyDriver:
 
     def trouble(self) -> str | None:
         """Why the car must hold still: the link quiet, or the fix lost for a while."""
-        now = self._now_s
+        now = self.now_s
         if now - self._odometry_s > LINK_TIMEOUT_S:
             return f"no odometry for {now - self._odometry_s:.1f} s"
         estimate = self.localizer.estimates().get(Estimator.MCL)
@@ -224,22 +222,22 @@ class BallBoyDriver:
     def hold_step(self) -> Status:
         """Stand still; sweep the mount so the court's lines come into view."""
         self.stop_leg(self.trouble() or "trouble")
-        self._sweep_mount(self._now_s, VIEW_PANS_DEG)
+        self.sweep_mount(self.now_s, VIEW_PANS_DEG)
         return Status.RUNNING
 
     def must_clear_court(self) -> bool:
         """Play live (or not known dead) with the footprint on the court's lines."""
         pose = self.pose()
-        return pose is not None and self.match.live(self._now_s) and self._on_court(pose)
+        return pose is not None and self.match.live(self.now_s) and self._on_court(pose)
 
     def clear_step(self) -> Status:
         """Drive to the nearest pose off the court (no keep-out: the car is on it)."""
         pose = self.pose()
-        if self._leg_is("clear court"):
-            return self._leg_status()
+        if self.leg_is("clear court"):
+            return self.leg_status()
         assert pose is not None
         exit_pose = viewpoints.nearest_exit(self.parts.court, self.parts.robot, pose)
-        self._start_leg("clear court", GotoTask(goal=exit_pose, tolerance_m=0.3,
+        self.start_leg("clear court", GotoTask(goal=exit_pose, tolerance_m=0.3,
                                                 tolerance_rad=math.pi), keep_out=False)  # fmt: skip
         return Status.RUNNING
 
@@ -247,96 +245,60 @@ class BallBoyDriver:
         """Balls aboard, and the tube full, no fetchable ball known, or play live."""
         if self.carrying == 0:
             return False
-        if self._eject_from_s is not None or self._leg_is("deliver"):
+        if self._eject_from_s is not None or self.leg_is("deliver"):
             return True
         return self.carrying >= self.task.max_balls or not self.can_fetch()
 
     def deliver_step(self) -> Status:
         """To the delivery pose; there, one EJECT per ball, spaced for the next to roll in."""
-        now = self._now_s
+        now = self.now_s
         if self._eject_from_s is None:
-            if not self._leg_is("deliver"):
-                self._start_leg("deliver", self._pose_task(self.task.deliver))
+            if not self.leg_is("deliver"):
+                self.start_leg("deliver", self._pose_task(self.task.deliver))
                 return Status.RUNNING
-            status = self._leg_status()
+            status = self.leg_status()
             if status is not Status.SUCCESS:
                 return status
             self.stop_leg("at the delivery pose")
             self._eject_from_s = now + self.task.deliver_wait_s
-            self._say(f"ejecting {self.carrying}")
+            self.say(f"ejecting {self.carrying}")
         if now < self._eject_from_s + self.carrying * (EJECT_S + EJECT_GAP_S):
             return Status.RUNNING
         self.delivered += self.carrying
-        self._say(f"delivered {self.carrying}; {self.delivered} in all")
+        self.say(f"delivered {self.carrying}; {self.delivered} in all")
         self.carrying, self._eject_from_s = 0, None
         return Status.SUCCESS
 
     def can_fetch(self) -> bool:
-        """The point over and a ball known that no player stands over (or one targeted)."""
-        if self.match.live(self._now_s) or self.carrying >= self.task.max_balls:
-            return False
-        if self.target is not None and any(b is self.target for b in self.match.known):
-            return True
-        return self._choose_target() is not None
+        """The point over, room aboard, and a ball to fetch (``fetch.Fetch``)."""
+        return self.fetch.can_fetch()
 
     def fetch_step(self) -> Status:
-        """Drive into the target; after arriving, confirm; a miss is retried, then given up."""
-        if self.target is None or not any(b is self.target for b in self.match.known):
-            self.target = self._choose_target()
-            self._arrived_s = None
-            if self.target is None:
-                return Status.FAILURE
-        ball = self.target
-        if self._arrived_s is None:
-            if not self._leg_is("fetch"):
-                self.attempts += 1
-                ball.attempts += 1
-                self._say(f"fetching #{ball.ball_id} (try {ball.attempts})")
-                task = GotoTask(ball=tuple(ball.position_m), cruise_mps=self.task.cruise_mps)
-                self._start_leg("fetch", task, keep_out=False)
-                return Status.RUNNING
-            status = self._leg_status()
-            if status is Status.RUNNING:
-                return status
-            if status is Status.FAILURE:
-                return self._missed(ball, f"the approach failed: {self.note}")
-            self._arrived_s = self._now_s
-        if self._now_s - self._arrived_s < CONFIRM_S:
-            return Status.RUNNING  # the leg's goto holds still with the rollers on
-        left = self._left_behind(ball)
-        if left is not None:
-            self.match.move(ball, left)
-            return self._missed(ball, "the ball is still there")
-        self.stop_leg("ball taken")
-        self.carrying += 1
-        self._searched = True  # this point's balls were found: no tour until the next
-        self.match.remove(ball)
-        self.target, self._arrived_s = None, None
-        self._say(f"took #{ball.ball_id}; {self.carrying} aboard")
-        return Status.SUCCESS
+        """One step of the fetch (``fetch.Fetch``)."""
+        return self.fetch.step()
 
     def should_search(self) -> bool:
         """The point over, nothing known, a sweep from the parking spot done, not yet toured."""
-        if self.match.live(self._now_s) or self.match.known or self._searched:
+        if self.match.live(self.now_s) or self.match.known or self.searched:
             return False
-        return self._swept() or self._leg_is("search") or self._view_s is not None
+        return self._swept() or self.leg_is("search") or self._view_s is not None
 
     def search_step(self) -> Status:
         """Drive to the next viewpoint and look from it; after the last, the search is done."""
         if self._view_i >= len(self._views):
-            self._searched, self._view_i = True, 0
-            self._say("searched every viewpoint: nothing")
+            self.searched, self._view_i = True, 0
+            self.say("searched every viewpoint: nothing")
             return Status.FAILURE
         if self._view_s is None:
-            if not self._leg_is("search"):
-                self._start_leg("search", self._pose_task(self._views[self._view_i]))
+            if not self.leg_is("search"):
+                self.start_leg("search", self._pose_task(self._views[self._view_i]))
                 return Status.RUNNING
-            status = self._leg_status()
+            status = self.leg_status()
             if status is Status.RUNNING:
                 return status
             self.stop_leg("at a viewpoint")
-            self._view_s = self._now_s
-        if self._sweep_mount(self._view_s, VIEW_PANS_DEG):
+            self._view_s = self.now_s
+        if self.sweep_mount(self._view_s, VIEW_PANS_DEG):
             self._view_s, self._view_i = None, self._view_i + 1
         return Status.RUNNING
 
@@ -348,19 +310,19 @@ class BallBoyDriver:
         """
         if self._parked:
             return Status.SUCCESS
-        if self._leg_is("re-park"):
-            status = self._leg_status()
+        if self.leg_is("re-park"):
+            status = self.leg_status()
             if status is Status.RUNNING:
                 return status
             self.stop_leg("parked")
             if status is Status.FAILURE and not self._near_park():
-                self._park_retry_s = self._now_s + REPARK_RETRY_S
+                self._park_retry_s = self.now_s + REPARK_RETRY_S
                 return Status.FAILURE
             self._parked = True
             return Status.SUCCESS
-        if self._now_s < self._park_retry_s:
+        if self.now_s < self._park_retry_s:
             return Status.FAILURE
-        self._start_leg("re-park", self._pose_task(self.task.park))
+        self.start_leg("re-park", self._pose_task(self.task.park))
         return Status.RUNNING
 
     def _near_park(self) -> bool:
@@ -374,9 +336,9 @@ class BallBoyDriver:
     def scan_step(self) -> Status:
         """Parked: sweep the mount over the court, round and round (always RUNNING)."""
         if self._scan_s is None:
-            self._scan_s = self._now_s
+            self._scan_s = self.now_s
         period = len(SCAN_PANS_DEG) * SCAN_DWELL_S
-        self._sweep_mount(self._scan_s, SCAN_PANS_DEG, cycle=period)
+        self.sweep_mount(self._scan_s, SCAN_PANS_DEG, cycle=period)
         return Status.RUNNING
 
     def _swept(self) -> bool:
@@ -384,11 +346,20 @@ class BallBoyDriver:
         if self._scan_s is None:
             return False
         since = max(self._scan_s, self.match.last_live_s)
-        return self._now_s - since >= len(SCAN_PANS_DEG) * SCAN_DWELL_S
+        return self.now_s - since >= len(SCAN_PANS_DEG) * SCAN_DWELL_S
 
     def stop_leg(self, why: str, owner: str | None = None) -> None:
-        """Drop the leg under way (``owner``'s only, if given)."""
+        """Drop the leg under way (``owner``'s only, if given).
+
+        A branch preempted (``owner`` given) starts over when it runs again: a fetch from its
+        approach, a delivery from its drive (the ejects, if it got that far, again: an EJECT
+        with nothing in the pinch does nothing).
+        """
         self.legs.stop(why, owner)
+        if owner == "fetch":
+            self.fetch.reset()
+        elif owner == "deliver":
+            self._eject_from_s = None
 
     # --- the work ----------------------------------------------------------------------------
 
@@ -400,26 +371,28 @@ class BallBoyDriver:
         self.tree.tick()
         branch = active_branch(self.tree)
         if branch != self.branch:
-            self._say(f"branch: {branch}")
+            self.say(f"branch: {branch}")
             self.branch = branch
         self._publish(now_s)
 
-    def _start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
+    def start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
         """Start a drive, pan forward; off the court, it plans round it (``legs``)."""
         self._parked, self._scan_s = False, None
         if keep_out is None:
             pose = self.pose()
             keep_out = not (pose is not None and self._on_court(pose))
-        self._point_mount(0.0)
+        self.point_mount(0.0)
         self.legs.start(name, task, keep_out=keep_out)
 
-    def _leg_is(self, name: str) -> bool:
+    def leg_is(self, name: str) -> bool:
+        """Whether ``name``'s leg is under way."""
         return self.legs.is_(name)
 
-    def _leg_status(self) -> Status:
+    def leg_status(self) -> Status:
+        """The leg's status (a failure is said and the leg dropped)."""
         status, note = self.legs.status()
         if status is Status.FAILURE:
-            self._say(f"the leg failed: {note}")
+            self.say(f"the leg failed: {note}")
         return status
 
     def _pose_task(self, goal: tuple[float, float, float]) -> GotoTask:
@@ -432,54 +405,27 @@ class BallBoyDriver:
             max_replans=8,
         )
 
-    def _choose_target(self) -> KnownBall | None:
-        pose = self.pose()
-        if pose is None:
-            return None
-        return self.match.nearest(pose[:2], self._players)
-
-    def _missed(self, ball: KnownBall, why: str) -> Status:
-        self.stop_leg(why)
-        self._arrived_s = None
-        if ball.attempts > self.task.retries:
-            self.gave_up += 1
-            self.match.give_up(ball)
-            self.target = None
-            self._say(f"gave up on #{ball.ball_id} after {ball.attempts} tries ({why})")
-            return Status.FAILURE
-        self._say(f"missed #{ball.ball_id} ({why}): trying again")
-        return Status.RUNNING
-
-    def _left_behind(self, ball: KnownBall) -> np.ndarray | None:
-        """Where a ball still lies near the target, out of the rollers' reach (None: none)."""
-        pose = self.pose()
-        for track in self.balls.tracker.targets(self._now_s):
-            xy = track.position_m
-            near = float(np.hypot(*(xy - ball.position_m))) < MISSED_WITHIN_M
-            if near and not (pose is not None and approach.ball_taken(pose, xy, self.parts.robot)):
-                return xy
-        return None
-
     def _on_court(self, pose: np.ndarray) -> bool:
         return viewpoints.footprint_on_court(self.parts.court, self.parts.robot, pose)
 
-    def _sweep_mount(
+    def sweep_mount(
         self, since_s: float, pans_deg: tuple[float, ...], cycle: float | None = None
     ) -> bool:
         """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held.
 
         With ``cycle`` (s), round and round.
         """
-        elapsed = self._now_s - since_s
+        elapsed = self.now_s - since_s
         if cycle is not None:
             elapsed %= cycle
         i = int(elapsed // SCAN_DWELL_S)
         if i >= len(pans_deg):
             return True
-        self._point_mount(math.radians(pans_deg[i]))
+        self.point_mount(math.radians(pans_deg[i]))
         return False
 
-    def _point_mount(self, pan_rad: float) -> None:
+    def point_mount(self, pan_rad: float) -> None:
+        """Pan the mount to ``pan_rad`` (at the brief's tilt), if not there already."""
         robot = self._robot
         if robot is None or abs(pan_rad - self._mount_pan) < 1e-6:
             return
@@ -500,9 +446,10 @@ class BallBoyDriver:
         self._sent_s = t_s
         self.last_command = robot.send_drive(cmd)
 
-    def _say(self, message: str) -> None:
+    def say(self, message: str) -> None:
+        """Note a decision, for the log panel and the mission's status."""
         self.note = message
-        self.telemetry.text(f"ball boy @ {self._now_s:.1f} s: {message}")
+        self.telemetry.text(f"ball boy @ {self.now_s:.1f} s: {message}")
 
     def _publish(self, now_s: float) -> None:
         if isinstance(self.telemetry, NullTelemetry):
@@ -510,7 +457,7 @@ class BallBoyDriver:
         self.telemetry.set_time(now_s)
         self.telemetry.scalar("mission/live", float(self.match.live(now_s)))
         self.telemetry.scalar("mission/carrying", float(self.carrying))
-        if self.target is not None:
-            self.telemetry.point("mission/target", self.target.position_m)
+        if self.fetch.target is not None:
+            self.telemetry.point("mission/target", self.fetch.target.position_m)
         known = [b.position_m for b in self.match.known]
         self.telemetry.outlines("mission/known", [viewpoints.mark(p) for p in known])

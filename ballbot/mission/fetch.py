@@ -1,0 +1,143 @@
+"""The ball boy's fetch: into the nearest dead ball, confirm the pickup, retry, give up; look round.
+
+One ball at a time, the nearest known dead ball no player stands over. The approach is a goto
+leg into the ball (rollers on for its last metre; the goto servos on the ball's sightings
+there). Arrived, the car holds still with the rollers running for ``CONFIRM_S`` and looks: a
+ball still lying near the target out of the rollers' reach was missed (pushed ahead, or
+bounced off), and is tried again from where it now lies, a new approach planned from where the
+car stands; after ``BallBoyTask.retries`` more tries it is given up on (and its place with it).
+Otherwise its track ended under the pickup: taken. With room for more aboard, the car then
+looks round (``LOOK_PANS_DEG``) before the trip goes on.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from py_trees.common import Status
+
+from ballbot.mission import approach
+from ballbot.mission.goto_task import GotoTask
+from ballbot.mission.match_phase import KnownBall
+
+if TYPE_CHECKING:
+    from ballbot.mission.ball_boy import BallBoyDriver
+
+CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
+MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
+LOOK_PANS_DEG = (60.0, -60.0)  # after a pickup with room for more (ahead was seen on the way)
+
+
+class Fetch:
+    """The fetch branch's state and steps, over the ball boy's perception, legs and mount."""
+
+    def __init__(self, boy: BallBoyDriver) -> None:
+        self.boy = boy
+        self.target: KnownBall | None = None
+        self.arrived_s: float | None = None  # on the target ball: when
+        self.look_s: float | None = None  # after a pickup: when the look round began
+        self.attempts = 0  # approaches into a ball, all balls
+        self.gave_up = 0  # balls given up on
+
+    def reset(self) -> None:
+        """The branch was preempted: start over from the approach when it runs again."""
+        self.look_s = self.arrived_s = None
+
+    def can_fetch(self) -> bool:
+        """The point over, room aboard, and a ball known that no player stands over."""
+        boy = self.boy
+        if boy.match.live(boy.now_s) or boy.carrying >= boy.task.max_balls:
+            return False
+        if self.look_s is not None:
+            return True  # looking round after a pickup, for the trip's next ball
+        if self.target is not None and self._known(self.target):
+            return True
+        return self._choose() is not None
+
+    def step(self) -> Status:
+        """Look round after a pickup; else approach the target, confirm, retry or give up."""
+        boy = self.boy
+        if self.look_s is not None:
+            if not boy.sweep_mount(self.look_s, LOOK_PANS_DEG):
+                return Status.RUNNING
+            self.look_s = None
+            boy.point_mount(0.0)
+            return Status.SUCCESS
+        if self.target is None or not self._known(self.target):
+            self.target, self.arrived_s = self._choose(), None
+            if self.target is None:
+                return Status.FAILURE
+        ball = self.target
+        if self.arrived_s is None:
+            return self._approach(ball)
+        if boy.now_s - self.arrived_s < CONFIRM_S:
+            return Status.RUNNING  # the leg's goto holds still with the rollers on
+        left = self._left_behind(ball)
+        if left is not None:
+            boy.match.move(ball, left)
+            return self._missed(ball, "the ball is still there")
+        return self._taken(ball)
+
+    def _approach(self, ball: KnownBall) -> Status:
+        boy = self.boy
+        if not boy.leg_is("fetch"):
+            self.attempts += 1
+            ball.attempts += 1
+            boy.say(f"fetching #{ball.ball_id} (try {ball.attempts})")
+            task = GotoTask(ball=tuple(ball.position_m), cruise_mps=boy.task.cruise_mps)
+            boy.start_leg("fetch", task, keep_out=False)
+            return Status.RUNNING
+        status = boy.leg_status()
+        if status is Status.FAILURE:
+            return self._missed(ball, f"the approach failed: {boy.note}")
+        if status is Status.SUCCESS:
+            self.arrived_s = boy.now_s
+            return Status.RUNNING
+        return status
+
+    def _taken(self, ball: KnownBall) -> Status:
+        boy = self.boy
+        boy.stop_leg("ball taken")
+        boy.carrying += 1
+        boy.searched = True  # this point's balls were found: no tour until the next
+        boy.match.remove(ball)
+        self.target, self.arrived_s = None, None
+        boy.say(f"took #{ball.ball_id}; {boy.carrying} aboard")
+        if boy.carrying < boy.task.max_balls:
+            self.look_s = boy.now_s
+            return Status.RUNNING
+        return Status.SUCCESS
+
+    def _known(self, ball: KnownBall) -> bool:
+        return any(b is ball for b in self.boy.match.known)
+
+    def _choose(self) -> KnownBall | None:
+        pose = self.boy.pose()
+        if pose is None:
+            return None
+        return self.boy.match.nearest(pose[:2], self.boy.players)
+
+    def _missed(self, ball: KnownBall, why: str) -> Status:
+        boy = self.boy
+        boy.stop_leg(why)
+        self.arrived_s = None
+        if ball.attempts > boy.task.retries:
+            self.gave_up += 1
+            boy.match.give_up(ball)
+            self.target = None
+            boy.say(f"gave up on #{ball.ball_id} after {ball.attempts} tries ({why})")
+            return Status.FAILURE
+        boy.say(f"missed #{ball.ball_id} ({why}): trying again")
+        return Status.RUNNING
+
+    def _left_behind(self, ball: KnownBall) -> np.ndarray | None:
+        """Where a ball still lies near the target, out of the rollers' reach (None: none)."""
+        boy = self.boy
+        pose = boy.pose()
+        for track in boy.balls.tracker.targets(boy.now_s):
+            xy = track.position_m
+            near = float(np.hypot(*(xy - ball.position_m))) < MISSED_WITHIN_M
+            if near and not (pose is not None and approach.ball_taken(pose, xy, boy.parts.robot)):
+                return xy
+        return None
