@@ -42,12 +42,14 @@ class MatchLog:
         deliver: (x_m, y_m, theta_rad) its delivery pose (None: no ball boy).
         gave_up: (N,) at each truth sample, the balls the mission said it gave up on (NaN: it
             said nothing, no mission).
+        attempts: (N,) likewise, the pickups it said it had tried (``MissionStatus.attempts``).
     """
 
     live_s: tuple[tuple[float, float], ...] = ()
     park: tuple[float, float, float] | None = None
     deliver: tuple[float, float, float] | None = None
     gave_up: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    attempts: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 class MatchRecorder:
@@ -59,10 +61,12 @@ class MatchRecorder:
         self._park = getattr(scenario.driver, "park", None)
         self._deliver = getattr(scenario.driver, "deliver", None)
         self._gave_up: list[float] = []
+        self._attempts: list[float] = []
 
     def record(self, status: MissionStatus | None) -> None:
         """Add one sample: the mission's status (``mission_status(driver)``), or None."""
         self._gave_up.append(math.nan if status is None else float(status.gave_up))
+        self._attempts.append(math.nan if status is None else float(status.attempts))
 
     def log(self) -> MatchLog:
         """The samples so far, with the match."""
@@ -71,6 +75,7 @@ class MatchRecorder:
             park=self._park,
             deliver=self._deliver,
             gave_up=np.array(self._gave_up, dtype=float),
+            attempts=np.array(self._attempts, dtype=float),
         )
 
 
@@ -234,7 +239,24 @@ def _repark_heading_error(log: TruthLog, w: np.ndarray, metric: MetricConfig) ->
 
 def _gave_up(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
     """What the mission last said in the window it had given up on (NaN: no mission)."""
-    said = log.match.gave_up
+    return _last_said(log.match.gave_up, w)
+
+
+def _pickup_attempts(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """The pickups the mission last said in the window it had tried (NaN: no mission)."""
+    return _last_said(log.match.attempts, w)
+
+
+def _balls_picked_up(log: TruthLog, w: np.ndarray, metric: MetricConfig) -> float:
+    """Balls that went into the pickup in the window (each once: held after not held)."""
+    held = log.balls_held[w]
+    if len(held) < 2:
+        return math.nan if not len(held) else 0.0
+    came = held[1:] & ~held[:-1]
+    return float(np.sum(np.any(came, axis=0)))
+
+
+def _last_said(said: np.ndarray, w: np.ndarray) -> float:
     end = np.nonzero(w)[0]
     if said.size != w.size or not end.size:
         return math.nan
@@ -251,4 +273,6 @@ MATCH_METRICS: dict[MetricKind, Callable[[TruthLog, np.ndarray, MetricConfig], f
     MetricKind.REPARK_ERROR: _repark_error,
     MetricKind.REPARK_HEADING_ERROR: _repark_heading_error,
     MetricKind.GAVE_UP: _gave_up,
+    MetricKind.PICKUP_ATTEMPTS: _pickup_attempts,
+    MetricKind.BALLS_PICKED_UP: _balls_picked_up,
 }

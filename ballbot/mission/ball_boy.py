@@ -60,7 +60,7 @@ from ballbot.telemetry import NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
 SCAN_PANS_DEG = (0.0, 40.0, 75.0, 40.0, 0.0, -40.0, -75.0, -40.0)  # parked: the mount's sweep
-SCAN_DWELL_S = 1.9  # at each pan: longer than the dead-ball rule's stationary window
+SCAN_DWELL_S = 1.7  # at each pan: longer than the dead-ball rule's stationary window
 VIEW_PANS_DEG = (0.0, 60.0, -60.0)  # at a viewpoint
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
 LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
@@ -116,6 +116,7 @@ class BallBoyDriver:
         self.searched = False  # the viewpoints toured since play was last live
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
+        self._touring = False  # on the tour of viewpoints (until it is done)
         self.note, self.branch = "", ""
         self._views = viewpoints.tour(parts.court, task.park)
         self.players = Players.none()
@@ -281,12 +282,17 @@ class BallBoyDriver:
         """The point over, nothing known, a sweep from the parking spot done, not yet toured."""
         if self.match.live(self.now_s) or self.match.known or self.searched:
             return False
-        return self._swept() or self.leg_is("search") or self._view_s is not None
+        return self._touring or self._swept()
 
     def search_step(self) -> Status:
-        """Drive to the next viewpoint and look from it; after the last, the search is done."""
+        """Drive to the next viewpoint and look from it; after the last, the search is done.
+
+        A viewpoint the car cannot reach is passed over; a tour cut short (play, a ball seen)
+        goes on from where it was the next time.
+        """
+        self._touring = True
         if self._view_i >= len(self._views):
-            self.searched, self._view_i = True, 0
+            self.searched, self._touring, self._view_i = True, False, 0
             self.say("searched every viewpoint: nothing")
             return Status.FAILURE
         if self._view_s is None:
@@ -297,6 +303,9 @@ class BallBoyDriver:
             if status is Status.RUNNING:
                 return status
             self.stop_leg("at a viewpoint")
+            if status is Status.FAILURE:
+                self._view_i += 1
+                return Status.RUNNING
             self._view_s = self.now_s
         if self.sweep_mount(self._view_s, VIEW_PANS_DEG):
             self._view_s, self._view_i = None, self._view_i + 1
@@ -360,6 +369,8 @@ class BallBoyDriver:
             self.fetch.reset()
         elif owner == "deliver":
             self._eject_from_s = None
+        elif owner == "search":
+            self._view_s = None  # the viewpoint's look again, when the tour goes on
 
     # --- the work ----------------------------------------------------------------------------
 

@@ -30,6 +30,7 @@ from ballbot.perception.ball_tracker import Track, TrackerParams
 Places = Callable[[np.ndarray], np.ndarray]  # (N, 2) court points -> (N,) bool
 SAME_BALL_M = 0.4  # a stationary track this near a remembered ball is that ball
 MOVED_M = 0.6  # a fast track is live play once its recent sightings span this much
+NOISE_SIGMAS = 2.0  # a far ball at rest may spread this many sightings' sigmas (its ranging)
 
 
 class MatchPhase(enum.Enum):
@@ -53,7 +54,7 @@ class PhaseParams:
 
     def tracker(self) -> TrackerParams:
         """The ball tracker's parameters for this rule (its stationary window)."""
-        return TrackerParams(stationary_after_s=self.dead_after_s)
+        return TrackerParams(stationary_after_s=self.dead_after_s, noise_sigmas=NOISE_SIGMAS)
 
 
 @dataclass(slots=True)

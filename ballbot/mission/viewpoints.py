@@ -82,11 +82,13 @@ def nearest_exit(court: Court, robot: Robot, pose: np.ndarray) -> tuple[float, f
 
 
 def tour(court: Court, park: tuple[float, float, float]) -> list[tuple[float, float, float]]:
-    """Viewpoints round the court, nearest to the parking spot first, each facing the court.
+    """Viewpoints round the court, beginning across the net from the parking spot.
 
-    Two beside each sideline (either side of the net) and one behind each baseline, less those
-    within ``PARKED_SEES_M`` of the parking spot: from each, the mount's sweep sees the part of
-    the court a parked car cannot.
+    The net hides what lies beyond it from a parked car, so the first viewpoint is the parking
+    spot's mirror beyond the net post; then, round the court from there, two beside each
+    sideline (either side of the net) and one behind each baseline, less those on the parking
+    spot's side of the net within ``PARKED_SEES_M`` of it (its own sweep sees that). Each faces
+    the court.
     """
     hx, hy = court.half_length_m, court.doubles_width_m / 2.0
     side = math.copysign(1.0, park[1] or 1.0)
@@ -100,11 +102,17 @@ def tour(court: Court, park: tuple[float, float, float]) -> list[tuple[float, fl
         (-SIDE_X_M, far, face_far),
         (-(hx + BACK_OFF_M), 0.0, 0.0),
     ]
-    loop = [v for v in loop if math.hypot(v[0] - park[0], v[1] - park[1]) >= PARKED_SEES_M]
+    across = (-park[0], park[1], park[2])
+
+    def seen_from_park(v: tuple[float, float, float]) -> bool:
+        same_half = v[0] * park[0] > 0.0
+        return same_half and math.hypot(v[0] - park[0], v[1] - park[1]) < PARKED_SEES_M
+
+    loop = [v for v in loop if not seen_from_park(v)]
     first = min(
-        range(len(loop)), key=lambda i: math.hypot(loop[i][0] - park[0], loop[i][1] - park[1])
+        range(len(loop)), key=lambda i: math.hypot(loop[i][0] - across[0], loop[i][1] - across[1])
     )
-    return loop[first:] + loop[:first]
+    return [across, *loop[first:], *loop[:first]]
 
 
 def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarray) -> np.ndarray:

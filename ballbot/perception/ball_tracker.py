@@ -45,6 +45,8 @@ class TrackerParams:
         stationary_speed_mps: a ball that moved less than this speed ...
         stationary_after_s: ... over this window is stationary (dead).
         initial_speed_std_mps: velocity uncertainty of a new track.
+        noise_sigmas: a stationary track may spread this many times its measurements' standard
+            deviation more (far balls are ranged to tens of centimetres; 0: no allowance).
     """
 
     accel_std_mps2: float = 3.0
@@ -56,6 +58,7 @@ class TrackerParams:
     stationary_speed_mps: float = 0.1
     stationary_after_s: float = 1.0
     initial_speed_std_mps: float = 3.0
+    noise_sigmas: float = 0.0
 
 
 @dataclass(slots=True)
@@ -71,6 +74,7 @@ class Track:
     confirmed: bool = False
     history: list[bool] = field(default_factory=lambda: [True])
     recent: collections.deque = field(default_factory=collections.deque)  # (t_s, (2,) xy)
+    noise_m: float = 0.0  # its measurements' standard deviation, smoothed
 
     @property
     def position_m(self) -> np.ndarray:
@@ -97,7 +101,8 @@ class Track:
             return False
         points = np.array([p for _, p in self.recent])
         spread = 2.0 * float(np.max(np.linalg.norm(points - points.mean(axis=0), axis=1)))
-        return spread <= params.stationary_speed_mps * params.stationary_after_s
+        allowance = params.noise_sigmas * self.noise_m
+        return spread <= params.stationary_speed_mps * params.stationary_after_s + allowance
 
 
 class BallTracker:
@@ -160,6 +165,7 @@ class BallTracker:
 
     def _correct(self, track: Track, measurement: BallPosition, t_s: float) -> None:
         track.kf.update(measurement.position_m[:2].reshape(2, 1), R=measurement.covariance_m2)
+        track.noise_m = 0.8 * track.noise_m + 0.2 * _sigma_m(measurement)
         track.last_seen_s = t_s
         track.hits += 1
         track.history[-1] = True
@@ -174,7 +180,10 @@ class BallTracker:
         kf = cv_filter(
             measurement.position_m, measurement.covariance_m2, self.params.initial_speed_std_mps
         )
-        return Track(track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s)
+        return Track(
+            track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s,
+            noise_m=_sigma_m(measurement),
+        )  # fmt: skip
 
     def _prune(self, t_s: float) -> None:
         params = self.params
@@ -189,3 +198,8 @@ class BallTracker:
             if not (lost or failed):
                 keep.append(track)
         self.tracks = keep
+
+
+def _sigma_m(measurement: BallPosition) -> float:
+    """A measurement's largest standard deviation (m)."""
+    return float(np.sqrt(np.max(np.linalg.eigvalsh(measurement.covariance_m2))))

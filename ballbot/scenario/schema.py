@@ -76,6 +76,8 @@ class MetricKind(enum.Enum):
     REPARK_ERROR = "repark_error"
     REPARK_HEADING_ERROR = "repark_heading_error"
     GAVE_UP = "gave_up"
+    PICKUP_ATTEMPTS = "pickup_attempts"
+    BALLS_PICKED_UP = "balls_picked_up"
 
 
 LOCALIZATION_METRICS = (

@@ -114,7 +114,8 @@ def test_the_nearest_exit_is_off_the_court_across_the_nearest_side():
         assert math.hypot(exit_pose[0] - pose[0], exit_pose[1] - pose[1]) < 3.0
 
 
-def test_the_tour_starts_nearest_the_parking_spot_and_every_viewpoint_is_off_court():
+def test_the_tour_starts_across_the_net_and_every_viewpoint_is_off_court():
     views = tour(COURT, (-1.2, -6.6, math.pi / 2))
-    assert len(views) == 5 and views[0][:2] == pytest.approx((6.4, -6.585))  # (-6.4, ..) is near
+    assert views[0] == pytest.approx((1.2, -6.6, math.pi / 2))  # across the net post first
+    assert len(views) == 6 and views[1][:2] == pytest.approx((6.4, -6.585))  # (-6.4, ..) is seen
     assert not any(footprint_on_court(COURT, ROBOT, np.array(v)) for v in views)

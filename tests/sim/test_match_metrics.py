@@ -178,3 +178,19 @@ def test_gave_up_is_the_missions_last_word_in_the_window_and_null_without_a_miss
     silent = truth(np.zeros((n, 0, 3)), match=MatchLog(gave_up=np.full(n, np.nan)))
     assert math.isnan(value(silent, MetricKind.GAVE_UP))
     assert math.isnan(value(truth(np.zeros((n, 0, 3))), MetricKind.GAVE_UP))
+
+
+def test_pickups_tried_are_the_missions_word_and_balls_picked_up_count_each_ball_once():
+    n = 300
+    tried = np.repeat([0.0, 1.0, 2.0], 100)
+    held = np.zeros((n, 2), bool)
+    held[50:120, 0] = True  # taken, ejected ...
+    held[150:, 0] = True  # ... taken again: still one ball
+    held[250:, 1] = True
+    log = truth(np.zeros((n, 2, 3)), held=held, match=MatchLog(attempts=tried))
+    assert value(log, MetricKind.PICKUP_ATTEMPTS) == 2.0
+    assert value(log, MetricKind.PICKUP_ATTEMPTS, to_s=1.5) == 0.0
+    assert value(log, MetricKind.BALLS_PICKED_UP) == 2.0
+    assert value(log, MetricKind.BALLS_PICKED_UP, to_s=2.0) == 1.0
+    silent = truth(np.zeros((n, 0, 3)), match=MatchLog(attempts=np.full(n, np.nan)))
+    assert math.isnan(value(silent, MetricKind.PICKUP_ATTEMPTS))
