@@ -65,6 +65,8 @@ VIEW_PANS_DEG = (0.0, 60.0, -60.0)  # at a viewpoint
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
 LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
 LOST_AFTER_S = 2.0  # ... for this long
+FOUND_QUALITY = 0.5  # lost, it is found again once the images agree this well
+HOLD_PANS_DEG = (0.0, 45.0, 90.0, 45.0, 0.0, -45.0, -90.0, -45.0)  # lost: the mount's sweep
 EJECT_S, EJECT_GAP_S = 0.5, 1.2  # one EJECT, then the next ball rolls into the pinch
 PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad)
 PARKED_NEAR = (0.3, math.radians(25.0))  # a re-park that stops this near is parked
@@ -206,14 +208,20 @@ class BallBoyDriver:
     # --- the tree's conditions and actions (``ball_boy_tree.Mission``) -------------------------
 
     def trouble(self) -> str | None:
-        """Why the car must hold still: the link quiet, or the fix lost for a while."""
+        """Why the car must hold still: the link quiet, or the fix lost for a while.
+
+        Lost: not localized, and the images agree with the estimate less than ``LOST_QUALITY``
+        for ``LOST_AFTER_S``; found again once they agree ``FOUND_QUALITY`` (or it is
+        localized).
+        """
         now = self.now_s
         if now - self._odometry_s > LINK_TIMEOUT_S:
             return f"no odometry for {now - self._odometry_s:.1f} s"
+        lost = self._lost_since is not None and now - self._lost_since >= LOST_AFTER_S
         estimate = self.localizer.estimates().get(Estimator.MCL)
         poor = estimate is None or estimate.pose is None
         if not poor and not estimate.localized and estimate.quality is not None:
-            poor = estimate.quality < LOST_QUALITY
+            poor = estimate.quality < (FOUND_QUALITY if lost else LOST_QUALITY)
         if not poor:
             self._lost_since = None
             return None
@@ -221,9 +229,9 @@ class BallBoyDriver:
         return "localization lost" if now - self._lost_since >= LOST_AFTER_S else None
 
     def hold_step(self) -> Status:
-        """Stand still; sweep the mount so the court's lines come into view."""
+        """Stand still; sweep the mount round and round so the court's lines come into view."""
         self.stop_leg(self.trouble() or "trouble")
-        self.sweep_mount(self.now_s, VIEW_PANS_DEG)
+        self.sweep_mount(0.0, HOLD_PANS_DEG, cycle=len(HOLD_PANS_DEG) * SCAN_DWELL_S)
         return Status.RUNNING
 
     def must_clear_court(self) -> bool:

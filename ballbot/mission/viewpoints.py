@@ -20,7 +20,8 @@ PARKED_SEES_M = 6.0  # a viewpoint this near the parking spot adds nothing to it
 EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
-DELIVERED_M = 3.0  # balls within this of the delivery pose's front are the delivered ones
+DELIVERED_M = 1.0  # balls within this of where an eject puts them are the delivered ones ...
+EJECTED_AHEAD_M = 1.0  # ... this far ahead of the delivery pose's rear axle (measured: 0.8 m)
 
 
 def keep_out(court: Court) -> Polygon:
@@ -119,14 +120,15 @@ def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarra
     """(N,) whether each court point is a ball to fetch.
 
     Inside the fence by ``FENCE_MARGIN_M``, off the net's plane by ``NET_MARGIN_M`` (between the
-    posts), and not among the delivered balls (within ``DELIVERED_M`` of the delivery pose's
-    front).
+    posts), and not among the delivered balls (within ``DELIVERED_M`` of where an eject at the
+    delivery pose puts them).
     """
     xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
     ax, ay = court.area_half_extent_m
     inside = (np.abs(xy[:, 0]) < ax - FENCE_MARGIN_M) & (np.abs(xy[:, 1]) < ay - FENCE_MARGIN_M)
     at_net = (np.abs(xy[:, 0]) < NET_MARGIN_M) & (np.abs(xy[:, 1]) <= court.post_y_m + 0.1)
-    front = np.array(deliver[:2]) + 1.5 * np.array([math.cos(deliver[2]), math.sin(deliver[2])])
+    heading = np.array([math.cos(deliver[2]), math.sin(deliver[2])])
+    front = np.array(deliver[:2]) + EJECTED_AHEAD_M * heading
     delivered = np.hypot(*(xy - front).T) < DELIVERED_M
     return inside & ~at_net & ~delivered
 

@@ -30,7 +30,7 @@ from tests.control.kinematic import PARAMS
 
 TABLES = MemoryTables()
 PARK = (-1.2, -6.6, math.pi / 2)
-DELIVER = (-13.2, -4.5, math.pi)
+DELIVER = (-13.7, -4.5, 0.0)
 PUSHED_M = 0.9  # a ball that cannot be taken is pushed this far ahead of the rear axle
 
 

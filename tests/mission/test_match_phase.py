@@ -76,7 +76,8 @@ def test_no_ball_is_dead_with_a_player_standing_over_it():
 
 
 def test_balls_in_the_net_past_the_fence_or_delivered_are_not_fetched():
-    places = np.array([[0.0, 1.0], [-18.2, 0.0], [DELIVER[0] - 1.5, DELIVER[1]], [-0.5, 1.0]])
+    ejected = (DELIVER[0] + 0.9 * math.cos(DELIVER[2]), DELIVER[1] + 0.9 * math.sin(DELIVER[2]))
+    places = np.array([[0.0, 1.0], [-18.2, 0.0], ejected, [-0.5, 1.0]])
     assert fetchable(COURT, DELIVER, places).tolist() == [False, False, False, True]
 
 
