@@ -119,6 +119,7 @@ class BallBoyDriver:
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
         self._touring = False  # on the tour of viewpoints (until it is done)
+        self.looked = False  # a whole sweep seen from the parking spot since the start
         self.note, self.branch = "", ""
         self._views = viewpoints.tour(parts.court, task.park)
         self.players = Players.none()
@@ -356,14 +357,20 @@ class BallBoyDriver:
             self._scan_s = self.now_s
         period = len(SCAN_PANS_DEG) * SCAN_DWELL_S
         self.sweep_mount(self._scan_s, SCAN_PANS_DEG, cycle=period)
+        self._swept()
         return Status.RUNNING
 
     def _swept(self) -> bool:
-        """Whether a whole sweep has been seen from the parking spot since play was last live."""
+        """Whether a whole sweep has been seen from the parking spot since play was last live.
+
+        The first whole sweep after the start sets ``looked``: no fetch before it (put down by
+        the court, the robot looks round before it picks the nearest ball).
+        """
         if self._scan_s is None:
             return False
-        since = max(self._scan_s, self.match.last_live_s)
-        return self.now_s - since >= len(SCAN_PANS_DEG) * SCAN_DWELL_S
+        sweep_s = len(SCAN_PANS_DEG) * SCAN_DWELL_S
+        self.looked = self.looked or self.now_s - self._scan_s >= sweep_s
+        return self.now_s - max(self._scan_s, self.match.last_live_s) >= sweep_s
 
     def stop_leg(self, why: str, owner: str | None = None) -> None:
         """Drop the leg under way (``owner``'s only, if given).

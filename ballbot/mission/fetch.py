@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
 MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
-LOOK_PANS_DEG = (60.0, -60.0)  # after a pickup with room for more (ahead was seen on the way)
+LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
 
 
 class Fetch:
@@ -47,7 +47,7 @@ class Fetch:
     def can_fetch(self) -> bool:
         """The point over, room aboard, and a ball known that no player stands over."""
         boy = self.boy
-        if boy.match.live(boy.now_s) or boy.carrying >= boy.task.max_balls:
+        if boy.match.live(boy.now_s) or boy.carrying >= boy.task.max_balls or not boy.looked:
             return False
         if self.look_s is not None:
             return True  # looking round after a pickup, for the trip's next ball

@@ -9,9 +9,11 @@ court frame, and which court places the frame showed well); no images, no I/O.
   without either. Until then (and from the start, before anything has been seen for that long)
   the point is taken as live: the robot keeps off the court while it does not know.
 - **A dead ball**: a confirmed track at rest (the tracker's stationary test over
-  ``dead_after_s``) while the point is over, inside the fenced area, outside what is never
-  fetched (the delivery zone), with no player within ``player_clear_m`` of it. Dead balls are
-  remembered where they were seen, after their tracks are gone (the cameras look elsewhere).
+  ``dead_after_s``) inside the fenced area, outside what is never fetched (the delivery zone),
+  with no player within ``player_clear_m`` of it, once the point is over. A ball seen at rest
+  while play is on is remembered too (the parked sweep goes on during the point), and fetched
+  only once play is over; one that play moves on is forgotten as below. Balls are remembered
+  where they were seen, after their tracks are gone (the cameras look elsewhere).
 - **Forgetting**: a remembered ball that frames showing its place well have not seen for
   ``forget_s`` is gone (a player picked it up, or it was never there).
 """
@@ -182,9 +184,7 @@ class MatchModel:
             self.cue = f"a player at {xy} running {speed:.1f} m/s"
         if fast or len(running):
             self.last_live_s, self.seen_live = t_s, True
-        new = []
-        if self.phase(t_s) is MatchPhase.DEAD:
-            new = self._note_dead(t_s, stationary, players)
+        new = self._note_dead(t_s, stationary, players)
         self._forget(t_s, dt, tracks, shown)
         return new
 

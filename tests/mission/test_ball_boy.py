@@ -46,13 +46,13 @@ def test_a_dead_ball_is_fetched_delivered_and_the_car_reparks():
 def test_a_ball_is_not_dead_while_play_is_live():
     """A ball at rest while another rolls fast: no fetch until the roll has been over a while."""
     rolling = ScriptedBall(
-        position=np.array([-8.0, 3.0]), roll_s=0.0, velocity=(2.5, 0.0), roll_for_s=5.5
+        position=np.array([-20.0, 3.0]), roll_s=0.0, velocity=(2.5, 0.0), roll_for_s=16.0
     )
     still = ScriptedBall(position=np.array([-3.0, -2.0]))
     driver, robot, balls, _ = ball_boy([still, rolling])
-    match = run(driver, robot, balls, until_s=9.0)
+    match = run(driver, robot, balls, until_s=22.0)
     moved = [t for t, pose in match.poses if math.hypot(*(pose[:2] - np.array(PARK[:2]))) > 0.2]
-    quiet_from = 5.5 + driver.task.quiet_s
+    quiet_from = 16.0 + driver.task.quiet_s  # longer than the first sweep from the parking spot
     assert moved and moved[0] >= quiet_from - 0.05  # waited for the point to be over
     assert driver.mission().attempts >= 1
 
@@ -60,15 +60,15 @@ def test_a_ball_is_not_dead_while_play_is_live():
 def test_play_restarting_sends_the_car_off_the_court_and_keeps_it_off():
     far = ScriptedBall(position=np.array([-3.0, 2.5]))
     restart = ScriptedBall(
-        position=np.array([9.0, 4.0]), roll_s=6.0, velocity=(-0.5, -2.1), roll_for_s=10.0
+        position=np.array([9.0, 4.0]), roll_s=18.0, velocity=(-0.5, -2.1), roll_for_s=10.0
     )
     driver, robot, balls, _ = ball_boy([far, restart])
-    match = run(driver, robot, balls, until_s=17.5)
+    match = run(driver, robot, balls, until_s=29.5)
     on_court = [(t, footprint_on_court(COURT, ROBOT, pose)) for t, pose in match.poses]
-    assert any(on for t, on in on_court if t < 6.0)  # it was out fetching when play restarted
+    assert any(on for t, on in on_court if t < 18.0)  # it was out fetching when play restarted
     assert not far.taken
-    # Play is live from 6 s (seen at once): backed off the court (at 0.5 m/s) within 8 s, kept off.
-    assert not any(on for t, on in on_court if 14.0 <= t < 17.5)
+    # Play is live from 18 s (seen at once): backed off the court (0.5 m/s) within 9 s, kept off.
+    assert not any(on for t, on in on_court if 27.0 <= t < 29.5)
 
 
 def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():

@@ -59,19 +59,20 @@ def test_a_walking_player_is_not_live_play():
     assert m.phase(6.0) is MatchPhase.DEAD
 
 
-def test_a_ball_at_rest_is_dead_only_once_play_is_over():
+def test_a_ball_at_rest_during_play_is_remembered_and_fetchable_once_play_is_over():
     m = model()
     ball = [still(-3.0, 2.0)]
-    assert feed(m, 0.0, 1.9, ball, ball) == []  # not yet known to be over
-    new = feed(m, 1.9, 3.0, ball, ball)
+    new = feed(m, 0.0, 1.9, ball, ball)
     assert len(new) == 1 and np.allclose(new[0].position_m, (-3.0, 2.0))
-    assert feed(m, 3.0, 4.0, ball, ball) == []  # the same ball, not a second
+    assert m.live(1.9)  # known, but play is not known to be over: no fetch yet
+    assert feed(m, 1.9, 4.0, ball, ball) == []  # the same ball, not a second
+    assert not m.live(4.0)
 
 
 def test_no_ball_is_dead_with_a_player_standing_over_it():
     m = model()
     ball = [still(-3.0, 2.0)]
-    assert feed(m, 2.5, 4.0, ball, ball, players((-3.3, 2.2))) == []
+    assert feed(m, 2.5, 4.0, ball, ball, players((-3.3, 2.2))) == []  # they may take it
     assert len(feed(m, 4.0, 5.0, ball, ball, players((-6.0, 2.2)))) == 1
 
 
