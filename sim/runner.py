@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from ballbot.config import SettingError
+from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import Event, Odometry, StereoFrame
 from ballbot.hal.robot import Robot
 from ballbot.mission.brief import Brief
@@ -31,7 +32,7 @@ from ballbot.mission.driver import (
     run_driver,
 )
 from ballbot.scenario import MAX_LINK_CORRUPTION, Scenario
-from ballbot.telemetry import NullTelemetry, Telemetry
+from ballbot.telemetry import Level, NullTelemetry, Telemetry
 from sim.match_metrics import MatchRecorder
 from sim.mocap import MocapModel, MocapRobot
 from sim.referee import TruthLog, TruthRecorder, Verdict, compute_metrics, judge
@@ -39,6 +40,7 @@ from sim.scene import compile_scene
 from sim.sensors import ImageModel
 from sim.serial_sim import FirmwareInTheLoop, LinkFaults
 from sim.sim_robot import SimRobot, SimRobotConfig
+from sim.truth_telemetry import publish_truth
 from sim.world import World
 
 REPORT_VERSION = 1
@@ -237,8 +239,10 @@ class _Referee(LoopHooks):
         world: World,
         driver: Driver,
         telemetry: Telemetry,
+        calibration: RigCalibration | None = None,
     ) -> None:
         self.scenario, self.world, self.driver, self.telemetry = scenario, world, driver, telemetry
+        self.calibration = calibration  # the rig's, for the cameras' frusta in telemetry
         self._kidnaps = sorted(scenario.kidnaps, key=lambda k: k.at_s)
         self.recorder = TruthRecorder(len(scenario.balls))
         self.match = MatchRecorder(scenario)  # what the mission says, with each truth sample
@@ -261,14 +265,14 @@ class _Referee(LoopHooks):
         while self._kidnaps and self.world.time_s >= self._kidnaps[0].at_s - 1e-9:
             kidnap = self._kidnaps.pop(0)
             self.world.place_car(kidnap.pose)
-            self.telemetry.text(f"kidnapped to {kidnap.pose}")
+            self.telemetry.text(f"referee: kidnapped to {kidnap.pose}", Level.WARN)
 
     def after_event(self, event: Event) -> None:
         """Hold the encoder's reading; publish truth at each frame."""
         if isinstance(event, Odometry):
             self._encoder_m = event.distance_m
         elif isinstance(event, StereoFrame):
-            self._publish_truth(event.t_s)
+            publish_truth(self.telemetry, self.world, self.driver, event, self.calibration)
 
     def after_poll(self, now_s: float) -> None:
         """Sample truth on its clock; report progress on the wall clock; watch the physics."""
@@ -297,15 +301,6 @@ class _Referee(LoopHooks):
                     status=status_line(mission_status(self.driver)),
                 )
             )
-
-    def _publish_truth(self, t_s: float) -> None:
-        truth = self.world.car_pose()
-        self.telemetry.set_time(t_s)
-        self.telemetry.pose("truth", truth)
-        for name, estimate in self.driver.estimates().items():
-            if estimate.pose is not None:
-                error = float(np.hypot(estimate.pose[0] - truth[0], estimate.pose[1] - truth[1]))
-                self.telemetry.scalar(f"series/position_error_m/{name}", error)
 
 
 def status_line(status: MissionStatus | None) -> str:
@@ -419,7 +414,7 @@ def run_scenario(
     backend = HALS[hal](world, scenario, rngs)
     robot = with_mocap(backend.robot, world, scenario, rngs[1])
     driver = make_driver(scenario.brief(), rngs[2])
-    referee = _Referee(scenario, world, driver, telemetry or NullTelemetry())
+    referee = _Referee(scenario, world, driver, telemetry or NullTelemetry(), robot.calibration())
     if progress is not None:
         referee.report_progress(progress, progress_interval_s, wall_start)
     try:

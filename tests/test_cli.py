@@ -213,8 +213,11 @@ def test_sim_run_writes_a_rerun_recording_with_particles_and_the_left_image(tmp_
         "/camera/left",
         "/camera/left/detected",
         "/camera/left/expected_0",
-        "/series/ess",
-        "/series/position_error_m/mcl",
+        "/series/particles/ess_particles",
+        "/series/m/position_error_m/mcl",
+        "/court/surface",
+        "/court/robot/truth/cam_left",
+        "/court/balls/truth",
     } <= entities
 
 

@@ -130,14 +130,19 @@ def only_the_composition_reads_scenarios(path: str, source: str) -> list[str]:
 
 
 def rerun_stays_an_extra(path: str, source: str) -> list[str]:
-    """Only the backend imports rerun; only the composition module imports it, lazily.
+    """Only the backend's modules (``telemetry/rerun_*``) import rerun, and only they import them.
+
+    Only the composition module imports the backend, lazily.
 
     The robot has no rerun (there is no 32-bit ARM wheel).
     """
     backend = "ballbot.telemetry.rerun_backend"
+    in_backend = path.startswith("ballbot/telemetry/rerun_")
     broken = []
     for module, top_level in imports_of(source):
-        if root_of(module) == "rerun" and path != "ballbot/telemetry/rerun_backend.py":
+        if root_of(module) == "rerun" and not in_backend:
+            broken.append(f"{path} imports {module}")
+        if module.startswith("ballbot.telemetry.rerun_") and module != backend and not in_backend:
             broken.append(f"{path} imports {module}")
         if module == backend and (path != "ballbot/cli/compose.py" or top_level):
             broken.append(f"{path} imports {module}")
@@ -232,6 +237,11 @@ BROKEN = [
         "rerun_stays_an_extra",
         "ballbot/cli/compose.py",
         "from ballbot.telemetry.rerun_backend import RerunTelemetry\n",
+    ),
+    (
+        "rerun_stays_an_extra",
+        "ballbot/mission/x.py",
+        "from ballbot.telemetry.rerun_scene import POSE_RGB\n",
     ),
     ("no_global_random_state", "sim/x.py", "x = np.random.normal(0, 1)\n"),
 ]

@@ -48,7 +48,14 @@ def test_every_shipped_scenario_loads(path):
 
 def test_required_scenarios_are_shipped():
     names = {p.stem for p in SCENARIOS}
-    assert {"default", "pickup_return", "drive_circle", "drive_square", "pickup_straight", "pickup_three"} <= names
+    assert {
+        "default",
+        "pickup_return",
+        "drive_circle",
+        "drive_square",
+        "pickup_straight",
+        "pickup_three",
+    } <= names
     assert {"localize_players", "kidnap_turn", "localize_global_net", "localize_lap_link"} <= names
     assert {"track_fig8a", "track_fig8b", "track_fig8c"} <= names
     assert {"avoid_player_standing", "avoid_player_crossing", "player_leaves"} <= names

@@ -74,7 +74,7 @@ class DriverParts:
 def script_driver(brief: Brief, parts: DriverParts) -> Driver:
     """The scripted driver of a ``kind = "script"`` task, timed from ``parts.start_s``."""
     assert isinstance(brief.task, ScriptTask)
-    return ScriptedDriver(brief.task.steps, start_s=parts.start_s)
+    return ScriptedDriver(brief.task.steps, start_s=parts.start_s, telemetry=parts.telemetry)
 
 
 # [driver] controller -> the steering law a goto follows its path with, made for its task.
@@ -185,6 +185,8 @@ def make_driver(
             key="driver.kind",
             hint=f"expected one of {', '.join(DRIVERS)}",
         )
+    if telemetry is not None:
+        telemetry.surface(brief.court, brief.surface)  # before the localizer's lines
     localizer = None
     if brief.localization.enabled:
         localizer = Localizer(

@@ -273,13 +273,14 @@ class Localizer:
                     self.filter.params.observation,
                 ).segments
             t.image_segments(f"camera/left/expected_{index}", segments, EXPECTED_RGB)
-        t.scalar("series/ess", estimate.ess)
-        t.scalar("series/modes", float(estimate.n_modes))
-        t.scalar("series/localized", float(estimate.localized))
+        t.scalar("series/ess_particles", estimate.ess)
+        t.scalar("series/modes_count", float(estimate.n_modes))
+        t.scalar("series/localized_flag", float(estimate.localized))
+        t.state("localization/fix", "localized" if estimate.localized else "lost")
         if estimate.quality is not None:
-            t.scalar("series/quality", estimate.quality)
+            t.scalar("series/quality_fraction", estimate.quality)
         if estimate.injected:
-            t.text(f"injected {estimate.injected} particles from the lines seen")
+            t.text(f"localizer: injected {estimate.injected} particles from the lines seen")
 
 
 def _start_filter(

@@ -56,7 +56,7 @@ from ballbot.mission.match_phase import (
     PlayerMotion,
     Players,
 )
-from ballbot.telemetry import NullTelemetry, Telemetry
+from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
 SCAN_PANS_DEG = (0.0, 40.0, 75.0, 40.0, 0.0, -40.0, -75.0, -40.0)  # parked: the mount's sweep
@@ -396,9 +396,7 @@ class BallBoyDriver:
         self._robot: RobotCommands | None = robot
         self.tree.tick()
         branch = active_branch(self.tree)
-        if branch != self.branch:
-            self.say(f"branch: {branch}")
-            self.branch = branch
+        self.branch = branch
         self._publish(now_s)
 
     def start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
@@ -418,7 +416,7 @@ class BallBoyDriver:
         """The leg's status (a failure is said and the leg dropped)."""
         status, note = self.legs.status()
         if status is Status.FAILURE:
-            self.say(f"the leg failed: {note}")
+            self.say(f"the leg failed: {note}", Level.WARN)
         return status
 
     def _pose_task(self, goal: tuple[float, float, float]) -> GotoTask:
@@ -472,18 +470,24 @@ class BallBoyDriver:
         self._sent_s = t_s
         self.last_command = robot.send_drive(cmd)
 
-    def say(self, message: str) -> None:
+    def say(self, message: str, level: Level = Level.INFO) -> None:
         """Note a decision, for the log panel and the mission's status."""
         self.note = message
-        self.telemetry.text(f"ball boy @ {self.now_s:.1f} s: {message}")
+        self.telemetry.set_time(self.now_s)
+        self.telemetry.text(f"ball boy: {message}", level)
 
     def _publish(self, now_s: float) -> None:
+        """The match phase, the branch, the balls it tracks and knows, the target."""
         if isinstance(self.telemetry, NullTelemetry):
             return
-        self.telemetry.set_time(now_s)
-        self.telemetry.scalar("mission/live", float(self.match.live(now_s)))
-        self.telemetry.scalar("mission/carrying", float(self.carrying))
-        if self.fetch.target is not None:
-            self.telemetry.point("mission/target", self.fetch.target.position_m)
+        t = self.telemetry
+        t.set_time(now_s)
+        t.state("mission/phase", self.match.phase(now_s).value)
+        t.state("mission/branch", self.branch or "-")
+        t.scalar("mission/live_flag", float(self.match.live(now_s)))
+        t.scalar("mission/carrying_count", float(self.carrying))
+        t.scalar("mission/known_count", float(len(self.match.known)))
+        tracks = [track.position_m for track in self.balls.tracker.targets(now_s)]
+        t.balls("tracked", np.array(tracks).reshape(-1, 2))
         known = [b.position_m for b in self.match.known]
-        self.telemetry.outlines("mission/known", [viewpoints.mark(p) for p in known])
+        t.outlines("mission/known", [viewpoints.mark(p) for p in known])

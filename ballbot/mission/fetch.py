@@ -20,6 +20,7 @@ from py_trees.common import Status
 from ballbot.mission import approach
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.match_phase import KnownBall
+from ballbot.telemetry import Level
 
 if TYPE_CHECKING:
     from ballbot.mission.ball_boy import BallBoyDriver
@@ -126,7 +127,7 @@ class Fetch:
             self.gave_up += 1
             boy.match.give_up(ball)
             self.target = None
-            boy.say(f"gave up on #{ball.ball_id} after {ball.attempts} tries ({why})")
+            boy.say(f"gave up on #{ball.ball_id} after {ball.attempts} tries ({why})", Level.WARN)
             return Status.FAILURE
         boy.say(f"missed #{ball.ball_id} ({why}): trying again")
         return Status.RUNNING

@@ -58,7 +58,7 @@ from ballbot.perception.ball_sighting import BallSighter, nearest_to
 from ballbot.planning.goals import Goal
 from ballbot.planning.planner import Planner
 from ballbot.planning.results import Path, PlanResult
-from ballbot.telemetry import NullTelemetry, Telemetry
+from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 PLAN_RETRY_S = 0.5  # after a failed plan, try again this much later
 GOOD_QUALITY = 0.7  # an unclaimed estimate the images agree with this well is driven on
@@ -328,7 +328,7 @@ class GotoDriver:
     def _fail(self, t_s: float, why: str) -> None:
         self.phase, self.note = Phase.FAILED, why
         self._follower = None
-        self.telemetry.text(f"goto: failed at {t_s:.2f} s: {why}")
+        self.telemetry.text(f"goto: failed at {t_s:.2f} s: {why}", Level.WARN)
 
     def _plan(self, pose: np.ndarray, odometry: Odometry) -> bool:
         """Plan from ``pose``; start following. False (and FAILED after too many) if no path."""
@@ -343,7 +343,7 @@ class GotoDriver:
         result = self._search(pose)
         if not result.ok:
             assert result.failure is not None
-            self.telemetry.text(f"goto: no plan: {result.failure.message}")
+            self.telemetry.text(f"goto: no plan: {result.failure.message}", Level.WARN)
             self._next_plan_s = odometry.t_s + PLAN_RETRY_S
             if self._avoid is not None and self._avoid.watch.layer.drawn:  # a player in the way?
                 self._round_obstacles(odometry.t_s, f"waiting: {result.failure.kind.value}")

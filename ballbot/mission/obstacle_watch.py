@@ -36,7 +36,7 @@ from ballbot.perception.obstacles import ObstacleDetector, ObstacleParams
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.obstacle_layer import LayerParams, ObstacleLayer
 from ballbot.planning.results import Path, PlanResult
-from ballbot.telemetry import NullTelemetry, Telemetry
+from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 KNOWN_M = 0.3  # a point this near the fence, the net or a post is that
 # A track is missed only where a frame shows it well: this far inside the view's edges, and
@@ -99,7 +99,9 @@ class ObstacleWatch:
             )  # fmt: skip
         except ValueError as error:
             self.bad_frames += 1
-            self.telemetry.text(f"obstacles: frame at {frame.t_s:.2f} s dropped: {error}")
+            self.telemetry.text(
+                f"obstacles: frame at {frame.t_s:.2f} s dropped: {error}", Level.WARN
+            )
             return self.on_time(frame.t_s)
         self.frames += 1
         camera = T_court_from_camera(pose, rig, frame.pan_rad, frame.tilt_rad, Side.LEFT)

@@ -16,6 +16,7 @@ from ballbot.hal.messages import (
     StereoFrame,
 )
 from ballbot.hal.robot import RobotCommands
+from ballbot.telemetry import NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
 
@@ -53,7 +54,7 @@ class ScriptedDriver:
     mount setpoint is sent when the step begins, and again every ``mount_refresh_s`` until a
     camera frame shows the mount within ``mount_tolerance_rad`` of it (a lost setpoint would
     leave the cameras looking elsewhere for the rest of the script). After the last step the
-    driver keeps commanding a stop.
+    driver keeps commanding a stop. Each step's start is a line in ``telemetry``'s log.
     """
 
     def __init__(
@@ -64,6 +65,7 @@ class ScriptedDriver:
         refresh_s: float = 0.02,
         mount_refresh_s: float = 0.1,
         mount_tolerance_rad: float = math.radians(1.0),
+        telemetry: Telemetry | None = None,
     ) -> None:
         if not math.isfinite(start_s):
             raise ValueError(f"a script starts at a finite time, got {start_s!r}")
@@ -74,6 +76,7 @@ class ScriptedDriver:
         if not (math.isfinite(mount_tolerance_rad) and mount_tolerance_rad > 0.0):
             raise ValueError(f"mount_tolerance_rad must be positive, got {mount_tolerance_rad!r}")
         self._refresh_s = refresh_s
+        self.telemetry = telemetry or NullTelemetry()
         self._mount_refresh_s = mount_refresh_s
         self._mount_tolerance_rad = mount_tolerance_rad
         self._mount: MountCommand | None = None  # the setpoint in force, until a frame shows it
@@ -138,12 +141,27 @@ class ScriptedDriver:
         """Refresh the drive command (on the loop's clock)."""
         self._refresh(now_s, robot)
 
+    def _announce(self, now_s: float, index: int | None) -> None:
+        """Say in the log which step begins (or that the script is over)."""
+        self.telemetry.set_time(now_s)
+        if index is None:
+            if now_s >= self._start_s:
+                self.telemetry.text(f"script: done at {now_s:.2f} s, stopped")
+            return
+        step = self._steps[index]
+        self.telemetry.text(
+            f"script: step {index + 1}/{len(self._steps)} at {now_s:.2f} s: "
+            f"{step.speed_mps:+.2f} m/s, steering {math.degrees(step.steering_rad):+.0f} deg, "
+            f"pickup {step.pickup.name.lower()} for {step.duration_s:g} s"
+        )
+
     def _refresh(self, now_s: float, robot: RobotCommands) -> None:
         """Send a new step's mount setpoint and command; repeat either when it is due."""
         index = self.step_index(now_s)
         new_step = index != self._current
         if new_step:
             self._current = index
+            self._announce(now_s, index)
             mount = None if index is None else self._steps[index].mount_rad
             if mount is not None:
                 self._mount = MountCommand(pan_rad=mount[0], tilt_rad=mount[1])

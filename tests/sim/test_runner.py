@@ -28,7 +28,14 @@ def stable(report: dict) -> dict:
 
 @pytest.mark.parametrize(
     "name",
-    ["drive_circle", "drive_square", "pickup_straight", "pickup_three", "link_loss", "pickup_return"],
+    [
+        "drive_circle",
+        "drive_square",
+        "pickup_straight",
+        "pickup_three",
+        "link_loss",
+        "pickup_return",
+    ],
 )
 def test_shipped_scenario_passes(name):
     result = run_scenario(load_scenario(SCENARIOS / f"{name}.toml"), script)
