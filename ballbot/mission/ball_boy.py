@@ -59,10 +59,11 @@ from ballbot.mission.match_phase import (
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
-SCAN_PANS_DEG = (0.0, 40.0, 75.0, 40.0, 0.0, -40.0, -75.0, -40.0)  # parked: the mount's sweep
+SCAN_PANS_DEG = (0.0, 40.0, 80.0, -40.0, -80.0)  # parked: the mount's sweep (a +-30 deg view each)
 SCAN_DWELL_S = 1.7  # at each pan: longer than the dead-ball rule's stationary window
 VIEW_PANS_DEG = (0.0, 60.0, -60.0)  # at a viewpoint
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
+MOVING_MPS = 0.15  # the car is moving (for what its own motion does to the obstacle tracks)
 LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
 LOST_AFTER_S = 2.0  # ... for this long
 FOUND_QUALITY = 0.5  # lost, it is found again once the images agree this well
@@ -94,25 +95,18 @@ class BallBoyDriver:
         self.task, self.parts = task, parts
         self.telemetry = parts.telemetry or NullTelemetry()
         self.localizer: Localizer = parts.goto.localizer
-        params = PhaseParams(
-            dead_after_s=task.dead_after_s,
-            live_ball_mps=task.live_ball_mps,
-            live_player_mps=task.live_player_mps,
-            quiet_s=task.quiet_s,
-            player_clear_m=task.player_clear_m,
-        )
+        params = PhaseParams.of(task)
         self.balls = parts.balls or BallWatch(params.tracker())
         self.match = MatchModel(params, start_s, self._fetchable)
         self.tree = build_tree(self)
         self.legs = Legs(parts.goto, parts.court, self.telemetry)
         self.last_command, self._sent_s, self.now_s = STOP, -math.inf, start_s
         self._tick_s, self._odometry_s, self._lost_since = start_s, start_s, None
-        self._pose: np.ndarray | None = None
+        self._speed_mps = 0.0  # the last odometry's
         self.carrying = self.delivered = 0
         self.fetch = Fetch(self)
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
-        self._parked = False
-        self._park_retry_s = -math.inf
+        self._parked, self._park_retry_s = False, -math.inf
         self._scan_s: float | None = None  # parked: when the mount's sweep began
         self._mount_pan = 0.0
         self.searched = False  # the viewpoints toured since play was last live
@@ -155,7 +149,7 @@ class BallBoyDriver:
         """Hand the event to the leg; perceive on frames; tick the tree when it is due."""
         self.now_s = event.t_s
         if isinstance(event, Odometry):
-            self._odometry_s = event.t_s
+            self._odometry_s, self._speed_mps = event.t_s, event.speed_mps
         if self.legs.leg is not None:
             self.legs.leg.goto.on_event(event, robot)
             self.last_command = self.legs.leg.goto.last_command
@@ -181,7 +175,11 @@ class BallBoyDriver:
         if watch is not None and self.legs.leg is None:  # a leg's goto runs the watch itself
             watch.on_frame(frame, robot.calibration(), pose)
         if watch is not None:
-            self.players = self._motion.update(frame.t_s, watch.tracker.confirmed())
+            moving = abs(self._speed_mps) > MOVING_MPS
+            car = None if pose is None else pose[:2]
+            court = self.parts.court
+            inside = [t for t in watch.tracker.confirmed() if viewpoints.inside(court, t.centre_m)]
+            self.players = self._motion.update(frame.t_s, inside, car, moving)
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
         was_live = self.match.live(frame.t_s)
@@ -323,8 +321,8 @@ class BallBoyDriver:
     def park_step(self) -> Status:
         """Back to the parking spot; SUCCESS once there.
 
-        A re-park that stops short, near enough (``PARKED_NEAR``), is parked; farther, it is
-        tried again after ``REPARK_RETRY_S``.
+        A re-park that fails (farther than ``PARKED_NEAR``) is tried again after
+        ``REPARK_RETRY_S``.
         """
         if self._parked:
             return Status.SUCCESS
@@ -333,7 +331,7 @@ class BallBoyDriver:
             if status is Status.RUNNING:
                 return status
             self.stop_leg("parked")
-            if status is Status.FAILURE and not self._near_park():
+            if status is Status.FAILURE:
                 self._park_retry_s = self.now_s + REPARK_RETRY_S
                 return Status.FAILURE
             self._parked = True
@@ -343,13 +341,10 @@ class BallBoyDriver:
         self.start_leg("re-park", self._pose_task(self.task.park))
         return Status.RUNNING
 
-    def _near_park(self) -> bool:
+    def _near(self, goal: tuple[float, float, float]) -> bool:
+        """Whether the car stands within ``PARKED_NEAR`` of ``goal`` (a leg that stopped short)."""
         pose = self.pose()
-        if pose is None:
-            return False
-        park = np.array(self.task.park)
-        turn = abs(math.remainder(float(pose[2] - park[2]), math.tau))
-        return float(np.hypot(*(pose[:2] - park[:2]))) <= PARKED_NEAR[0] and turn <= PARKED_NEAR[1]
+        return pose is not None and viewpoints.near(pose, goal, *PARKED_NEAR)
 
     def scan_step(self) -> Status:
         """Parked: sweep the mount over the court, round and round (always RUNNING)."""
@@ -413,8 +408,17 @@ class BallBoyDriver:
         return self.legs.is_(name)
 
     def leg_status(self) -> Status:
-        """The leg's status (a failure is said and the leg dropped)."""
+        """The leg's status; a failure is said and the leg dropped.
+
+        A pose leg that gave up near enough its goal (``PARKED_NEAR``: the lattice's goal region
+        is coarser than a leg's tolerance) has arrived.
+        """
+        assert self.legs.leg is not None
+        goal = self.legs.leg.goto.task.goal
         status, note = self.legs.status()
+        if status is Status.FAILURE and goal is not None and self._near(goal):
+            self.say(f"stopped short of the goal, near enough ({note})")
+            return Status.SUCCESS
         if status is Status.FAILURE:
             self.say(f"the leg failed: {note}", Level.WARN)
         return status

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.perception.ball_tracker import Track, TrackerParams
 
 Places = Callable[[np.ndarray], np.ndarray]  # (N, 2) court points -> (N,) bool
@@ -53,6 +54,17 @@ class PhaseParams:
     quiet_s: float = 2.0
     player_clear_m: float = 1.0
     forget_s: float = 1.5
+
+    @staticmethod
+    def of(task: BallBoyTask) -> PhaseParams:
+        """The rules' thresholds a ball boy's task sets."""
+        return PhaseParams(
+            dead_after_s=task.dead_after_s,
+            live_ball_mps=task.live_ball_mps,
+            live_player_mps=task.live_player_mps,
+            quiet_s=task.quiet_s,
+            player_clear_m=task.player_clear_m,
+        )
 
     def tracker(self) -> TrackerParams:
         """The ball tracker's parameters for this rule (its stationary window)."""
@@ -95,23 +107,36 @@ class PlayerMotion:
     """Players' velocities from how far each obstacle track moved over the last ``window_s``.
 
     A tracker's filtered velocity flickers for a standing obstacle seen from a moving, panning
-    car (a bench read at 1.7 m/s); the distance covered over a second does not.
+    car (a bench read at 1.7 m/s); the distance covered over a second and a half does not. What
+    is wider than a player (``max_width_m``: a bench seen whole) is no player, and while the car
+    moves, a track within ``near_m`` of it (seen from a few places in turn, its centre wanders)
+    is not taken to move.
     """
 
-    def __init__(self, window_s: float = 1.0) -> None:
-        self.window_s = window_s
+    def __init__(
+        self, window_s: float = 1.5, max_width_m: float = 1.2, near_m: float = 3.0
+    ) -> None:
+        self.window_s, self.max_width_m, self.near_m = window_s, max_width_m, near_m
         self._seen: dict[int, list[tuple[float, np.ndarray]]] = {}
 
-    def update(self, t_s: float, tracks: list) -> Players:
-        """The confirmed obstacle ``tracks`` (``track_id``, ``centre_m``) seen at ``t_s``."""
+    def update(
+        self, t_s: float, tracks: list, car_m: np.ndarray | None = None, moving: bool = False
+    ) -> Players:
+        """The confirmed obstacle ``tracks`` seen at ``t_s``, the car at ``car_m``.
+
+        Each track has ``track_id``, ``centre_m`` and ``width_m``.
+        """
         centres, velocities, seen = [], [], {}
         for track in tracks:
+            if track.width_m > self.max_width_m:
+                continue
             history = [h for h in self._seen.get(track.track_id, []) if t_s - h[0] <= self.window_s]
             history.append((t_s, track.centre_m))
             seen[track.track_id] = history
             span = history[-1][0] - history[0][0]
             velocity = np.zeros(2)
-            if span >= 0.8 * self.window_s:
+            near = car_m is not None and float(np.hypot(*(track.centre_m - car_m))) < self.near_m
+            if span >= 0.8 * self.window_s and not (moving and near):
                 velocity = (history[-1][1] - history[0][1]) / span
             centres.append(track.centre_m)
             velocities.append(velocity)

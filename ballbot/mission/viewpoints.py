@@ -138,3 +138,17 @@ def mark(xy_m: np.ndarray, radius_m: float = 0.25) -> np.ndarray:
     r = radius_m
     square = np.array([[-r, -r], [r, -r], [r, r], [-r, r], [-r, -r]])
     return np.asarray(xy_m, dtype=float)[:2] + square
+
+
+def near(pose: np.ndarray, goal: tuple[float, float, float], gap_m: float, turn_rad: float) -> bool:
+    """Whether ``pose`` is within ``gap_m`` and ``turn_rad`` of ``goal``."""
+    turn = abs(math.remainder(float(pose[2] - goal[2]), math.tau))
+    return math.hypot(float(pose[0] - goal[0]), float(pose[1] - goal[1])) <= gap_m and (
+        turn <= turn_rad
+    )
+
+
+def inside(court: Court, xy_m: np.ndarray, margin_m: float = 0.3) -> bool:
+    """Whether a court point is inside the fence by ``margin_m`` (where a player can stand)."""
+    ax, ay = court.area_half_extent_m
+    return abs(float(xy_m[0])) < ax - margin_m and abs(float(xy_m[1])) < ay - margin_m

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court
-from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, Players
+from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, PlayerMotion, Players
 from ballbot.mission.viewpoints import fetchable, footprint_on_court, nearest_exit, tour
 from tests.mission.ball_boy_world import DELIVER, FakeTrack
 
@@ -121,3 +121,27 @@ def test_the_tour_starts_across_the_net_and_every_viewpoint_is_off_court():
     assert views[0] == pytest.approx((1.2, -6.6, math.pi / 2))  # across the net post first
     assert len(views) == 6 and views[1][:2] == pytest.approx((6.4, -6.585))  # (-6.4, ..) is seen
     assert not any(footprint_on_court(COURT, ROBOT, np.array(v)) for v in views)
+
+
+class Obstacle:
+    """What the player motion reads of an obstacle track."""
+
+    def __init__(self, track_id: int, centre, width_m: float = 0.5) -> None:
+        self.track_id, self.centre_m, self.width_m = track_id, np.array(centre), width_m
+
+
+def test_a_player_runs_when_it_covers_ground_not_when_its_centre_flickers():
+    motion, rng = PlayerMotion(), np.random.default_rng(1)
+    for k in range(40):
+        t = k / 15
+        tracks = [
+            Obstacle(1, (3.0 + 3.0 * t, 1.0)),  # running at 3 m/s
+            Obstacle(2, (-4.0, 2.0) + rng.normal(0.0, 0.15, 2)),  # standing, jittery
+            Obstacle(3, (-2.0 + 3.0 * t, -3.0), width_m=1.8),  # a bench-wide blob
+            Obstacle(4, (0.5 + 3.0 * t, -6.0)),  # close to the moving car
+        ]
+        who = motion.update(t, tracks, car_m=np.array([1.0 + 3.0 * t, -6.5]), moving=True)
+    speeds = np.hypot(*who.velocities_mps.T)
+    assert len(speeds) == 3  # the bench-wide one is no player
+    assert speeds[0] == pytest.approx(3.0, abs=0.05)
+    assert speeds[1] < 0.5 and speeds[2] == 0.0
