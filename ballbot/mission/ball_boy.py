@@ -61,8 +61,8 @@ from ballbot.telemetry import Level, NullTelemetry, Telemetry
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
 SCAN_PANS_DEG = (0.0, 40.0, 80.0, -40.0, -80.0)  # parked: the mount's sweep (a +-30 deg view each)
 SCAN_DWELL_S = 1.7  # at each pan: longer than the dead-ball rule's stationary window
-VIEW_PANS_DEG = (0.0, 60.0, -60.0)  # at a viewpoint
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
+KEEP_OUT_CLEAR_M = 0.3  # a leg keeps off the court if the car starts this far off it
 MOVING_MPS = 0.15  # the car is moving (for what its own motion does to the obstacle tracks)
 LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
 LOST_AFTER_S = 2.0  # ... for this long
@@ -178,7 +178,7 @@ class BallBoyDriver:
             moving = abs(self._speed_mps) > MOVING_MPS
             car = None if pose is None else pose[:2]
             court = self.parts.court
-            inside = [t for t in watch.tracker.confirmed() if viewpoints.inside(court, t.centre_m)]
+            inside = [t for t in watch.tracker.confirmed() if viewpoints.in_play(court, t.centre_m)]
             self.players = self._motion.update(frame.t_s, inside, car, moving)
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
@@ -304,7 +304,7 @@ class BallBoyDriver:
             return Status.FAILURE
         if self._view_s is None:
             if not self.leg_is("search"):
-                self.start_leg("search", self._pose_task(self._views[self._view_i]))
+                self.start_leg("search", self._pose_task(self._views[self._view_i].pose))
                 return Status.RUNNING
             status = self.leg_status()
             if status is Status.RUNNING:
@@ -314,7 +314,7 @@ class BallBoyDriver:
                 self._view_i += 1
                 return Status.RUNNING
             self._view_s = self.now_s
-        if self.sweep_mount(self._view_s, VIEW_PANS_DEG):
+        if self.sweep_mount(self._view_s, self._views[self._view_i].pans_deg):
             self._view_s, self._view_i = None, self._view_i + 1
         return Status.RUNNING
 
@@ -397,9 +397,12 @@ class BallBoyDriver:
     def start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
         """Start a drive, pan forward; off the court, it plans round it (``legs``)."""
         self._parked, self._scan_s = False, None
-        if keep_out is None:
+        if keep_out is None:  # the car near the court: its estimate may be on it (no keep-out)
             pose = self.pose()
-            keep_out = not (pose is not None and self._on_court(pose))
+            near = pose is not None and viewpoints.footprint_on_court(
+                self.parts.court, self.parts.robot, pose, KEEP_OUT_CLEAR_M
+            )
+            keep_out = not near
         self.point_mount(0.0)
         self.legs.start(name, task, keep_out=keep_out)
 

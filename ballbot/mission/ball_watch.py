@@ -38,7 +38,7 @@ class BallWatch:
         max_range_m: sightings farther than this are dropped (a few pixels across).
     """
 
-    def __init__(self, tracker: TrackerParams, *, max_range_m: float = 9.0) -> None:
+    def __init__(self, tracker: TrackerParams, *, max_range_m: float = 12.0) -> None:
         self.tracker = BallTracker(tracker)
         self.sighter = BallSighter(max_range_m=max_range_m)
         self.frames = 0

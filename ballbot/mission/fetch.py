@@ -6,8 +6,9 @@ there). Arrived, the car holds still with the rollers running for ``CONFIRM_S`` 
 ball still lying near the target out of the rollers' reach was missed (pushed ahead, or
 bounced off), and is tried again from where it now lies, a new approach planned from where the
 car stands; after ``BallBoyTask.retries`` more tries it is given up on (and its place with it).
-Otherwise its track ended under the pickup: taken. With room for more aboard, the car then
-looks round (``LOOK_PANS_DEG``) before the trip goes on.
+Otherwise its track ended under the pickup: taken (if it was seen from within ``CLOSE_M`` on
+the approach: a ball not seen there was not there, and is forgotten). With room for more
+aboard, the car then looks round (``LOOK_PANS_DEG``) before the trip goes on.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ if TYPE_CHECKING:
 
 CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
 MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
+CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
 LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
 
 
@@ -40,6 +42,7 @@ class Fetch:
         self.look_s: float | None = None  # after a pickup: when the look round began
         self.attempts = 0  # approaches into a ball, all balls
         self.gave_up = 0  # balls given up on
+        self.seen_close = False  # the target seen from near on this approach
 
     def reset(self) -> None:
         """The branch was preempted: start over from the approach when it runs again."""
@@ -84,6 +87,7 @@ class Fetch:
         boy = self.boy
         if not boy.leg_is("fetch"):
             self.attempts += 1
+            self.seen_close = False
             ball.attempts += 1
             boy.say(f"fetching #{ball.ball_id} (try {ball.attempts})")
             task = GotoTask(ball=tuple(ball.position_m), cruise_mps=boy.task.cruise_mps)
@@ -93,9 +97,26 @@ class Fetch:
         if status is Status.FAILURE:
             return self._missed(ball, f"the approach failed: {boy.note}")
         if status is Status.SUCCESS:
+            if not self.seen_close:  # nothing where it was: taken by someone, or never there
+                boy.stop_leg("no ball there")
+                boy.match.remove(ball)
+                self.target = None
+                boy.say(f"#{ball.ball_id} was not there", Level.WARN)
+                return Status.FAILURE
             self.arrived_s = boy.now_s
             return Status.RUNNING
+        self.seen_close = self.seen_close or self._seen_close(ball)
         return status
+
+    def _seen_close(self, ball: KnownBall) -> bool:
+        """Whether a track lies at the target while the car is within ``CLOSE_M`` of it."""
+        pose = self.boy.pose()
+        if pose is None or float(np.hypot(*(pose[:2] - ball.position_m))) > CLOSE_M:
+            return False
+        return any(
+            float(np.hypot(*(t.position_m - ball.position_m))) < MISSED_WITHIN_M
+            for t in self.boy.balls.tracker.targets(self.boy.now_s)
+        )
 
     def _taken(self, ball: KnownBall) -> Status:
         boy = self.boy

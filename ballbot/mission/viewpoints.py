@@ -7,6 +7,7 @@ place for where the ball boy may stand, look and drive while a match is on.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,9 +18,11 @@ SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
 SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
 BACK_OFF_M = 1.5  # and this far behind each baseline
 PARKED_SEES_M = 6.0  # a viewpoint this near the parking spot adds nothing to its sweep
+ACROSS_OUT_M = 0.7  # across the net post, this much farther out than the parking spot
 EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
+PLAY_MARGIN_M = (1.5, 4.0)  # players play this far past the sidelines and the baselines
 DELIVERED_M = 1.0  # balls within this of where an eject puts them are the delivered ones ...
 EJECTED_AHEAD_M = 1.0  # ... this far ahead of the delivery pose's rear axle (measured: 0.8 m)
 
@@ -38,13 +41,14 @@ def footprint_corners(robot: Robot, pose: np.ndarray) -> np.ndarray:
     return pose[:2] + local @ np.array([[c, s], [-s, c]])
 
 
-def footprint_on_court(court: Court, robot: Robot, pose: np.ndarray) -> bool:
+def footprint_on_court(court: Court, robot: Robot, pose: np.ndarray, margin_m: float = 0.0) -> bool:
     """Whether any of the footprint is inside the court's lines (its outer edges included).
 
     The footprint is a convex rectangle and the court an axis-aligned one: they overlap unless
-    one of the four axes separates them (the court's two, the footprint's two).
+    one of the four axes separates them (the court's two, the footprint's two). ``margin_m``
+    grows the court on every side.
     """
-    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    hx, hy = court.half_length_m + margin_m, court.doubles_width_m / 2.0 + margin_m
     corners = footprint_corners(robot, pose)
     if corners[:, 0].min() > hx or corners[:, 0].max() < -hx:
         return False
@@ -82,38 +86,61 @@ def nearest_exit(court: Court, robot: Robot, pose: np.ndarray) -> tuple[float, f
     return (best[0], best[1], heading)
 
 
-def tour(court: Court, park: tuple[float, float, float]) -> list[tuple[float, float, float]]:
-    """Viewpoints round the court, beginning across the net from the parking spot.
+class View(NamedTuple):
+    """A viewpoint: the rear axle's pose there, and the mount's pans to look from it (deg)."""
 
-    The net hides what lies beyond it from a parked car, so the first viewpoint is the parking
-    spot's mirror beyond the net post; then, round the court from there, two beside each
-    sideline (either side of the net) and one behind each baseline, less those on the parking
-    spot's side of the net within ``PARKED_SEES_M`` of it (its own sweep sees that). Each faces
-    the court.
+    pose: tuple[float, float, float]
+    pans_deg: tuple[float, ...]
+
+
+FACING_PANS_DEG = (0.0, 60.0, -60.0)  # facing the court: ahead, then either side
+ACROSS_PANS_DEG = (25.0, 60.0, 90.0)  # along the sideline, the court on the left
+
+
+def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
+    """Viewpoints round the court: across the net first, then each the nearest next.
+
+    From beside the sidelines (either side of the net) and behind the baselines, each facing
+    the court; and across the net post from the parking spot, along the sideline facing away
+    from the net with the court on its left or right (the net hides from a parked car what
+    lies beyond it, and a car facing the court there would have to loop round the post to get
+    in): that one first, a few metres off and showing much of the other half. Then the rest,
+    each the nearest next, less those on the parking spot's half within ``PARKED_SEES_M`` of
+    it (its own sweep sees that).
     """
     hx, hy = court.half_length_m, court.doubles_width_m / 2.0
     side = math.copysign(1.0, park[1] or 1.0)
     near, far = side * (hy + SIDE_OFF_M), -side * (hy + SIDE_OFF_M)
     face_near, face_far = -side * math.pi / 2, side * math.pi / 2
-    loop = [
-        (-SIDE_X_M, near, face_near),
-        (SIDE_X_M, near, face_near),
-        (hx + BACK_OFF_M, 0.0, math.pi),
-        (SIDE_X_M, far, face_far),
-        (-SIDE_X_M, far, face_far),
-        (-(hx + BACK_OFF_M), 0.0, 0.0),
+    views = [
+        View((x, y, heading), FACING_PANS_DEG)
+        for x, y, heading in (
+            (-SIDE_X_M, near, face_near),
+            (SIDE_X_M, near, face_near),
+            (hx + BACK_OFF_M, 0.0, math.pi),
+            (SIDE_X_M, far, face_far),
+            (-SIDE_X_M, far, face_far),
+            (-(hx + BACK_OFF_M), 0.0, 0.0),
+        )
     ]
-    across = (-park[0], park[1], park[2])
+    away = math.copysign(1.0, -park[0] or 1.0)  # across the net, facing away from it
+    left = side * away < 0  # the court on the car's left
+    pans = ACROSS_PANS_DEG if left else tuple(-p for p in ACROSS_PANS_DEG)
+    across_y = park[1] + side * ACROSS_OUT_M
+    views.append(View((-park[0] + away * 0.6, across_y, 0.0 if away > 0 else math.pi), pans))
 
-    def seen_from_park(v: tuple[float, float, float]) -> bool:
-        same_half = v[0] * park[0] > 0.0
-        return same_half and math.hypot(v[0] - park[0], v[1] - park[1]) < PARKED_SEES_M
+    def seen_from_park(v: View) -> bool:
+        same_half = v.pose[0] * park[0] > 0.0
+        return same_half and math.hypot(v.pose[0] - park[0], v.pose[1] - park[1]) < PARKED_SEES_M
 
-    loop = [v for v in loop if not seen_from_park(v)]
-    first = min(
-        range(len(loop)), key=lambda i: math.hypot(loop[i][0] - across[0], loop[i][1] - across[1])
-    )
-    return [across, *loop[first:], *loop[:first]]
+    todo = [v for v in views[:-1] if not seen_from_park(v)]
+    ordered = [views[-1]]
+    while todo:
+        here = ordered[-1].pose
+        nearest = min(todo, key=lambda v: math.hypot(v.pose[0] - here[0], v.pose[1] - here[1]))
+        todo.remove(nearest)
+        ordered.append(nearest)
+    return ordered
 
 
 def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarray) -> np.ndarray:
@@ -148,7 +175,13 @@ def near(pose: np.ndarray, goal: tuple[float, float, float], gap_m: float, turn_
     )
 
 
-def inside(court: Court, xy_m: np.ndarray, margin_m: float = 0.3) -> bool:
-    """Whether a court point is inside the fence by ``margin_m`` (where a player can stand)."""
-    ax, ay = court.area_half_extent_m
-    return abs(float(xy_m[0])) < ax - margin_m and abs(float(xy_m[1])) < ay - margin_m
+def in_play(court: Court, xy_m: np.ndarray) -> bool:
+    """Whether a court point is where players play a point: the court and ``PLAY_MARGIN_M``.
+
+    A player chasing a wide ball runs a metre or two past a sideline, and plays from well behind
+    a baseline; what stands farther out (a bench by the net post, a tree past the fence) is no
+    sign of play.
+    """
+    side, back = PLAY_MARGIN_M
+    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
+    return abs(float(xy_m[0])) <= hx + back and abs(float(xy_m[1])) <= hy + side
