@@ -18,7 +18,9 @@ SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
 SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
 BACK_OFF_M = 1.5  # and this far behind each baseline
 PARKED_SEES_M = 6.0  # a viewpoint this near the parking spot adds nothing to its sweep
-ACROSS_OUT_M = 0.7  # across the net post, this much farther out than the parking spot
+# Across the net: this far from it along the sideline, this far outside it: between the post
+# and the court's line, clear of a bench behind the post (where players' benches stand).
+ACROSS_X_M, ACROSS_OFF_M = 4.5, 0.75
 EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
@@ -100,13 +102,14 @@ ACROSS_PANS_DEG = (25.0, 60.0, 90.0)  # along the sideline, the court on the lef
 def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
     """Viewpoints round the court: across the net first, then each the nearest next.
 
-    From beside the sidelines (either side of the net) and behind the baselines, each facing
-    the court; and across the net post from the parking spot, along the sideline facing away
-    from the net with the court on its left or right (the net hides from a parked car what
-    lies beyond it, and a car facing the court there would have to loop round the post to get
-    in): that one first, a few metres off and showing much of the other half. Then the rest,
-    each the nearest next, less those on the parking spot's half within ``PARKED_SEES_M`` of
-    it (its own sweep sees that).
+    From beside the far sideline (either side of the net), the parking spot's sideline on its
+    own half, and behind the baselines, each facing the court; and across the net from the
+    parking spot, on its sideline, facing along it away
+    from the net with the court on one side (the net hides from a parked car what lies beyond
+    it; along the line, the car gets there between the post and the court without looping
+    round the post): that one first, a few metres off and showing much of the other half.
+    Then the rest, each the nearest next, less those on the parking spot's half within
+    ``PARKED_SEES_M`` of it (its own sweep sees that).
     """
     hx, hy = court.half_length_m, court.doubles_width_m / 2.0
     side = math.copysign(1.0, park[1] or 1.0)
@@ -115,8 +118,7 @@ def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
     views = [
         View((x, y, heading), FACING_PANS_DEG)
         for x, y, heading in (
-            (-SIDE_X_M, near, face_near),
-            (SIDE_X_M, near, face_near),
+            (math.copysign(SIDE_X_M, park[0] or 1.0), near, face_near),  # the other's: across
             (hx + BACK_OFF_M, 0.0, math.pi),
             (SIDE_X_M, far, face_far),
             (-SIDE_X_M, far, face_far),
@@ -126,8 +128,8 @@ def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
     away = math.copysign(1.0, -park[0] or 1.0)  # across the net, facing away from it
     left = side * away < 0  # the court on the car's left
     pans = ACROSS_PANS_DEG if left else tuple(-p for p in ACROSS_PANS_DEG)
-    across_y = park[1] + side * ACROSS_OUT_M
-    views.append(View((-park[0] + away * 0.6, across_y, 0.0 if away > 0 else math.pi), pans))
+    across = (away * ACROSS_X_M, side * (hy + ACROSS_OFF_M), 0.0 if away > 0 else math.pi)
+    views.append(View(across, pans))
 
     def seen_from_park(v: View) -> bool:
         same_half = v.pose[0] * park[0] > 0.0
