@@ -28,6 +28,7 @@ bench: setup
 	$(BIN)/python benchmarks/tracking.py --json out/bench/tracking.json
 	$(BIN)/python benchmarks/obstacles.py --json out/bench/obstacles.json
 	$(BIN)/python benchmarks/sweep.py --json out/bench/sweep.json
+	$(BIN)/python benchmarks/ball_boy.py --json out/bench/ball_boy.json --quick
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

@@ -93,13 +93,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, required=True, help="write results here")
     parser.add_argument("--quick", action="store_true", help="20 matches, not 200")
     parser.add_argument("--runs", type=int, default=None, help="this many matches instead")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench" / "ball_boy_sweep")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="processes (default: the sweep's, the cores)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=ROOT / "out" / "bench" / "ball_boy_sweep",
+        help="the sweep's folder (default: out/bench/ball_boy_sweep)",
+    )
     parser.add_argument("--resume", action="store_true", help="run only what --out lacks")
     args = parser.parse_args(argv)
-    runs = args.runs or (20 if args.quick else 200)
+    if args.runs is not None and args.runs < 1:
+        parser.error(f"--runs must be at least 1, got {args.runs}")
+    runs = args.runs if args.runs is not None else (20 if args.quick else 200)
     sweep = ["sim", "sweep", str(SPEC), "--out", str(args.out), "--runs", str(runs)]
-    sweep += ["--workers", str(args.workers)] + (["--resume"] if args.resume else [])
+    sweep += [] if args.workers is None else ["--workers", str(args.workers)]
+    sweep += ["--resume"] if args.resume else []
     status = ballbot_main(sweep)
     if status == 2:
         return 2  # a bad spec or out folder: the sweep said why
@@ -109,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     results = summarize(records)
     results.update(
         spec=str(SPEC.relative_to(ROOT)),
-        workers=args.workers,
+        workers=args.workers or len(os.sched_getaffinity(0)),
         machine={"cpus": os.cpu_count(), "python": sys.version.split()[0]},
     )
     print_table(results, TARGETS)

@@ -38,8 +38,21 @@ def test_a_ball_boy_loads_into_si_with_its_defaults():
         ({"quiet_s": 0.0}, "quiet_s"),
         ({"cruise_mps": 3.0}, "cruise_mps"),
         ({"deadafter_s": 2.0}, "did you mean 'dead_after_s'"),
+        ({"park": [-5.0, 0.0, 0.0]}, "is on the court"),
+        ({"deliver": [-11.8, -4.5, 0.0]}, "is on the court"),
     ],
-    ids=["park-in-net", "deliver-past-fence", "short", "tube", "retries", "quiet", "fast", "typo"],
+    ids=[
+        "park-in-net",
+        "deliver-past-fence",
+        "short",
+        "tube",
+        "retries",
+        "quiet",
+        "fast",
+        "typo",
+        "park-on-court",
+        "deliver-on-line",
+    ],
 )
 def test_a_bad_ball_boy_is_refused_by_name(driver, fragment):
     with pytest.raises(ConfigError, match="driver") as error:

@@ -78,7 +78,8 @@ def test_a_schedule_of_one_point_stands_there_facing_its_heading():
     [
         ({"match": {"live": [[2.0, 1.0]]}}, r"'match.live'.*window 0 \[2, 1\]: give 0 <= t0 < t1"),
         ({"match": {"live": [[1.0, 11.0]]}}, r"'match.live'.*duration \(10 s\)"),
-        ({"match": {"live": [[1.0, 4.0], [3.0, 5.0]]}}, r"window 1 \[3, 5\] starts before"),
+        ({"match": {"live": [[1.0, 4.0], [3.0, 5.0]]}}, r"window 1 \[3, 5\] does not start after"),
+        ({"match": {"live": [[1.0, 4.0], [4.0, 5.0]]}}, r"window 1 \[4, 5\] does not start after"),
         ({"match": {"live": [[1.0]]}}, r"'match.live'.*\[t0_s, t1_s\] rows"),
         ({"match": {"lve": []}}, r"'match.lve'.*unknown key.*did you mean 'live'"),
         ({"balls": [{"position": [1.0, 1.0], "appear_s": 10.0}]}, r"'balls\[0\].appear_s'.*end"),

@@ -62,6 +62,7 @@ STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
 SCAN_PANS_DEG = (0.0, 40.0, 80.0, -40.0, -80.0)  # parked: the mount's sweep (a +-30 deg view each)
 SCAN_DWELL_S = 1.7  # at each pan: longer than the dead-ball rule's stationary window
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
+DELIVERED = "delivered"  # the balls just ejected, in the cost map of the leg away from them
 KEEP_OUT_CLEAR_M = 0.3  # a leg keeps off the court if the car starts this far off it
 MOVING_MPS = 0.15  # the car is moving (for what its own motion does to the obstacle tracks)
 LOST_QUALITY = 0.3  # the filter's estimate this poorly matched, and not localized: lost ...
@@ -404,7 +405,10 @@ class BallBoyDriver:
             )
             keep_out = not near
         self.point_mount(0.0)
-        self.legs.start(name, task, keep_out=keep_out)
+        avoid = None
+        if self.delivered and self._near(self.task.deliver):  # not over the balls just ejected
+            avoid = {DELIVERED: viewpoints.delivered_zone(self.task.deliver)}
+        self.legs.start(name, task, keep_out=keep_out, avoid=avoid)
 
     def leg_is(self, name: str) -> bool:
         """Whether ``name``'s leg is under way."""

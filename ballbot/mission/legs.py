@@ -18,6 +18,7 @@ from ballbot.geometry import Court
 from ballbot.mission import viewpoints
 from ballbot.mission.goto import GotoDriver, GotoParts, Phase
 from ballbot.mission.goto_task import GotoTask
+from ballbot.planning.costmap import Shape
 from ballbot.telemetry import Telemetry
 
 KEEP_OUT = "keep_out/court"  # the court's lines in the cost map, for a leg that keeps off it
@@ -30,6 +31,7 @@ class Leg:
     name: str
     goto: GotoDriver
     keep_out: bool
+    avoid: tuple[str, ...] = ()  # the other obstacles it put in the cost map
 
 
 class Legs:
@@ -40,12 +42,18 @@ class Legs:
         self.leg: Leg | None = None
         self.started = 0
 
-    def start(self, name: str, task: GotoTask, *, keep_out: bool) -> None:
-        """Drop the leg under way and start ``name``'s for ``task``."""
+    def start(
+        self, name: str, task: GotoTask, *, keep_out: bool, avoid: dict[str, Shape] | None = None
+    ) -> None:
+        """Drop the leg under way and start ``name``'s for ``task``, round ``avoid`` too."""
         self.stop(f"{name} starts")
+        costmap = self.parts.planner.costmap
         if keep_out:
-            self.parts.planner.costmap.add(KEEP_OUT, viewpoints.keep_out(self.court))
-        self.leg = Leg(name=name, goto=GotoDriver(task, self.parts), keep_out=keep_out)
+            costmap.add(KEEP_OUT, viewpoints.keep_out(self.court))
+        for shape_name, shape in (avoid or {}).items():
+            costmap.add(shape_name, shape)
+        goto = GotoDriver(task, self.parts)
+        self.leg = Leg(name=name, goto=goto, keep_out=keep_out, avoid=tuple(avoid or ()))
         self.started += 1
         goal = task.goal if task.goal is not None else task.ball
         self.telemetry.text(f"ball boy: {name} to {np.round(goal, 2).tolist()}")
@@ -56,6 +64,8 @@ class Legs:
             return
         if self.leg.keep_out:
             self.parts.planner.costmap.remove(KEEP_OUT)
+        for shape_name in self.leg.avoid:
+            self.parts.planner.costmap.remove(shape_name)
         self.telemetry.text(f"ball boy: {self.leg.name} ends ({why})")
         self.leg = None
 

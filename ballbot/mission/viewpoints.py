@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ballbot.geometry import Court, Robot
-from ballbot.planning.costmap import Polygon
+from ballbot.planning.costmap import Circle, Polygon
 
 SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
 SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
@@ -27,6 +27,7 @@ NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose mee
 PLAY_MARGIN_M = (1.5, 4.0)  # players play this far past the sidelines and the baselines
 DELIVERED_M = 1.0  # balls within this of where an eject puts them are the delivered ones ...
 EJECTED_AHEAD_M = 1.0  # ... this far ahead of the delivery pose's rear axle (measured: 0.8 m)
+EJECTED_RADIUS_M = 0.3  # the ejected balls' zone, as an obstacle (clear of the car's nose)
 
 
 def keep_out(court: Court) -> Polygon:
@@ -160,6 +161,13 @@ def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarra
     front = np.array(deliver[:2]) + EJECTED_AHEAD_M * heading
     delivered = np.hypot(*(xy - front).T) < DELIVERED_M
     return inside & ~at_net & ~delivered
+
+
+def delivered_zone(deliver: tuple[float, float, float]) -> Circle:
+    """Where an eject at the delivery pose puts the balls (an obstacle to drive off round)."""
+    heading = np.array([math.cos(deliver[2]), math.sin(deliver[2])])
+    centre = np.array(deliver[:2]) + (EJECTED_AHEAD_M - 0.1) * heading
+    return Circle((float(centre[0]), float(centre[1])), EJECTED_RADIUS_M)
 
 
 def mark(xy_m: np.ndarray, radius_m: float = 0.25) -> np.ndarray:

@@ -24,10 +24,10 @@ def read_match(table: Table, duration_s: float) -> MatchConfig:
                 f"window {index} [{t0:g}, {t1:g}]: give 0 <= t0 < t1 <= the run's "
                 f"duration ({duration_s:g} s)",
             )
-        if t0 < end_s:
+        if index and t0 <= end_s:
             raise table.error(
                 "live",
-                f"window {index} [{t0:g}, {t1:g}] starts before window {index - 1} ends "
+                f"window {index} [{t0:g}, {t1:g}] does not start after window {index - 1} ends "
                 f"({end_s:g} s): give the windows in time order, apart",
             )
         end_s = t1

@@ -9,12 +9,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numpy as np
+
 from ballbot.config import Table
 from ballbot.hal.messages import Pickup
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.brief import Task
 from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.script import ScriptStep, ScriptTask
+from ballbot.mission.viewpoints import footprint_on_court
 from ballbot.scenario import placement
 from ballbot.scenario.schema import TRACKING_METRICS, Scenario
 
@@ -89,10 +92,19 @@ def _goto(table: Table) -> GotoTask:
 
 
 def _pose(table: Table, key: str) -> tuple[float, float, float]:
-    """A ``[x, y, heading_deg]`` pose where the car fits (inside the fence, off the net)."""
+    """A ``[x, y, heading_deg]`` pose where the car fits, off the court's lines.
+
+    Inside the fence and off the net, and with the footprint off the court: the ball boy waits
+    and hands balls over off the court, where it may stand while a point is played.
+    """
     x, y, heading = table.numbers(key, 3)
     pose = (x, y, math.radians(heading))
     problem = placement.robot_pose_problem(placement.COURT, placement.ROBOT, pose)
+    if problem is None and footprint_on_court(placement.COURT, placement.ROBOT, np.array(pose)):
+        problem = (
+            f"({x:g}, {y:g}): the robot's footprint there is on the court; the ball boy waits "
+            "and delivers off it (outside the doubles sidelines or behind the baselines)"
+        )
     if problem is not None:
         raise table.error(key, problem)
     return pose

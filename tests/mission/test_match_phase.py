@@ -9,7 +9,7 @@ import pytest
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, PlayerMotion, Players
-from ballbot.mission.viewpoints import fetchable, footprint_on_court, nearest_exit, tour
+from ballbot.mission.viewpoints import fetchable, footprint_on_court, in_play, nearest_exit, tour
 from tests.mission.ball_boy_world import DELIVER, FakeTrack
 
 COURT, ROBOT = itf_doubles_court(), ballbot_robot()
@@ -147,3 +147,10 @@ def test_a_player_runs_when_it_covers_ground_not_when_its_centre_flickers():
     assert len(speeds) == 3  # the bench-wide one is no player
     assert speeds[0] == pytest.approx(3.0, abs=0.05)
     assert speeds[1] < 0.5 and speeds[2] == 0.0
+
+
+def test_play_is_on_the_court_and_just_round_it_not_at_the_bench_by_the_post():
+    assert in_play(COURT, np.array([-12.0, 5.0]))  # a baseliner in the corner
+    assert in_play(COURT, np.array([-15.5, 0.0]))  # well behind the baseline
+    assert not in_play(COURT, np.array([2.5, -7.6]))  # the bench beside the net post
+    assert not in_play(COURT, np.array([0.0, 9.0]))  # at the fence
