@@ -15,7 +15,7 @@ that starts off the court plans round the court's lines (a keep-out polygon in t
 so the car never drives onto the court during a point; a leg that starts on the court (after a
 fetch) plans without it, and if play restarts on the way the tree sends the car off first.
 
-Parked, the car sweeps the court with the pan/tilt mount (``SCAN_PANS_DEG``); a point over and
+Parked, the car sweeps the court with the pan/tilt mount (``mount``); a point over and
 nothing seen after a sweep, it tours viewpoints round the court (``ballbot.mission.viewpoints``)
 and looks from each. Times are the HAL clock's; nothing here reads any other.
 """
@@ -33,7 +33,6 @@ from ballbot.hal.messages import (
     DriveCommand,
     Estimator,
     Event,
-    MountCommand,
     Odometry,
     Pickup,
     PoseEstimate,
@@ -56,11 +55,10 @@ from ballbot.mission.match_phase import (
     PlayerMotion,
     Players,
 )
+from ballbot.mission.mount import Mount
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
-SCAN_PANS_DEG = (0.0, 40.0, 80.0, -40.0, -80.0)  # parked: the mount's sweep (a +-30 deg view each)
-SCAN_DWELL_S = 1.7  # at each pan: longer than the dead-ball rule's stationary window
 LINK_TIMEOUT_S = 0.6  # no odometry this long: the link is in trouble
 DELIVERED = "delivered"  # the balls just ejected, in the cost map of the leg away from them
 KEEP_OUT_CLEAR_M = 0.3  # a leg keeps off the court if the car starts this far off it
@@ -108,18 +106,15 @@ class BallBoyDriver:
         self.fetch = Fetch(self)
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
         self._parked, self._park_retry_s = False, -math.inf
-        self._scan_s: float | None = None  # parked: when the mount's sweep began
-        self._mount_pan = 0.0
+        self.mount = Mount(parts.tilt_rad)
         self.searched = False  # the viewpoints toured since play was last live
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
         self._touring = False  # on the tour of viewpoints (until it is done)
-        self.looked = False  # a whole sweep seen from the parking spot since the start
         self.note, self.branch = "", ""
         self._views = viewpoints.tour(parts.court, task.park)
         self.players = Players.none()
         self._motion = PlayerMotion()
-        self._robot: RobotCommands | None = None
 
     # --- the Driver Protocol -----------------------------------------------------------------
 
@@ -231,7 +226,7 @@ class BallBoyDriver:
     def hold_step(self) -> Status:
         """Stand still; sweep the mount round and round so the court's lines come into view."""
         self.stop_leg(self.trouble() or "trouble")
-        self.sweep_mount(0.0, HOLD_PANS_DEG, cycle=len(HOLD_PANS_DEG) * SCAN_DWELL_S)
+        self.mount.sweep(self.now_s, 0.0, HOLD_PANS_DEG, cycle=True)
         return Status.RUNNING
 
     def must_clear_court(self) -> bool:
@@ -348,25 +343,14 @@ class BallBoyDriver:
         return pose is not None and viewpoints.near(pose, goal, *PARKED_NEAR)
 
     def scan_step(self) -> Status:
-        """Parked: sweep the mount over the court, round and round (always RUNNING)."""
-        if self._scan_s is None:
-            self._scan_s = self.now_s
-        period = len(SCAN_PANS_DEG) * SCAN_DWELL_S
-        self.sweep_mount(self._scan_s, SCAN_PANS_DEG, cycle=period)
-        self._swept()
+        """Parked: look where a ball was last seen, else sweep the court (always RUNNING)."""
+        self.mount.parked_sweep(self.now_s, self.pose(), self.match.candidates)
         return Status.RUNNING
 
     def _swept(self) -> bool:
-        """Whether a whole sweep has been seen from the parking spot since play was last live.
-
-        The first whole sweep after the start sets ``looked``: no fetch before it (put down by
-        the court, the robot looks round before it picks the nearest ball).
-        """
-        if self._scan_s is None:
-            return False
-        sweep_s = len(SCAN_PANS_DEG) * SCAN_DWELL_S
-        self.looked = self.looked or self.now_s - self._scan_s >= sweep_s
-        return self.now_s - max(self._scan_s, self.match.last_live_s) >= sweep_s
+        """A whole parked sweep since play was last live, nothing left to look at."""
+        swept = self.mount.swept_since(self.now_s, self.match.last_live_s)
+        return swept and not self.match.candidates and self.mount.look is None
 
     def stop_leg(self, why: str, owner: str | None = None) -> None:
         """Drop the leg under way (``owner``'s only, if given).
@@ -389,7 +373,7 @@ class BallBoyDriver:
         if now_s - self._tick_s < 1.0 / self.task.tick_hz - 1e-9:
             return
         self._tick_s = now_s
-        self._robot: RobotCommands | None = robot
+        self.mount.robot = robot
         self.tree.tick()
         branch = active_branch(self.tree)
         self.branch = branch
@@ -397,14 +381,14 @@ class BallBoyDriver:
 
     def start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
         """Start a drive, pan forward; off the court, it plans round it (``legs``)."""
-        self._parked, self._scan_s = False, None
+        self._parked = False
+        self.mount.left_park()
         if keep_out is None:  # the car near the court: its estimate may be on it (no keep-out)
             pose = self.pose()
             near = pose is not None and viewpoints.footprint_on_court(
                 self.parts.court, self.parts.robot, pose, KEEP_OUT_CLEAR_M
             )
             keep_out = not near
-        self.point_mount(0.0)
         avoid = None
         if self.delivered and self._near(self.task.deliver):  # not over the balls just ejected
             avoid = {DELIVERED: viewpoints.delivered_zone(self.task.deliver)}
@@ -443,29 +427,13 @@ class BallBoyDriver:
     def _on_court(self, pose: np.ndarray) -> bool:
         return viewpoints.footprint_on_court(self.parts.court, self.parts.robot, pose)
 
-    def sweep_mount(
-        self, since_s: float, pans_deg: tuple[float, ...], cycle: float | None = None
-    ) -> bool:
-        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held.
-
-        With ``cycle`` (s), round and round.
-        """
-        elapsed = self.now_s - since_s
-        if cycle is not None:
-            elapsed %= cycle
-        i = int(elapsed // SCAN_DWELL_S)
-        if i >= len(pans_deg):
-            return True
-        self.point_mount(math.radians(pans_deg[i]))
-        return False
+    def sweep_mount(self, since_s: float, pans_deg: tuple[float, ...]) -> bool:
+        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held."""
+        return self.mount.sweep(self.now_s, since_s, pans_deg)
 
     def point_mount(self, pan_rad: float) -> None:
         """Pan the mount to ``pan_rad`` (at the brief's tilt), if not there already."""
-        robot = self._robot
-        if robot is None or abs(pan_rad - self._mount_pan) < 1e-6:
-            return
-        self._mount_pan = pan_rad
-        robot.send_mount(MountCommand(pan_rad=pan_rad, tilt_rad=self.parts.tilt_rad))
+        self.mount.point(pan_rad)
 
     def _own_command(self, now_s: float) -> DriveCommand:
         """Between legs: standing still; at the delivery pose, an EJECT pulse per ball."""

@@ -38,7 +38,7 @@ class BallBoyTask:
     park: tuple[float, float, float]
     deliver: tuple[float, float, float]
     tick_hz: float = 10.0
-    dead_after_s: float = 1.5
+    dead_after_s: float = 1.2
     live_ball_mps: float = 2.0
     live_player_mps: float = 1.6
     quiet_s: float = 2.0

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 
 CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
 MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
+GHOST_M = 0.7  # known balls this near one taken were that ball, placed from afar
 CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
 LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
 
@@ -51,7 +52,7 @@ class Fetch:
     def can_fetch(self) -> bool:
         """The point over, room aboard, and a ball known that no player stands over."""
         boy = self.boy
-        if boy.match.live(boy.now_s) or boy.carrying >= boy.task.max_balls or not boy.looked:
+        if boy.match.live(boy.now_s) or boy.carrying >= boy.task.max_balls or not boy.mount.looked:
             return False
         if self.look_s is not None:
             return True  # looking round after a pickup, for the trip's next ball
@@ -124,6 +125,7 @@ class Fetch:
         boy.carrying += 1
         boy.searched = True  # this point's balls were found: no tour until the next
         boy.match.remove(ball)
+        boy.match.forget_near(ball.position_m, GHOST_M)  # its doubles, seen from far, are it
         self.target, self.arrived_s = None, None
         boy.say(f"took #{ball.ball_id}; {boy.carrying} aboard")
         if boy.carrying < boy.task.max_balls:

@@ -4,7 +4,8 @@ Pure bookkeeping over what perception hands it each frame (ball tracks and playe
 court frame, and which court places the frame showed well); no images, no I/O.
 
 - **Live play**: a tracked ball moving faster than ``live_ball_mps`` (and seen to cover
-  ``MOVED_M``: a jumpy track is not play), or a player moving faster
+  ``MOVED_M``: a jumpy track is not play; nor is a known dead ball whose sightings shift as
+  the car drives up to it), or a player moving faster
   than ``live_player_mps`` (running), is live play; the point is over once ``quiet_s`` has passed
   without either. Until then (and from the start, before anything has been seen for that long)
   the point is taken as live: the robot keeps off the court while it does not know.
@@ -16,6 +17,8 @@ court frame, and which court places the frame showed well); no images, no I/O.
   where they were seen, after their tracks are gone (the cameras look elsewhere).
 - **Forgetting**: a remembered ball that frames showing its place well have not seen for
   ``forget_s`` is gone (a player picked it up, or it was never there).
+- **Candidates**: where a confirmed track was last seen before it left the view, not known
+  dead (a ball still rolling as the cameras panned on): the parked sweep looks there again.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ from ballbot.perception.ball_tracker import Track, TrackerParams
 Places = Callable[[np.ndarray], np.ndarray]  # (N, 2) court points -> (N,) bool
 SAME_BALL_M = 0.4  # a stationary track this near a remembered ball is that ball
 MOVED_M = 0.6  # a fast track is live play once its recent sightings span this much
+CANDIDATE_M = 0.8  # a track's last place this near a known ball or another candidate is that
+MAX_CANDIDATES = 5  # places remembered to look at again, the latest
 NOISE_SIGMAS = 2.0  # a far ball at rest may spread this many sightings' sigmas (its ranging)
 
 
@@ -48,7 +53,7 @@ class MatchPhase(enum.Enum):
 class PhaseParams:
     """The match-phase rules' thresholds (the ball boy's task carries them)."""
 
-    dead_after_s: float = 1.5
+    dead_after_s: float = 1.2
     live_ball_mps: float = 2.0
     live_player_mps: float = 1.6
     quiet_s: float = 2.0
@@ -109,14 +114,12 @@ class PlayerMotion:
     A tracker's filtered velocity flickers for a standing obstacle seen from a moving, panning
     car (a bench read at 1.7 m/s); the distance covered over a second and a half does not. What
     is wider than a player (``max_width_m``: a bench seen whole) is no player, and while the car
-    moves, a track within ``near_m`` of it (seen from a few places in turn, its centre wanders)
-    is not taken to move.
+    moves no track is taken to move (seen from a few places in turn, through an estimate that
+    moves too, a standing player's centre wanders by metres): then only a fast ball is play.
     """
 
-    def __init__(
-        self, window_s: float = 1.5, max_width_m: float = 1.2, near_m: float = 3.0
-    ) -> None:
-        self.window_s, self.max_width_m, self.near_m = window_s, max_width_m, near_m
+    def __init__(self, window_s: float = 1.5, max_width_m: float = 1.2) -> None:
+        self.window_s, self.max_width_m = window_s, max_width_m
         self._seen: dict[int, list[tuple[float, np.ndarray]]] = {}
 
     def update(
@@ -135,8 +138,7 @@ class PlayerMotion:
             seen[track.track_id] = history
             span = history[-1][0] - history[0][0]
             velocity = np.zeros(2)
-            near = car_m is not None and float(np.hypot(*(track.centre_m - car_m))) < self.near_m
-            if span >= 0.8 * self.window_s and not (moving and near):
+            if span >= 0.8 * self.window_s and not moving:
                 velocity = (history[-1][1] - history[0][1]) / span
             centres.append(track.centre_m)
             velocities.append(velocity)
@@ -165,6 +167,8 @@ class MatchModel:
         self.cue = ""  # what last said play is live, in words
         self.known: list[KnownBall] = []
         self.given_up: list[np.ndarray] = []  # where balls lie that were given up on
+        self.candidates: list[np.ndarray] = []  # where tracks were last seen, not known dead
+        self._last_seen: dict[int, np.ndarray] = {}  # track id -> where it was last seen
         self._ids = itertools.count(1)
         self._last_s = start_s
 
@@ -198,7 +202,8 @@ class MatchModel:
         """
         dt, self._last_s = max(0.0, t_s - self._last_s), t_s
         p = self.params
-        fast = [track for track in tracks if self._moving(track)]
+        known = [b.position_m for b in self.known]  # a known ball "moving": its ranging, nearer
+        fast = [t for t in tracks if self._moving(t) and not self._near(t.position_m, known, 1.5)]
         speeds = np.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
         running = np.flatnonzero(speeds > p.live_player_mps)
         if fast:
@@ -210,8 +215,26 @@ class MatchModel:
         if fast or len(running):
             self.last_live_s, self.seen_live = t_s, True
         new = self._note_dead(t_s, stationary, players)
+        self._note_candidates(tracks)
         self._forget(t_s, dt, tracks, shown)
         return new
+
+    def _note_candidates(self, tracks: list[Track]) -> None:
+        """A track gone from view, not known dead: its last place is worth another look."""
+        now = {t.track_id: t.position_m for t in tracks if hasattr(t, "track_id")}
+        for track_id, xy in self._last_seen.items():
+            if track_id in now or not bool(self.fetchable(xy[None])[0]):
+                continue
+            if self._near(xy, [b.position_m for b in self.known] + self.candidates, CANDIDATE_M):
+                continue
+            self.candidates = [*self.candidates, xy][-MAX_CANDIDATES:]
+        self._last_seen = now
+        known = [b.position_m for b in self.known]
+        self.candidates = [c for c in self.candidates if not self._near(c, known, CANDIDATE_M)]
+
+    @staticmethod
+    def _near(xy: np.ndarray, places: list[np.ndarray], within_m: float) -> bool:
+        return any(float(np.hypot(*(xy - place))) < within_m for place in places)
 
     def _moving(self, track: Track) -> bool:
         """Fast now, and gone ``MOVED_M`` across its recent window (not one jumpy sighting)."""
@@ -230,6 +253,10 @@ class MatchModel:
     def remove(self, ball: KnownBall) -> None:
         """Forget ``ball`` (taken)."""
         self.known = [b for b in self.known if b.ball_id != ball.ball_id]
+
+    def forget_near(self, xy_m: np.ndarray, within_m: float) -> None:
+        """Forget the known balls within ``within_m`` of ``xy_m``."""
+        self.known = [b for b in self.known if float(np.hypot(*(b.position_m - xy_m))) >= within_m]
 
     def give_up(self, ball: KnownBall) -> None:
         """Forget ``ball`` and never take a ball at rest where it lies for one again."""

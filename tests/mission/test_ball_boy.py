@@ -59,16 +59,16 @@ def test_a_ball_is_not_dead_while_play_is_live():
 
 def test_play_restarting_sends_the_car_off_the_court_and_keeps_it_off():
     far = ScriptedBall(position=np.array([-3.0, 2.5]))
-    restart = ScriptedBall(
-        position=np.array([9.0, 4.0]), roll_s=12.0, velocity=(-0.5, -2.1), roll_for_s=10.0
+    restart = ScriptedBall(  # the next point's, from past the fence (so no dead ball of ours)
+        position=np.array([9.0, 10.0]), roll_s=16.0, velocity=(-0.5, -2.1), roll_for_s=10.0
     )
     driver, robot, balls, _ = ball_boy([far, restart])
-    match = run(driver, robot, balls, until_s=23.5)
+    match = run(driver, robot, balls, until_s=27.5)
     on_court = [(t, footprint_on_court(COURT, ROBOT, pose)) for t, pose in match.poses]
-    assert any(on for t, on in on_court if t < 12.0)  # it was out fetching when play restarted
+    assert any(on for t, on in on_court if t < 16.0)  # it was out fetching when play restarted
     assert not far.taken
-    # Play is live from 12 s (seen at once): backed off the court (0.5 m/s) within 9 s, kept off.
-    assert not any(on for t, on in on_court if 21.0 <= t < 23.5)
+    # Play is live from 16 s (seen at once): backed off the court (0.5 m/s) within 9 s, kept off.
+    assert not any(on for t, on in on_court if 25.0 <= t < 27.5)
 
 
 def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():

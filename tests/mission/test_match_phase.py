@@ -140,13 +140,13 @@ def test_a_player_runs_when_it_covers_ground_not_when_its_centre_flickers():
             Obstacle(1, (3.0 + 3.0 * t, 1.0)),  # running at 3 m/s
             Obstacle(2, (-4.0, 2.0) + rng.normal(0.0, 0.15, 2)),  # standing, jittery
             Obstacle(3, (-2.0 + 3.0 * t, -3.0), width_m=1.8),  # a bench-wide blob
-            Obstacle(4, (0.5 + 3.0 * t, -6.0)),  # close to the moving car
         ]
-        who = motion.update(t, tracks, car_m=np.array([1.0 + 3.0 * t, -6.5]), moving=True)
+        who = motion.update(t, tracks, car_m=np.array([1.0, -6.5]), moving=False)
     speeds = np.hypot(*who.velocities_mps.T)
-    assert len(speeds) == 3  # the bench-wide one is no player
-    assert speeds[0] == pytest.approx(3.0, abs=0.05)
-    assert speeds[1] < 0.5 and speeds[2] == 0.0
+    assert len(speeds) == 2  # the bench-wide one is no player
+    assert speeds[0] == pytest.approx(3.0, abs=0.05) and speeds[1] < 0.5
+    moving = motion.update(t + 0.1, tracks[:1], car_m=np.array([1.0, -6.5]), moving=True)
+    assert np.all(moving.velocities_mps == 0.0)  # while the car moves, nobody is seen to run
 
 
 def test_play_is_on_the_court_and_just_round_it_not_at_the_bench_by_the_post():
