@@ -237,11 +237,15 @@ class MatchModel:
         return any(float(np.hypot(*(xy - place))) < within_m for place in places)
 
     def _moving(self, track: Track) -> bool:
-        """Fast now, and gone ``MOVED_M`` across its recent window (not one jumpy sighting)."""
+        """Fast now, and gone ``MOVED_M`` across its recent window (not one jumpy sighting).
+
+        A far ball's sightings spread with its ranging noise: that much more, for a far one.
+        """
         if track.speed_mps <= self.params.live_ball_mps or len(track.recent) < 2:
             return False
         points = np.array([xy for _, xy in track.recent])
-        return float(np.hypot(*(points.max(axis=0) - points.min(axis=0)))) >= MOVED_M
+        spread = float(np.hypot(*(points.max(axis=0) - points.min(axis=0))))
+        return spread >= MOVED_M + NOISE_SIGMAS * getattr(track, "noise_m", 0.0)
 
     def player_near(self, ball: KnownBall, players: Players) -> bool:
         """Whether a player stands within ``player_clear_m`` of ``ball``."""
