@@ -7,7 +7,9 @@ ball still lying near the target out of the rollers' reach was missed (pushed ah
 bounced off), and is tried again from where it now lies, a new approach planned from where the
 car stands; after ``BallBoyTask.retries`` more tries it is given up on (and its place with it).
 Otherwise its track ended under the pickup: taken (if it was seen from within ``CLOSE_M`` on
-the approach: a ball not seen there was not there, and is forgotten). With room for more
+the approach: a ball not seen there was not there, and is forgotten; one seen from there
+more than ``RETARGET_M`` from where it was thought, a far sighting's error, is approached
+again from where the car is). With room for more
 aboard, the car then looks round (``LOOK_PANS_DEG``) before the trip goes on.
 """
 
@@ -29,6 +31,8 @@ if TYPE_CHECKING:
 CONFIRM_S = 1.2  # after arriving on a ball: look this long for a ball left behind
 MISSED_WITHIN_M = 1.5  # a track this near the target after the approach: the ball was missed
 GHOST_M = 0.7  # known balls this near one taken were that ball, placed from afar
+RETARGET_M = 0.3  # seen from near this far from where it was thought: the approach is planned again
+MAX_RETARGETS = 2  # ... at most this often a try
 CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
 LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
 
@@ -44,6 +48,7 @@ class Fetch:
         self.attempts = 0  # approaches into a ball, all balls
         self.gave_up = 0  # balls given up on
         self.seen_close = False  # the target seen from near on this approach
+        self.retargets = 0  # approaches planned again on this try (the ball seen elsewhere)
 
     def reset(self) -> None:
         """The branch was preempted: start over from the approach when it runs again."""
@@ -88,7 +93,7 @@ class Fetch:
         boy = self.boy
         if not boy.leg_is("fetch"):
             self.attempts += 1
-            self.seen_close = False
+            self.seen_close, self.retargets = False, 0
             ball.attempts += 1
             boy.say(f"fetching #{ball.ball_id} (try {ball.attempts})")
             task = GotoTask(ball=tuple(ball.position_m), cruise_mps=boy.task.cruise_mps)
@@ -106,18 +111,28 @@ class Fetch:
                 return Status.FAILURE
             self.arrived_s = boy.now_s
             return Status.RUNNING
-        self.seen_close = self.seen_close or self._seen_close(ball)
+        seen = self._seen_close(ball)
+        self.seen_close = self.seen_close or seen is not None
+        moved = seen is not None and float(np.hypot(*(seen - ball.position_m))) > RETARGET_M
+        if moved and self.retargets < MAX_RETARGETS:  # seen from near, elsewhere: plan again
+            self.retargets += 1
+            boy.match.move(ball, seen)
+            boy.say(f"#{ball.ball_id} is at {np.round(seen, 2).tolist()}, seen from near")
+            task = GotoTask(ball=tuple(ball.position_m), cruise_mps=boy.task.cruise_mps)
+            boy.start_leg("fetch", task, keep_out=False)
         return status
 
-    def _seen_close(self, ball: KnownBall) -> bool:
-        """Whether a track lies at the target while the car is within ``CLOSE_M`` of it."""
+    def _seen_close(self, ball: KnownBall) -> np.ndarray | None:
+        """A track at the target (within ``MISSED_WITHIN_M``), the car within ``CLOSE_M`` of it."""
         pose = self.boy.pose()
         if pose is None or float(np.hypot(*(pose[:2] - ball.position_m))) > CLOSE_M:
-            return False
-        return any(
-            float(np.hypot(*(t.position_m - ball.position_m))) < MISSED_WITHIN_M
+            return None
+        near = [
+            t.position_m
             for t in self.boy.balls.tracker.targets(self.boy.now_s)
-        )
+            if float(np.hypot(*(t.position_m - ball.position_m))) < MISSED_WITHIN_M
+        ]
+        return min(near, key=lambda xy: float(np.hypot(*(xy - ball.position_m)))) if near else None
 
     def _taken(self, ball: KnownBall) -> Status:
         boy = self.boy
