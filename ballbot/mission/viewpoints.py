@@ -18,9 +18,9 @@ SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
 SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
 BACK_OFF_M = 1.5  # and this far behind each baseline
 PARKED_SEES_M = 6.0  # a viewpoint this near the parking spot adds nothing to its sweep
-# Across the net: this far from it along the sideline, this far outside it: between the post
-# and the court's line, clear of a bench behind the post (where players' benches stand).
-ACROSS_X_M, ACROSS_OFF_M = 4.5, 0.75
+# Across the net: this far from it along the sideline, this far outside it, facing the court:
+# clear of a bench behind the post (where players' benches stand).
+ACROSS_X_M, ACROSS_OFF_M = 3.5, 0.8
 EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
@@ -97,7 +97,7 @@ class View(NamedTuple):
 
 
 FACING_PANS_DEG = (0.0, 60.0, -60.0)  # facing the court: ahead, then either side
-ACROSS_PANS_DEG = (25.0, 60.0, 90.0)  # along the sideline, the court on the left
+ACROSS_PANS_DEG = (0.0, 45.0, 80.0, -40.0)  # across the net: the other half on the left first
 
 
 def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
@@ -105,10 +105,9 @@ def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
 
     From beside the far sideline (either side of the net), the parking spot's sideline on its
     own half, and behind the baselines, each facing the court; and across the net from the
-    parking spot, on its sideline, facing along it away
-    from the net with the court on one side (the net hides from a parked car what lies beyond
-    it; along the line, the car gets there between the post and the court without looping
-    round the post): that one first, a few metres off and showing much of the other half.
+    parking spot, beside its sideline, facing the court, clear of a bench behind the post
+    (the net hides from a parked car what lies beyond it): that one first, a few metres off
+    and showing much of the other half.
     Then the rest, each the nearest next, less those on the parking spot's half within
     ``PARKED_SEES_M`` of it (its own sweep sees that).
     """
@@ -126,10 +125,10 @@ def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
             (-(hx + BACK_OFF_M), 0.0, 0.0),
         )
     ]
-    away = math.copysign(1.0, -park[0] or 1.0)  # across the net, facing away from it
-    left = side * away < 0  # the court on the car's left
-    pans = ACROSS_PANS_DEG if left else tuple(-p for p in ACROSS_PANS_DEG)
-    across = (away * ACROSS_X_M, side * (hy + ACROSS_OFF_M), 0.0 if away > 0 else math.pi)
+    away = math.copysign(1.0, -park[0] or 1.0)  # across the net, facing the court
+    right = side * away < 0  # the far half on the car's right (facing the court)
+    pans = tuple(-p for p in ACROSS_PANS_DEG) if right else ACROSS_PANS_DEG
+    across = (away * ACROSS_X_M, side * (hy + ACROSS_OFF_M), face_near)
     views.append(View(across, pans))
 
     def seen_from_park(v: View) -> bool:

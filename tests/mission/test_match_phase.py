@@ -118,8 +118,8 @@ def test_the_nearest_exit_is_off_the_court_across_the_nearest_side():
 
 def test_the_tour_starts_across_the_net_and_every_viewpoint_is_off_court():
     views = tour(COURT, (-1.2, -6.6, math.pi / 2))
-    assert views[0].pose == pytest.approx((4.5, -6.235, 0.0))  # across the net, along the line
-    assert views[0].pans_deg[-1] == 90.0  # the court on its left
+    assert views[0].pose == pytest.approx((3.5, -6.285, math.pi / 2))  # across the net
+    assert views[0].pans_deg[1] == -45.0  # the other half on its right first
     assert views[1].pose[:2] == pytest.approx((13.385, 0.0))  # then the nearest next
     assert len(views) == 5  # (-6.4, -6.585) is the parking spot's own sweep's
     assert not any(footprint_on_court(COURT, ROBOT, np.array(v.pose)) for v in views)
