@@ -51,13 +51,13 @@ def test_a_script_starts_when_the_robot_is_told_to_start():
 
 def test_a_task_kind_without_a_driver_is_a_setting_error():
     @dataclass(frozen=True)
-    class BallBoy:
-        kind: ClassVar[str] = "ball_boy"
+    class Sweeper:
+        kind: ClassVar[str] = "sweeper"
 
     brief = scenario_from(DRIVE).brief()
     fields = {name: getattr(brief, name) for name in type(brief).__slots__}
-    unknown = type(brief)(**{**fields, "task": BallBoy()})
-    assert "ball_boy" not in DRIVERS
-    with pytest.raises(SettingError, match="no driver for task kind 'ball_boy'") as raised:
+    unknown = type(brief)(**{**fields, "task": Sweeper()})
+    assert "sweeper" not in DRIVERS
+    with pytest.raises(SettingError, match="no driver for task kind 'sweeper'") as raised:
         make_driver(unknown, np.random.default_rng(0))
     assert raised.value.key == "driver.kind" and "script" in str(raised.value)
