@@ -105,20 +105,27 @@ def goto_driver(brief: Brief, parts: DriverParts) -> Driver:
             key="driver.pose",
             hint="set [localization] enabled = true, or pose = 'mocap' in the twin",
         )
+    law = STEERING_LAWS[task.controller](task)
+    return GotoDriver(task, goto_parts(brief, parts, law, obstacles=task.obstacles))
+
+
+def goto_parts(
+    brief: Brief, parts: DriverParts, law: SteeringLaw, *, obstacles: bool = True
+) -> GotoParts:
+    """A goto's parts: the lattice planner over the court's cost map, ``law``, the watch."""
     costmap = CostMap(brief.court)
     planner = make_planner(costmap, tables=shared_tables())
     watch = None
-    if task.obstacles:
+    if obstacles:
         watch = ObstacleWatch(costmap, planner.graph.robot, telemetry=parts.telemetry)
-    goto_parts = GotoParts(
+    return GotoParts(
         planner=planner,
-        law=STEERING_LAWS[task.controller](task),
+        law=law,
         localizer=parts.localizer,
         telemetry=parts.telemetry,
         known_start=brief.prior in (StartPrior.PARKED, StartPrior.CORNER),
         watch=watch,
     )
-    return GotoDriver(task, goto_parts)
 
 
 def ball_boy_driver(brief: Brief, parts: DriverParts) -> Driver:
@@ -135,18 +142,11 @@ def ball_boy_driver(brief: Brief, parts: DriverParts) -> Driver:
             key="localization",
             hint="set [localization] enabled = true",
         )
-    costmap = CostMap(brief.court)
-    planner = make_planner(costmap, tables=shared_tables())
-    goto_parts = GotoParts(
-        planner=planner,
-        law=Stanley(),
-        localizer=parts.localizer,
-        telemetry=parts.telemetry,
-        known_start=brief.prior in (StartPrior.PARKED, StartPrior.CORNER),
-        watch=ObstacleWatch(costmap, planner.graph.robot, telemetry=parts.telemetry),
-    )
     ball_boy = BallBoyParts(
-        goto=goto_parts, court=brief.court, tilt_rad=brief.mount_rad[1], telemetry=parts.telemetry
+        goto=goto_parts(brief, parts, Stanley()),
+        court=brief.court,
+        tilt_rad=brief.mount_rad[1],
+        telemetry=parts.telemetry,
     )
     return BallBoyDriver(task, ball_boy, start_s=parts.start_s)
 
