@@ -350,7 +350,6 @@ class BallBoyDriver:
     def _swept(self) -> bool:
         """A whole parked sweep since play was last live, nothing left to look at."""
         swept = self.mount.swept_since(self.now_s, self.match.last_live_s)
-        self.mount.looked = self.mount.looked or swept
         return swept and not self.match.candidates and self.mount.look is None
 
     def stop_leg(self, why: str, owner: str | None = None) -> None:

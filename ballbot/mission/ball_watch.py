@@ -41,7 +41,6 @@ class BallWatch:
     def __init__(self, tracker: TrackerParams, *, max_range_m: float = 12.0) -> None:
         self.tracker = BallTracker(tracker)
         self.sighter = BallSighter(max_range_m=max_range_m)
-        self.frames = 0
 
     def on_frame(
         self, frame: StereoFrame, rig: RigCalibration, pose: np.ndarray | None
@@ -53,7 +52,6 @@ class BallWatch:
         if pose is None:
             self.tracker.update(frame.t_s, [])
             return None
-        self.frames += 1
         c, s = math.cos(pose[2]), math.sin(pose[2])
         positions = []
         for seen in self.sighter.sight(frame, rig):

@@ -40,7 +40,6 @@ class Legs:
     def __init__(self, parts: GotoParts, court: Court, telemetry: Telemetry) -> None:
         self.parts, self.court, self.telemetry = parts, court, telemetry
         self.leg: Leg | None = None
-        self.started = 0
 
     def start(
         self, name: str, task: GotoTask, *, keep_out: bool, avoid: dict[str, Shape] | None = None
@@ -54,7 +53,6 @@ class Legs:
             costmap.add(shape_name, shape)
         goto = GotoDriver(task, self.parts)
         self.leg = Leg(name=name, goto=goto, keep_out=keep_out, avoid=tuple(avoid or ()))
-        self.started += 1
         goal = task.goal if task.goal is not None else task.ball
         self.telemetry.text(f"ball boy: {name} to {np.round(goal, 2).tolist()}")
 

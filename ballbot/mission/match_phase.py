@@ -83,14 +83,12 @@ class KnownBall:
     Attributes:
         ball_id: its number (never reused).
         position_m: (2,) where it was last seen at rest (court frame).
-        seen_s: when it was last seen there.
         missed_s: how long frames that showed its place well have not seen it, since then.
         attempts: pickups tried on it.
     """
 
     ball_id: int
     position_m: np.ndarray
-    seen_s: float
     missed_s: float = 0.0
     attempts: int = 0
 
@@ -214,9 +212,9 @@ class MatchModel:
             self.cue = f"a player at {xy} running {speed:.1f} m/s"
         if fast or len(running):
             self.last_live_s, self.seen_live = t_s, True
-        new = self._note_dead(t_s, stationary, players)
+        new = self._note_dead(stationary, players)
         self._note_candidates(tracks)
-        self._forget(t_s, dt, tracks, shown)
+        self._forget(dt, tracks, shown)
         return new
 
     def _note_candidates(self, tracks: list[Track]) -> None:
@@ -283,7 +281,7 @@ class MatchModel:
             return None
         return min(free, key=lambda b: float(np.hypot(*(b.position_m - xy_m))))
 
-    def _note_dead(self, t_s: float, stationary: list[Track], players: Players) -> list[KnownBall]:
+    def _note_dead(self, stationary: list[Track], players: Players) -> list[KnownBall]:
         new = []
         for track in stationary:
             xy = track.position_m
@@ -291,9 +289,9 @@ class MatchModel:
                 continue
             same = [b for b in self.known if np.hypot(*(b.position_m - xy)) < SAME_BALL_M]
             if same:
-                same[0].position_m, same[0].seen_s, same[0].missed_s = xy, t_s, 0.0
+                same[0].position_m, same[0].missed_s = xy, 0.0
                 continue
-            ball = KnownBall(ball_id=next(self._ids), position_m=xy, seen_s=t_s)
+            ball = KnownBall(ball_id=next(self._ids), position_m=xy)
             if self.player_near(ball, players):
                 continue
             self.known.append(ball)
@@ -303,7 +301,7 @@ class MatchModel:
     def _given_up_at(self, xy: np.ndarray) -> bool:
         return any(float(np.hypot(*(xy - place))) < SAME_BALL_M for place in self.given_up)
 
-    def _forget(self, t_s: float, dt: float, tracks: list[Track], shown: Places | None) -> None:
+    def _forget(self, dt: float, tracks: list[Track], shown: Places | None) -> None:
         if shown is None or not self.known:
             return
         places = np.array([b.position_m for b in self.known])
@@ -312,7 +310,7 @@ class MatchModel:
         for ball, showing in zip(list(self.known), in_view, strict=True):
             near = len(seen) and float(np.min(np.hypot(*(seen - ball.position_m).T))) < SAME_BALL_M
             if near:
-                ball.missed_s, ball.seen_s = 0.0, t_s
+                ball.missed_s = 0.0
             elif showing:
                 ball.missed_s += dt
                 if ball.missed_s >= self.params.forget_s:

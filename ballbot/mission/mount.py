@@ -82,13 +82,18 @@ class Mount:
                     del candidates[i]
                     break
         self.sweep(now_s, self.scan_s, SCAN_PANS_DEG, cycle=True)
-        self.looked = self.looked or self.swept_since(now_s, self.scan_s)
+        self.swept_since(now_s, self.scan_s)
 
     def swept_since(self, now_s: float, since_s: float) -> bool:
-        """Whether a whole parked sweep fits between ``since_s`` (or the sweep's start) and now."""
+        """Whether a whole parked sweep fits between ``since_s`` (or the sweep's start) and now.
+
+        The first whole sweep since the start sets ``looked``.
+        """
         if self.scan_s is None:
             return False
-        return now_s - max(self.scan_s, since_s) >= len(SCAN_PANS_DEG) * DWELL_S
+        sweep_s = len(SCAN_PANS_DEG) * DWELL_S
+        self.looked = self.looked or now_s - self.scan_s >= sweep_s
+        return now_s - max(self.scan_s, since_s) >= sweep_s
 
     def left_park(self) -> None:
         """The car drives off: the parked sweep starts again when it is back; pan ahead."""

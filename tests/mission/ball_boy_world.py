@@ -66,7 +66,6 @@ class ScriptedBalls:
     balls: list[ScriptedBall]
     now_s: float = 0.0
     tracker: ScriptedBalls | None = field(default=None)
-    frames: int = 0
 
     def __post_init__(self) -> None:
         self.tracker = self
@@ -83,7 +82,6 @@ class ScriptedBalls:
 
     def on_frame(self, frame, rig, pose):
         """Every frame shows every ball; nothing is ever shown missing."""
-        self.frames += 1
         return lambda places: np.zeros(len(np.asarray(places).reshape(-1, 2)), dtype=bool)
 
     def targets(self, now_s: float) -> list[FakeTrack]:
