@@ -40,7 +40,7 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-from ballbot.mission import viewpoints
+from ballbot.mission import tour, viewpoints
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.ball_boy_tree import active_branch, build_tree
 from ballbot.mission.ball_watch import BallWatch
@@ -55,7 +55,7 @@ from ballbot.mission.match_phase import (
     PlayerMotion,
     Players,
 )
-from ballbot.mission.mount import Mount
+from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG, Mount
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -68,7 +68,12 @@ LOST_AFTER_S = 4.0  # ... for this long
 FOUND_QUALITY = 0.5  # lost, it is found again once the images agree this well
 HOLD_PANS_DEG = (0.0, 45.0, 90.0, 45.0, 0.0, -45.0, -90.0, -45.0)  # lost: the mount's sweep
 EJECT_S, EJECT_GAP_S = 0.5, 1.2  # one EJECT, then the next ball rolls into the pinch
-PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad)
+PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad) ...
+# ... and the delivery's: its balls land within ``viewpoints.DELIVERED_M`` of where an eject
+# from the pose itself puts them, and a tighter heading costs a loop on arrival.
+DELIVER_TOLERANCE = (0.2, math.radians(20.0))
+VIEW_TOLERANCE = (0.5, math.radians(55.0))  # a viewpoint's (the mount turns the rest)
+VIEW_SETTLE_S = 0.6  # a viewpoint's pans are each held ``dead_after_s`` and this
 PARKED_NEAR = (0.3, math.radians(25.0))  # a re-park that stops this near is parked
 REPARK_RETRY_S = 3.0  # a re-park that stopped farther is tried again this much later
 
@@ -110,9 +115,10 @@ class BallBoyDriver:
         self.searched = False  # the viewpoints toured since play was last live
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
+        self._view_pans: tuple[float, ...] = ()  # its pans, from where the car stopped
         self._touring = False  # on the tour of viewpoints (until it is done)
         self.note, self.branch = "", ""
-        self._views = viewpoints.tour(parts.court, task.park)
+        self._views = tour.plan(parts.court, parts.robot, task.park, SCAN_PANS_DEG)
         self.players = Players.none()
         self._motion = PlayerMotion()
 
@@ -258,7 +264,8 @@ class BallBoyDriver:
         now = self.now_s
         if self._eject_from_s is None:
             if not self.leg_is("deliver"):
-                self.start_leg("deliver", self._pose_task(self.task.deliver))
+                task = self._pose_task(self.task.deliver, DELIVER_TOLERANCE)
+                self.start_leg("deliver", task)
                 return Status.RUNNING
             status = self.leg_status()
             if status is not Status.SUCCESS:
@@ -300,7 +307,8 @@ class BallBoyDriver:
             return Status.FAILURE
         if self._view_s is None:
             if not self.leg_is("search"):
-                self.start_leg("search", self._pose_task(self._views[self._view_i].pose))
+                view = self._views[self._view_i].pose
+                self.start_leg("search", self._pose_task(view, VIEW_TOLERANCE))
                 return Status.RUNNING
             status = self.leg_status()
             if status is Status.RUNNING:
@@ -310,9 +318,23 @@ class BallBoyDriver:
                 self._view_i += 1
                 return Status.RUNNING
             self._view_s = self.now_s
-        if self.sweep_mount(self._view_s, self._views[self._view_i].pans_deg):
+            self._view_pans = self._view_pans_from(self._views[self._view_i])
+        dwell_s = self.task.dead_after_s + VIEW_SETTLE_S
+        if self.sweep_mount(self._view_s, self._view_pans, dwell_s):
             self._view_s, self._view_i = None, self._view_i + 1
         return Status.RUNNING
+
+    def _view_pans_from(self, view: viewpoints.View) -> tuple[float, ...]:
+        """The view's pans from where the car stopped: the same bearings on the court.
+
+        A viewpoint's heading tolerance is wide (``VIEW_TOLERANCE``: no loop to square up);
+        the mount makes up the difference, up to its stops.
+        """
+        pose = self.pose()
+        if pose is None:
+            return view.pans_deg
+        off_deg = math.degrees(math.remainder(view.pose[2] - float(pose[2]), math.tau))
+        return tuple(pan + off_deg for pan in view.pans_deg)
 
     def park_step(self) -> Status:
         """Back to the parking spot; SUCCESS once there.
@@ -414,8 +436,10 @@ class BallBoyDriver:
             self.say(f"the leg failed: {note}", Level.WARN)
         return status
 
-    def _pose_task(self, goal: tuple[float, float, float]) -> GotoTask:
-        tolerance_m, tolerance_rad = PARK_TOLERANCE
+    def _pose_task(
+        self, goal: tuple[float, float, float], tolerance: tuple[float, float] = PARK_TOLERANCE
+    ) -> GotoTask:
+        tolerance_m, tolerance_rad = tolerance
         return GotoTask(
             goal=goal,
             cruise_mps=self.task.cruise_mps,
@@ -427,9 +451,11 @@ class BallBoyDriver:
     def _on_court(self, pose: np.ndarray) -> bool:
         return viewpoints.footprint_on_court(self.parts.court, self.parts.robot, pose)
 
-    def sweep_mount(self, since_s: float, pans_deg: tuple[float, ...]) -> bool:
+    def sweep_mount(
+        self, since_s: float, pans_deg: tuple[float, ...], dwell_s: float = DWELL_S
+    ) -> bool:
         """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held."""
-        return self.mount.sweep(self.now_s, since_s, pans_deg)
+        return self.mount.sweep(self.now_s, since_s, pans_deg, dwell_s=dwell_s)
 
     def point_mount(self, pan_rad: float) -> None:
         """Pan the mount to ``pan_rad`` (at the brief's tilt), if not there already."""

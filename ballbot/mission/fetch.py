@@ -9,7 +9,9 @@ car stands; after ``BallBoyTask.retries`` more tries it is given up on (and its 
 Otherwise its track ended under the pickup: taken (if it was seen from within ``CLOSE_M`` on
 the approach: a ball not seen there was not there, and is forgotten; one seen from there
 more than ``RETARGET_M`` from where it was thought, a far sighting's error, is approached
-again from where the car is). With room for more
+again from where the car is). A target seen from within ``JUDGE_M`` where no ball is fetched
+(``viewpoints.fetchable``: against the net or the fence, where the car's nose meets them before
+its rollers reach the ball) is given up on at once, no pickup tried. With room for more
 aboard, the car then looks round (``LOOK_PANS_DEG``) before the trip goes on.
 """
 
@@ -34,7 +36,11 @@ GHOST_M = 0.7  # known balls this near one taken were that ball, placed from afa
 RETARGET_M = 0.3  # seen from near this far from where it was thought: the approach is planned again
 MAX_RETARGETS = 2  # ... at most this often a try
 CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
-LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
+JUDGE_M = (
+    2.0  # seen from this near against the net or the fence (ranging error ~7 cm): out of reach
+)
+LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way),
+LOOK_SETTLE_S = 0.4  # each held ``dead_after_s`` and this (the pan's slew, a first sighting)
 
 
 class Fetch:
@@ -69,7 +75,8 @@ class Fetch:
         """Look round after a pickup; else approach the target, confirm, retry or give up."""
         boy = self.boy
         if self.look_s is not None:
-            if not boy.sweep_mount(self.look_s, LOOK_PANS_DEG):
+            dwell_s = boy.task.dead_after_s + LOOK_SETTLE_S
+            if not boy.sweep_mount(self.look_s, LOOK_PANS_DEG, dwell_s):
                 return Status.RUNNING
             self.look_s = None
             boy.point_mount(0.0)
@@ -113,6 +120,8 @@ class Fetch:
             return Status.RUNNING
         seen = self._seen_close(ball)
         self.seen_close = self.seen_close or seen is not None
+        if seen is not None and self._out_of_reach(seen):
+            return self._out_of_reach_give_up(ball, seen)
         moved = seen is not None and float(np.hypot(*(seen - ball.position_m))) > RETARGET_M
         if moved and self.retargets < MAX_RETARGETS:  # seen from near, elsewhere: plan again
             self.retargets += 1
@@ -133,6 +142,25 @@ class Fetch:
             if float(np.hypot(*(t.position_m - ball.position_m))) < MISSED_WITHIN_M
         ]
         return min(near, key=lambda xy: float(np.hypot(*(xy - ball.position_m)))) if near else None
+
+    def _out_of_reach(self, seen: np.ndarray) -> bool:
+        """Seen from within ``JUDGE_M`` where no ball is fetched (against the net, the fence)."""
+        pose = self.boy.pose()
+        near = pose is not None and float(np.hypot(*(pose[:2] - seen))) < JUDGE_M
+        return near and not bool(self.boy.match.fetchable(seen[None])[0])
+
+    def _out_of_reach_give_up(self, ball: KnownBall, seen: np.ndarray) -> Status:
+        """Stop short of a ball the rollers cannot reach: no pickup tried, the ball given up."""
+        boy = self.boy
+        boy.stop_leg("out of the rollers' reach")
+        self.attempts, ball.attempts = self.attempts - 1, ball.attempts - 1
+        self.gave_up += 1
+        boy.match.move(ball, seen)
+        boy.match.give_up(ball)
+        self.target, self.arrived_s = None, None
+        where = np.round(seen, 2).tolist()
+        boy.say(f"gave up on #{ball.ball_id}: at {where}, against the net or the fence", Level.WARN)
+        return Status.FAILURE
 
     def _taken(self, ball: KnownBall) -> Status:
         boy = self.boy

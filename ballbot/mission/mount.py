@@ -45,16 +45,21 @@ class Mount:
         self.robot.send_mount(MountCommand(pan_rad=pan_rad, tilt_rad=self.tilt_rad))
 
     def sweep(
-        self, now_s: float, since_s: float, pans_deg: tuple[float, ...], cycle: bool = False
+        self,
+        now_s: float,
+        since_s: float,
+        pans_deg: tuple[float, ...],
+        cycle: bool = False,
+        dwell_s: float = DWELL_S,
     ) -> bool:
-        """Point at ``pans_deg`` in turn from ``since_s``; True once all were held.
+        """Point at ``pans_deg`` in turn from ``since_s``, ``dwell_s`` each; True once all held.
 
         With ``cycle``, round and round (never True).
         """
         elapsed = now_s - since_s
         if cycle:
-            elapsed %= len(pans_deg) * DWELL_S
-        i = int(elapsed // DWELL_S)
+            elapsed %= len(pans_deg) * dwell_s
+        i = int(elapsed // dwell_s)
         if i >= len(pans_deg):
             return True
         self.point(math.radians(pans_deg[i]))

@@ -1,4 +1,4 @@
-"""The ball boy's court geometry: viewpoints to search from, the keep-out, exits, what is fetched.
+"""The ball boy's court geometry: where viewpoints stand, the keep-out, exits, what is fetched.
 
 Pure functions of the court (``ballbot.geometry.Court``), the car's footprint and poses; one
 place for where the ball boy may stand, look and drive while a match is on.
@@ -14,10 +14,12 @@ import numpy as np
 from ballbot.geometry import Court, Robot
 from ballbot.planning.costmap import Circle, Polygon
 
-SIDE_OFF_M = 1.1  # viewpoints stand this far outside the doubles sideline ...
-SIDE_X_M = 6.4  # ... this far either side of the net (clear of the posts)
-BACK_OFF_M = 1.5  # and this far behind each baseline
-PARKED_SEES_M = 6.0  # a viewpoint this near the parking spot adds nothing to its sweep
+# Viewpoints stand this far outside the doubles sideline, this far either side of the net
+# (clear of the posts), and this far behind each baseline: far enough out that the run-off
+# between them and the fence is in view too (docs/ball_boy.md, "The tour").
+SIDE_OFF_M = 1.8
+SIDE_X_M = 6.4
+BACK_OFF_M = 2.5
 # Across the net: this far from it along the sideline, this far outside it, facing the court:
 # clear of a bench behind the post (where players' benches stand).
 ACROSS_X_M, ACROSS_OFF_M = 3.5, 0.8
@@ -96,53 +98,8 @@ class View(NamedTuple):
     pans_deg: tuple[float, ...]
 
 
-FACING_PANS_DEG = (0.0, 60.0, -60.0)  # facing the court: ahead, then either side
+FACING_PANS_DEG = (0.0, 50.0, 90.0, -50.0, -90.0)  # facing the court: ahead, then round
 ACROSS_PANS_DEG = (0.0, 45.0, 80.0, -40.0)  # across the net: the other half on the left first
-
-
-def tour(court: Court, park: tuple[float, float, float]) -> list[View]:
-    """Viewpoints round the court: across the net first, then each the nearest next.
-
-    From beside the far sideline (either side of the net), the parking spot's sideline on its
-    own half, and behind the baselines, each facing the court; and across the net from the
-    parking spot, beside its sideline, facing the court, clear of a bench behind the post
-    (the net hides from a parked car what lies beyond it): that one first, a few metres off
-    and showing much of the other half.
-    Then the rest, each the nearest next, less those on the parking spot's half within
-    ``PARKED_SEES_M`` of it (its own sweep sees that).
-    """
-    hx, hy = court.half_length_m, court.doubles_width_m / 2.0
-    side = math.copysign(1.0, park[1] or 1.0)
-    near, far = side * (hy + SIDE_OFF_M), -side * (hy + SIDE_OFF_M)
-    face_near, face_far = -side * math.pi / 2, side * math.pi / 2
-    views = [
-        View((x, y, heading), FACING_PANS_DEG)
-        for x, y, heading in (
-            (math.copysign(SIDE_X_M, park[0] or 1.0), near, face_near),  # the other's: across
-            (hx + BACK_OFF_M, 0.0, math.pi),
-            (SIDE_X_M, far, face_far),
-            (-SIDE_X_M, far, face_far),
-            (-(hx + BACK_OFF_M), 0.0, 0.0),
-        )
-    ]
-    away = math.copysign(1.0, -park[0] or 1.0)  # across the net, facing the court
-    right = side * away < 0  # the far half on the car's right (facing the court)
-    pans = tuple(-p for p in ACROSS_PANS_DEG) if right else ACROSS_PANS_DEG
-    across = (away * ACROSS_X_M, side * (hy + ACROSS_OFF_M), face_near)
-    views.append(View(across, pans))
-
-    def seen_from_park(v: View) -> bool:
-        same_half = v.pose[0] * park[0] > 0.0
-        return same_half and math.hypot(v.pose[0] - park[0], v.pose[1] - park[1]) < PARKED_SEES_M
-
-    todo = [v for v in views[:-1] if not seen_from_park(v)]
-    ordered = [views[-1]]
-    while todo:
-        here = ordered[-1].pose
-        nearest = min(todo, key=lambda v: math.hypot(v.pose[0] - here[0], v.pose[1] - here[1]))
-        todo.remove(nearest)
-        ordered.append(nearest)
-    return ordered
 
 
 def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarray) -> np.ndarray:

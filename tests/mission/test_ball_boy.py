@@ -81,6 +81,23 @@ def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():
     assert status.delivered == 0 and status.carrying == 0
 
 
+def test_a_ball_seen_from_near_against_the_net_is_given_up_without_a_try():
+    """Placed from afar 0.35 m off the net, it lies against it (rolled there unseen as slow)."""
+    creeping = ScriptedBall(
+        position=np.array([-0.4, -3.0]), roll_s=12.5, velocity=(0.1, 0.0), roll_for_s=3.5
+    )
+    driver, robot, balls, _ = ball_boy([creeping])
+    match = run(driver, robot, balls, until_s=40.0)
+    status = driver.mission()
+    assert not creeping.taken and abs(creeping.position[0]) < 0.1  # against the net
+    assert (status.attempts, status.gave_up, status.delivered) == (0, 1, 0)
+    noses = [pose[:2] + ROBOT.length_m * np.array([math.cos(pose[2]), math.sin(pose[2])])
+             for _, pose in match.poses]  # fmt: skip
+    at_net = [abs(x) for x, y in noses if abs(y) < COURT.post_y_m]
+    assert min(at_net) > 0.3  # stopped well short of the net
+    assert not footprint_on_court(COURT, ROBOT, robot.pose())  # off the court again
+
+
 def test_a_lost_fix_stops_the_car_where_it_is():
     driver, robot, balls, truth = ball_boy([ScriptedBall(position=np.array([-3.0, 1.0]))])
     truth.lost_from_s, truth.lost_for_s = 5.0, 30.0

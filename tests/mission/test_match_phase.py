@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court
+from ballbot.mission import tour
 from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, PlayerMotion, Players
-from ballbot.mission.viewpoints import fetchable, footprint_on_court, in_play, nearest_exit, tour
+from ballbot.mission.mount import SCAN_PANS_DEG
+from ballbot.mission.viewpoints import fetchable, footprint_on_court, in_play, nearest_exit
 from tests.mission.ball_boy_world import DELIVER, FakeTrack
 
 COURT, ROBOT = itf_doubles_court(), ballbot_robot()
@@ -116,13 +118,83 @@ def test_the_nearest_exit_is_off_the_court_across_the_nearest_side():
         assert math.hypot(exit_pose[0] - pose[0], exit_pose[1] - pose[1]) < 3.0
 
 
-def test_the_tour_starts_across_the_net_and_every_viewpoint_is_off_court():
-    views = tour(COURT, (-1.2, -6.6, math.pi / 2))
-    assert views[0].pose == pytest.approx((3.5, -6.285, math.pi / 2))  # across the net
-    assert views[0].pans_deg[1] == -45.0  # the other half on its right first
-    assert views[1].pose[:2] == pytest.approx((13.385, 0.0))  # then the nearest next
-    assert len(views) == 5  # (-6.4, -6.585) is the parking spot's own sweep's
+def _seen(pose, pans_deg, xy: np.ndarray, range_m: float = 8.0) -> np.ndarray:
+    """(N,) which court points a left camera at ``pose`` sees at any of ``pans_deg``.
+
+    Within ``range_m`` (the detector's reach), inside the image's width, and not through the
+    net between its posts (the detector sees nothing behind its mesh).
+    """
+    w, h = ROBOT.image_width_px, ROBOT.image_height_px
+    half_fov = math.atan(math.tan(ROBOT.diagonal_fov_rad / 2) * w / math.hypot(w, h))
+    d = xy - np.asarray(pose[:2])
+    bearing = np.arctan2(d[:, 1], d[:, 0]) - pose[2]
+    off = [
+        np.abs(np.remainder(bearing - math.radians(p) + math.pi, math.tau) - math.pi)
+        for p in pans_deg
+    ]
+    across = pose[0] * xy[:, 0] < 0.0
+    t = np.where(across, pose[0] / np.where(across, pose[0] - xy[:, 0], 1.0), 0.0)
+    behind_net = across & (np.abs(pose[1] + t * (xy[:, 1] - pose[1])) < COURT.post_y_m)
+    return (np.min(off, axis=0) <= half_fov) & (np.hypot(*d.T) < range_m) & ~behind_net
+
+
+@pytest.mark.parametrize("park", [(-1.2, -6.6, math.pi / 2), (1.2, 6.6, -math.pi / 2)])
+def test_the_parking_spots_sweep_and_the_tour_see_nearly_all_of_the_fenced_area(park):
+    views = tour.plan(COURT, ROBOT, park, SCAN_PANS_DEG)
+    across = views[0].pose
+    assert across[0] * park[0] < 0 and across[1] * park[1] > 0  # across the net, its side
     assert not any(footprint_on_court(COURT, ROBOT, np.array(v.pose)) for v in views)
+    ax, ay = COURT.area_half_extent_m
+    assert all(abs(v.pose[0]) < ax - 1.0 and abs(v.pose[1]) < ay - 1.0 for v in views)
+    xs, ys = np.arange(-ax + 1.5, ax - 1.5, 0.25), np.arange(-ay + 1.5, ay - 1.5, 0.25)
+    area = np.stack(np.meshgrid(xs, ys), -1).reshape(-1, 2)  # where the sweep's balls die
+    parked = _seen(park, SCAN_PANS_DEG, area)
+    seen = parked | np.any([_seen(v.pose, v.pans_deg, area) for v in views], axis=0)
+    assert parked.mean() < 0.2  # the parked car alone sees little: the tour is needed
+    assert seen.mean() >= 0.93  # the old tour, facing the court from near the lines: 0.75
+    run_off = (np.abs(area[:, 0]) > COURT.half_length_m) | (
+        np.abs(area[:, 1]) > COURT.doubles_width_m / 2
+    )
+    assert seen[run_off].mean() >= 0.88  # behind the baselines and beside the sidelines too
+
+
+def test_a_tour_leg_goes_round_the_court_and_the_net_not_through_them():
+    straight = math.hypot(12.8, 14.6)
+    assert tour.travel_m(COURT, (-6.4, -7.3), (6.4, 7.3)) > straight + 10.0  # round a baseline
+    assert tour.travel_m(COURT, (-6.4, -7.3), (6.4, -7.3)) == pytest.approx(12.8)  # past a post
+    beside = tour.travel_m(COURT, (-3.5, -6.3), (3.5, -6.3))
+    assert 7.0 < beside < 7.5  # out round the post's end
+
+
+def test_the_tour_finds_a_ball_sooner_than_going_round_the_court():
+    """Its order against the plain round (the nearest viewpoint next) on the same time model."""
+    park = (-1.2, -6.6, math.pi / 2)
+    grid = tour.area(COURT)
+    parked = tour.seen(COURT, ROBOT, park, SCAN_PANS_DEG, grid)
+    views = tour.plan(COURT, ROBOT, park, SCAN_PANS_DEG)
+
+    def mean_first_sight_s(order) -> float:
+        t, here, unseen, total = 0.0, park, ~parked, 0.0
+        for v in order:
+            t += tour.travel_m(COURT, here, v.pose) / tour.TOUR_MPS + tour.LEG_S
+            new = tour.seen(COURT, ROBOT, v.pose, v.pans_deg, grid) & unseen
+            total += (t + tour.LOOK_S * len(v.pans_deg) / 2) * new.sum()
+            unseen &= ~new
+            t += tour.LOOK_S * len(v.pans_deg)
+            here = v.pose
+        return total / (~parked).sum()
+
+    def nearest_next(todo, here):
+        todo = list(todo)
+        while todo:
+            v = min(todo, key=lambda v: math.hypot(v.pose[0] - here[0], v.pose[1] - here[1]))
+            todo.remove(v)
+            yield v
+            here = v.pose
+
+    round_court = list(nearest_next(views, park))
+    assert mean_first_sight_s(views) <= mean_first_sight_s(round_court)
+    assert views[0].pose[0] * park[0] < 0.0  # across the net first, where the parked car cannot see
 
 
 class Obstacle:
