@@ -1,12 +1,15 @@
 # make demo: set up .venv and run the default scenario headless (report and rerun recording in
 # out/demo/).
 # make test: ruff (lint and format) and the test suite.
+# make firmware: the C firmware (firmware/build/ballbot.hex) and its simavr harness.
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 .PHONY: demo test setup lint bench clean
+
+include firmware/firmware.mk
 
 demo: setup
 	$(BIN)/ballbot sim run scenarios/default.toml --report out/demo/report.json \
@@ -39,4 +42,4 @@ $(STAMP): pyproject.toml
 	@touch $@
 
 clean:
-	rm -rf out .pytest_cache .ruff_cache .hypothesis
+	rm -rf out .pytest_cache .ruff_cache .hypothesis firmware/build

@@ -73,7 +73,7 @@ class KinematicBoard:
         self.speed_mps = 0.0
         self.steering_rad = 0.0
         self.mount = mount_rad
-        self._duty = 0.0
+        self.duty = 0.0  # the motor driver's duty, as last applied
         self._t_s = 0.0
         self._distance_m = 0.0
         self._yaw_rate = 0.0
@@ -101,7 +101,7 @@ class KinematicBoard:
 
     def apply(self, outputs: ActuatorOutputs) -> None:
         """Take the firmware's outputs."""
-        self._duty = outputs.duty
+        self.duty = outputs.duty
         self.steering_rad = outputs.steering_rad
         self.mount = (outputs.pan_rad, outputs.tilt_rad)
 
@@ -110,7 +110,7 @@ class KinematicBoard:
         steps = max(1, round(dt_s / self.SUBSTEP_S))
         h = dt_s / steps
         for _ in range(steps):
-            target = self._duty * self.TOP_SPEED_MPS
+            target = self.duty * self.TOP_SPEED_MPS
             self.speed_mps += (target - self.speed_mps) * h / self.TIME_CONSTANT_S
             self._yaw_rate = self.speed_mps * math.tan(self.steering_rad) / self.WHEELBASE_M
             x, y, theta = self.pose

@@ -16,6 +16,7 @@ handshakes again.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from ballbot.hal.protocol import (
     PROTOCOL_VERSION,
@@ -143,6 +144,28 @@ class Firmware:
         pan, tilt = self.board.mount_angles_rad()
         self.board.apply(ActuatorOutputs(0.0, held.steering_rad, 0, 0, pan, tilt))
         self._boot(cause)
+
+    def watchdog_trips(self) -> list[tuple[float, float]]:
+        """(last DRIVE, motors stopped) for every watchdog trip since the last boot."""
+        return list(self.controller.trips)
+
+    def link_counters(self) -> dict[str, Any]:
+        """The firmware's own counters, for the twin's report."""
+        decoded = self.decoder.stats
+        return {
+            "firmware_rx": {
+                "frames": decoded.frames,
+                "dropped_crc": decoded.dropped_crc,
+                "dropped_framing": decoded.dropped_framing,
+                "unknown": decoded.unknown,
+                "overflow_bytes": self.uart.rx_overflow_bytes,
+            },
+            "firmware_tx_dropped": self.uart.tx_dropped_frames,
+            "firmware_boots": self.boot_count,
+        }
+
+    def close(self) -> None:
+        """Nothing to release (the binary's counterpart stops its simulator)."""
 
     @property
     def firmware_time_us(self) -> int:

@@ -106,14 +106,26 @@ class SerialLink:
 
 
 class CorruptingLink:
-    """Flips one random bit in a fraction ``probability`` of the bytes, both directions."""
+    """Flips one random bit in a fraction ``probability`` of the bytes, both directions.
 
-    def __init__(self, link: ByteLink, probability: float, rng: np.random.Generator) -> None:
+    ``writes=False`` leaves what is written through it whole: only what is read is corrupted
+    (a test that needs the far end's answers intact).
+    """
+
+    def __init__(
+        self,
+        link: ByteLink,
+        probability: float,
+        rng: np.random.Generator,
+        *,
+        writes: bool = True,
+    ) -> None:
         if not 0.0 <= probability <= 1.0:
             raise ValueError(f"corruption probability must be in [0, 1], got {probability}")
         self._link = link
         self._p = probability
         self._rng = rng
+        self._writes = writes
         self.bytes_corrupted = 0
 
     def _corrupt(self, data: bytes) -> bytes:
@@ -133,8 +145,8 @@ class CorruptingLink:
         return self._corrupt(self._link.read(max_bytes))
 
     def write(self, data: bytes) -> None:
-        """Write through the corruption."""
-        self._link.write(self._corrupt(data))
+        """Write through the corruption (unless made with ``writes=False``)."""
+        self._link.write(self._corrupt(data) if self._writes else data)
 
 
 class CuttableLink:

@@ -200,10 +200,14 @@ class DirectBackend:
 class SerialBackend:
     """Firmware in the loop: SerialRobot over a pty to the firmware emulator on the car."""
 
+    FIRMWARE = "python"
+
     def __init__(self, world: World, scenario: Scenario, rngs: tuple) -> None:
         config = replace(sim_robot_config(scenario), link_cut_at_s=None)
         faults = LinkFaults(corruption=scenario.link.corruption, cut_at_s=scenario.link.cut_at_s)
-        self._loop = FirmwareInTheLoop(world, config, rngs[1], faults, link_rng=rngs[3])
+        self._loop = FirmwareInTheLoop(
+            world, config, rngs[1], faults, link_rng=rngs[3], firmware=self.FIRMWARE
+        )
         self.robot = self._loop.robot
 
     def watchdog_trips(self) -> list[tuple[float, float]]:
@@ -219,9 +223,16 @@ class SerialBackend:
         self._loop.close()
 
 
+class AvrBackend(SerialBackend):
+    """Firmware in the loop with the C firmware's binary in simavr (firmware_emulator/avr.py)."""
+
+    FIRMWARE = "avr"
+
+
 HALS: dict[str, Callable[[World, Scenario, tuple], Backend]] = {
     "direct": DirectBackend,
     "serial": SerialBackend,
+    "avr": AvrBackend,
 }
 
 
@@ -361,7 +372,7 @@ def prepare_scenario(
             key="link_corruption",
             hint=f"at most {MAX_LINK_CORRUPTION:g}",
         )
-    if scenario.link.corruption > 0.0 and hal != "serial":
+    if scenario.link.corruption > 0.0 and hal not in ("serial", "avr"):
         raise SettingError(
             "link corruption needs the serial link", key="hal", hint="run with hal 'serial'"
         )
@@ -398,8 +409,8 @@ def run_scenario(
         make_driver: builds the stack's driver from the scenario's brief (what a real robot is
             told, never the scenario) and the stack's generator.
         seed: overrides the scenario's seed.
-        hal: the backend, a key of HALS: "direct" (SimRobot) or "serial" (firmware in the
-            loop); None: the scenario's own (``[link] hal``, "direct" unless it says).
+        hal: the backend, a key of HALS: "direct" (SimRobot), "serial" or "avr" (firmware in
+            the loop: emulator, binary); None: the scenario's own (``[link] hal``).
         link_corruption: overrides the scenario's link corruption (serial only).
         progress: called about every ``progress_interval_s`` of wall time.
         progress_interval_s: wall time between progress calls.

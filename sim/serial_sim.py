@@ -1,4 +1,7 @@
-"""Firmware in the loop: SerialRobot <-> pty <-> firmware emulator <-> the MuJoCo car.
+"""Firmware in the loop: SerialRobot <-> pty <-> firmware <-> the MuJoCo car.
+
+The firmware is the Python emulator, or the C binary on simavr (``firmware="avr"``,
+firmware_emulator/avr.py): the same pty, board and lock-step either way.
 
 The stack's real serial driver opens the slave side of a pty by its path with pyserial; the
 firmware emulator reads and writes the master side; its board is the MuJoCo car. One thread,
@@ -22,6 +25,7 @@ import numpy as np
 
 from ballbot.hal import protocol
 from ballbot.hal.serial_robot import HandshakeFailed, SerialRobot, SerialRobotConfig
+from firmware_emulator.avr_firmware import AvrFirmware
 from firmware_emulator.firmware import Firmware, FirmwareConfig
 from firmware_emulator.host import VirtualHost
 from firmware_emulator.link import ByteLink, CorruptingLink, CuttableLink, FdLink
@@ -66,6 +70,23 @@ class LinkFaults:
     cut_at_s: float | None = None
 
 
+def _firmware(
+    kind: str, board: MujocoBoard, link: ByteLink, config: FirmwareConfig
+) -> Firmware | AvrFirmware:
+    """The Python emulator ("python") or the C binary in simavr ("avr") on the car."""
+    if kind == "python":
+        return Firmware(board, link, config)
+    if kind == "avr":
+        built = FirmwareConfig()  # the binary's constants were generated from the defaults
+        if config.odometry_every_ticks != built.odometry_every_ticks:
+            raise ValueError(
+                f"the AVR binary sends ODOMETRY every {built.odometry_every_ticks} ticks; "
+                f"this scenario asks for every {config.odometry_every_ticks}"
+            )
+        return AvrFirmware(board, link, config)
+    raise ValueError(f"unknown firmware {kind!r} (python or avr)")
+
+
 class FirmwareInTheLoop:
     """The whole chain, built and wired; ``robot`` is the stack's Robot."""
 
@@ -76,6 +97,7 @@ class FirmwareInTheLoop:
         rng: np.random.Generator,
         faults: LinkFaults = LinkFaults(),
         link_rng: np.random.Generator | None = None,
+        firmware: str = "python",
     ) -> None:
         self.world = world
         self._master, self._slave = os.openpty()
@@ -107,12 +129,15 @@ class FirmwareInTheLoop:
             config.odometry_rate_hz,
             "the control rate over the odometry rate",
         )
-        self.firmware = Firmware(
-            self.board, link, FirmwareConfig(controller=config.firmware, odometry_every_ticks=every)
-        )
+        settings = FirmwareConfig(controller=config.firmware, odometry_every_ticks=every)
+        self.firmware = _firmware(firmware, self.board, link, settings)
         self.host = VirtualHost(self.firmware, self.board)
         self.board.capture_due_frame()
-        self.robot = self._connect(cameras, faults.corruption)
+        try:
+            self.robot = self._connect(cameras, faults.corruption)
+        except BaseException:
+            self.firmware.close()
+            raise
 
     def _connect(self, cameras: SimCameraRig | None, corruption: float) -> SerialRobot:
         """The driver on the pty's slave, handshaken; the pty closed if it cannot be."""
@@ -143,28 +168,20 @@ class FirmwareInTheLoop:
 
     def watchdog_trips(self) -> list[tuple[float, float]]:
         """(last DRIVE received, motors stopped) for every trip since the firmware's boot."""
-        return list(self.firmware.controller.trips)
+        return self.firmware.watchdog_trips()
 
     def link_report(self) -> dict[str, Any]:
         """The link's counters for the report: the driver's, and the firmware's own."""
-        decoded = self.firmware.decoder.stats
         return {
             **self.robot.stats.as_dict(),
-            "firmware_rx": {
-                "frames": decoded.frames,
-                "dropped_crc": decoded.dropped_crc,
-                "dropped_framing": decoded.dropped_framing,
-                "unknown": decoded.unknown,
-                "overflow_bytes": self.firmware.uart.rx_overflow_bytes,
-            },
-            "firmware_tx_dropped": self.firmware.uart.tx_dropped_frames,
+            **self.firmware.link_counters(),
             "bytes_corrupted": self.corruption.bytes_corrupted if self.corruption else 0,
-            "firmware_boots": self.firmware.boot_count,
         }
 
     def close(self) -> None:
-        """Close the driver, the rig and both ends of the pty."""
+        """Close the driver, the rig, the firmware and both ends of the pty."""
         self.robot.close()
+        self.firmware.close()
         self._close_pty()
 
     def _close_pty(self) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -99,6 +100,17 @@ def drive_for(
     return seen
 
 
+@pytest.fixture(scope="session")
+def avr_binary() -> None:
+    """``make firmware`` once a session; skips where gcc-avr or simavr are not installed."""
+    from firmware_emulator import avr
+
+    problem = avr.toolchain_problem()
+    if problem is not None:
+        pytest.skip(f"the AVR firmware cannot be built here: {problem}")
+    avr.build(sys.executable)
+
+
 @pytest.fixture
 def make_loop() -> Callable[..., Any]:
     """Build (world, firmware-in-the-loop) for a scenario; closes them at teardown."""
@@ -111,13 +123,22 @@ def make_loop() -> Callable[..., Any]:
     loops = []
 
     def build(
-        overrides: dict[str, Any] | None = None, *, seed: int = 0, faults: LinkFaults | None = None
+        overrides: dict[str, Any] | None = None,
+        *,
+        seed: int = 0,
+        faults: LinkFaults | None = None,
+        firmware: str = "python",
     ):
         scenario = scenario_from(overrides)
         rngs = seed_streams(seed)
         world = World(compile_scene(scenario, rngs[0]), scenario)
         loop = FirmwareInTheLoop(
-            world, sim_robot_config(scenario), rngs[1], faults or LinkFaults(), link_rng=rngs[3]
+            world,
+            sim_robot_config(scenario),
+            rngs[1],
+            faults or LinkFaults(),
+            link_rng=rngs[3],
+            firmware=firmware,
         )
         loops.append(loop)
         return world, loop

@@ -23,12 +23,14 @@ from ballbot.config import ConfigError, SettingError
 from ballbot.hal.serial_robot import SerialLinkError
 from ballbot.mission.brief import Brief
 from ballbot.scenario import MAX_LINK_CORRUPTION, Lighting, Scenario, load_scenario
+from ballbot.scenario.loader import HAL_NAMES
 
 LIGHTING_HELP = "override the scenarios' lighting preset"
 SNAPSHOT_FILES = ("left.png", "right.png", "calibration.yaml")  # what sim.snapshot writes
 HAL_HELP = (
     "direct: SimRobot; serial: SerialRobot over a pty to the firmware emulator on the car "
-    "(firmware in the loop); default: each scenario's [link] hal (direct unless it says)"
+    "(firmware in the loop); avr: the same to the C firmware's binary in simavr (make "
+    "firmware); default: each scenario's [link] hal (direct unless it says)"
 )
 
 
@@ -251,12 +253,12 @@ def add_commands(commands: Any) -> None:
         "image with detected and expected lines, errors over sim time",
     )
     run.add_argument("--lighting", choices=[m.value for m in Lighting], help=LIGHTING_HELP)
-    run.add_argument("--hal", choices=("direct", "serial"), default=None, help=HAL_HELP)
+    run.add_argument("--hal", choices=HAL_NAMES, default=None, help=HAL_HELP)
     run.add_argument(
         "--link-corruption",
         type=bounded(0.0, MAX_LINK_CORRUPTION),
         metavar="P",
-        help="flip a random bit in a fraction P of the bytes, both directions (--hal serial; "
+        help="flip a random bit in a fraction P of the bytes, both directions (--hal serial, avr; "
         f"at most {MAX_LINK_CORRUPTION:g}: beyond it the link cannot even handshake)",
     )
     run.set_defaults(func=cmd_run)
@@ -266,7 +268,7 @@ def add_commands(commands: Any) -> None:
     suite.add_argument("--seed", type=seed, help="override every scenario's seed")
     suite.add_argument("--report-dir", help="write one JSON report per scenario here")
     suite.add_argument("--lighting", choices=[m.value for m in Lighting], help=LIGHTING_HELP)
-    suite.add_argument("--hal", choices=("direct", "serial"), default=None, help=HAL_HELP)
+    suite.add_argument("--hal", choices=HAL_NAMES, default=None, help=HAL_HELP)
     suite.set_defaults(func=cmd_suite)
 
     snapshot = sim.add_parser("snapshot", help="write the stereo pair at t = 0 as PNG")

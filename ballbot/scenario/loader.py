@@ -463,4 +463,4 @@ MAX_BALLS = 100  # a coach's basket; the twin runs about real time with this man
 MAX_PLAYERS = 8  # doubles, and a coach or two
 
 # The backends a scenario may name (``[link] hal``); the twin's runner holds them.
-HAL_NAMES = ("direct", "serial")
+HAL_NAMES = ("direct", "serial", "avr")

@@ -169,6 +169,15 @@ def test_corrupted_commands_are_dropped_and_counted_never_applied(line, rng):
     assert firmware.board.speed_mps == pytest.approx(0.5, rel=0.1)
 
 
+def test_a_link_corrupting_reads_only_leaves_writes_whole(line, rng):
+    link = CorruptingLink(line, 1.0, rng, writes=False)  # every byte read has a bit flipped
+    line.to_firmware += bytes(64)
+    assert all(byte != 0 for byte in link.read(64))
+    link.write(bytes(64))
+    assert bytes(line.from_firmware) == bytes(64)
+    assert link.bytes_corrupted == 64
+
+
 def test_a_drive_with_an_impossible_pickup_code_is_ignored(line, firmware):
     handshake(line, firmware)
     line.send(protocol.Drive(speed_mps=1.0, steering_rad=0.0, pickup=7))

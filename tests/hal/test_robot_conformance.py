@@ -1,7 +1,8 @@
 """The HAL conformance suite: every Robot backend must pass it, unchanged.
 
 Backends: the kinematic robot, SimRobot (MuJoCo), and SerialRobot talking over a pty to the
-firmware emulator on the MuJoCo car (firmware in the loop).
+firmware on the MuJoCo car (firmware in the loop): the Python emulator ("serial") and the C
+firmware's binary in simavr ("avr"), so that the two cannot drift.
 """
 
 from __future__ import annotations
@@ -28,17 +29,21 @@ def _sim(make_sim):
     return robot
 
 
-def _serial(make_loop):
-    _, loop = make_loop({"robot": {"start": [*START[:2], 0.0]}, "sim": {"cameras": True}})
+def _serial(make_loop, firmware="python"):
+    scenario = {"robot": {"start": [*START[:2], 0.0]}, "sim": {"cameras": True}}
+    _, loop = make_loop(scenario, firmware=firmware)
     return loop.robot
 
 
-@pytest.fixture(params=["kinematic", "sim", "serial"])
+@pytest.fixture(params=["kinematic", "sim", "serial", "avr"])
 def robot(request):
     if request.param == "sim":
         return _sim(request.getfixturevalue("make_sim"))
     if request.param == "serial":
         return _serial(request.getfixturevalue("make_loop"))
+    if request.param == "avr":
+        request.getfixturevalue("avr_binary")
+        return _serial(request.getfixturevalue("make_loop"), firmware="avr")
     return _kinematic()
 
 
