@@ -8,13 +8,13 @@ Per lighting preset: ``--frames`` labelled renders (480; 64 with --quick) with t
 distance for the mean-shift detector and the colour-threshold baseline; false targets over
 short sequences through the tracker; stereo range error at 3 m; court-line recall within 3 m;
 detector times (median, one core); the real eval photos with no calibration (IoU >= 0.3
-against the labels).
+against the labels; benchmarks/real_photos.py), and the learned check's 5-fold cross-validation
+on the dev photos (scripts/train_ball_check.py).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -22,25 +22,24 @@ import sys
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
+from real_photos import PHOTOS, real_photo_scores
 from report import print_table, write_json
 
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.hal.rig_frames import Side
-from ballbot.perception.ball_detector import CameraSizeModel, detect_balls
+from ballbot.perception.ball_detector import detect_balls
+from ballbot.perception.ball_size import CameraSizeModel
 from ballbot.perception.ball_tracker import BallTracker
 from ballbot.perception.camera import horizon_row
 from ballbot.perception.color_threshold import detect_ball_by_threshold
 from ballbot.perception.court_lines import detect_court_lines
-from ballbot.perception.frame_detector import detect_image
 from ballbot.perception.self_mask import self_mask
 from ballbot.perception.stereo import locate_balls, match_stereo, stereo_position
 from ballbot.scenario import Lighting
 from sim.labelled_frames import FrameGenerator  # importing sim sets MUJOCO_GL=egl
 
 ROBOT, BALL_R = ballbot_robot(), regulation_ball().radius_m
-PHOTOS = Path(__file__).resolve().parents[2] / "shared" / "data" / "real_court_photos"
 BINS_M = [
     (0.5, 1.5),
     (1.5, 2.5),
@@ -58,6 +57,8 @@ TARGETS = {
     "line_recall_3m": (">=", 0.90),
     "ball_detector_ms": ("<=", 10.0),
     "line_detector_ms": ("<=", 2.0),
+    "real_eval_recall": (">=", 0.85),
+    "real_eval_precision": (">=", 0.85),
 }
 
 
@@ -188,39 +189,15 @@ def _same_ball(estimate_xy: np.ndarray, truth: np.ndarray, camera: np.ndarray) -
     return error <= max(0.5, 0.1 * float(np.linalg.norm(truth - camera)))
 
 
-def iou(a, b) -> float:
-    ax, ay, aw, ah = a
-    bx, by, bw, bh = b
-    ix = max(0, min(ax + aw, bx + bw) - max(ax, bx))
-    iy = max(0, min(ay + ah, by + bh) - max(ay, by))
-    return ix * iy / (aw * ah + bw * bh - ix * iy)
-
-
-def real_photos(split: str = "eval") -> dict[str, float]:
-    """Recall and precision over every labelled ball of a split, no calibration."""
+def real_dev_cv() -> dict[str, float]:
+    """Recall and precision of the detector with its learned check, 5-fold CV on dev photos."""
     if not PHOTOS.is_dir():
         return {}
-    labels = json.loads((PHOTOS / "annotations.json").read_text())["images"]
-    tp = fp = fn = with_hit = images = 0
-    for name, label in labels.items():
-        if not name.startswith(split + "/"):
-            continue
-        found = [d.box_xywh for d in detect_image(cv2.imread(str(PHOTOS / name))).balls]
-        used: set[int] = set()
-        for ball in label["balls"]:
-            best = max(range(len(found)), key=lambda i: iou(ball, found[i]), default=None)
-            if best is not None and best not in used and iou(ball, found[best]) >= 0.3:
-                used.add(best)
-        tp += len(used)
-        fn += len(label["balls"]) - len(used)
-        fp += len(found) - len(used)
-        images += 1
-        with_hit += bool(used)
-    return {
-        f"real_{split}_recall": round(tp / max(tp + fn, 1), 3),
-        f"real_{split}_precision": round(tp / max(tp + fp, 1), 3),
-        f"real_{split}_images_with_a_hit": f"{with_hit}/{images}",
-    }
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from train_ball_check import cross_validate, dev_photos, render_blobs  # noqa: PLC0415
+
+    cv = cross_validate(dev_photos(), render_blobs())
+    return {"real_dev_cv_recall": cv["recall"], "real_dev_cv_precision": cv["precision"]}
 
 
 def recall(hits, b) -> float:
@@ -235,6 +212,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="64 frames per preset")
     parser.add_argument("--frames", type=int, default=None)
     parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument(
+        "--no-eval", action="store_true", help="leave the eval photos alone (while tuning)"
+    )
     args = parser.parse_args(argv)
     frames = args.frames or (64 if args.quick else 480)
     sequences = 6 if args.quick else 30
@@ -270,7 +250,8 @@ def main(argv: list[str] | None = None) -> int:
         "line_detector_ms": round(
             1e3 * statistics.median(t for r in per_preset.values() for t in r["line_ms"]), 3
         ),
-        **real_photos("eval"),
+        **(real_photo_scores("eval") if PHOTOS.is_dir() and not args.no_eval else {}),
+        **real_dev_cv(),
         "recall_by_distance": {"bins_m": BINS_M, **table},
         "balls_per_bin": {
             p: [r["hits"]["meanshift"][b][1] for b in range(len(BINS_M))]

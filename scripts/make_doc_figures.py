@@ -102,6 +102,30 @@ def detector_stages(out: Path) -> None:
         )
 
 
+SMALL_BALLS = PHOTO.with_name("court_50.jpg")
+LABEL_BGR, FOUND_BGR = (0, 255, 0), (0, 0, 255)
+
+
+def small_balls_real(out: Path) -> None:
+    """Fig. 9-style: a real dev photo's far court, labelled balls (green), detections (red)."""
+    if not SMALL_BALLS.is_file():
+        return
+    import json  # noqa: PLC0415
+
+    photo = cv2.imread(str(SMALL_BALLS))
+    labels = json.loads((SMALL_BALLS.parents[1] / "annotations.json").read_text())["images"]
+    found = detect_image(photo).balls
+    big = cv2.resize(photo, None, fx=3, fy=3, interpolation=cv2.INTER_NEAREST)
+    for x, y, w, h in labels["dev/" + SMALL_BALLS.name]["balls"]:
+        cv2.rectangle(big, (3 * x - 4, 3 * y - 4), (3 * (x + w) + 3, 3 * (y + h) + 3), LABEL_BGR, 1)
+    for ball in found:
+        x, y, w, h = ball.box_xywh
+        cv2.rectangle(big, (3 * x - 2, 3 * y - 2), (3 * (x + w) + 1, 3 * (y + h) + 1), FOUND_BGR, 2)
+    # The far court only, where the balls are: from above the highest labelled ball.
+    top = max(0, 3 * min(y for _, y, _, _ in labels["dev/" + SMALL_BALLS.name]["balls"]) - 90)
+    cv2.imwrite(str(out / "small_balls_real.png"), big[top : top + 420])
+
+
 def main() -> None:
     """Write every figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -119,6 +143,7 @@ def main() -> None:
         renderer.close()
         cv2.imwrite(str(out / f"left_{lighting}.png"), left)
     detector_stages(out)
+    small_balls_real(out)
     print(f"wrote figures to {out}")
 
 

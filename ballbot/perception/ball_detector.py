@@ -17,68 +17,25 @@ the court, its lines, stones and the sky do not). That keeps a frame under ~10 m
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Protocol
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import cv2
 import numpy as np
 
-from ballbot.hal.calibration import CameraIntrinsics
-from ballbot.perception.camera import backproject_to_plane
+from ballbot.perception.ball_candidates import (
+    CandidateParams,
+    candidate_masks,
+    candidate_regions,
+    contrast_map,
+    despeckled,
+)
+from ballbot.perception.ball_check import BallCheck, blob_features, shipped_check
+from ballbot.perception.ball_size import BallSizeModel
+from ballbot.perception.blob_split import inscribed_part, split_blob
 
 TINY_BLOB_PX = 12  # fewer pixels than this carry no useful ellipse
-
-
-class BallSizeModel(Protocol):
-    """How big a ball can look at an image row."""
-
-    def radius_range_px(self, row: float) -> tuple[float, float]:
-        """(smallest, largest) plausible image radius of a ball centred at ``row``."""
-        ...
-
-
-@dataclass(frozen=True, slots=True)
-class PixelSizeModel:
-    """Without a calibration: one pixel-radius range for the whole image."""
-
-    min_radius_px: float = 1.0
-    max_radius_px: float = 30.0
-
-    def radius_range_px(self, row: float) -> tuple[float, float]:
-        """The fixed range."""
-        return self.min_radius_px, self.max_radius_px
-
-
-class CameraSizeModel:
-    """From the camera model: a ball on the court centred at row v is at a known distance.
-
-    The row's ray (at the centre column) meets the plane z = ball radius at distance D; the
-    ball's image radius is then about f R / D. The range allows for balls off the centre
-    column, in the air, or partly hidden: [low x, high x] that, plus or minus ``slack_px``.
-    """
-
-    def __init__(
-        self,
-        T_court_from_cam: np.ndarray,
-        intrinsics: CameraIntrinsics,
-        ball_radius_m: float,
-        *,
-        low: float = 0.45,
-        high: float = 1.8,
-        slack_px: float = 1.2,
-    ) -> None:
-        rows = np.arange(intrinsics.height_px, dtype=float)
-        pixels = np.column_stack([np.full_like(rows, intrinsics.cx_px), rows])
-        centres, hit = backproject_to_plane(pixels, T_court_from_cam, intrinsics, ball_radius_m)
-        distance = np.linalg.norm(centres - T_court_from_cam[:3, 3], axis=1)
-        expected = np.where(hit, intrinsics.fx_px * ball_radius_m / distance, 0.0)
-        self._low = np.maximum(expected * low - slack_px, 0.5)
-        self._high = np.where(hit, expected * high + slack_px, 0.0)
-
-    def radius_range_px(self, row: float) -> tuple[float, float]:
-        """The range at ``row`` (nothing fits above the horizon)."""
-        i = int(np.clip(round(row), 0, len(self._low) - 1))
-        return float(self._low[i]), float(self._high[i])
+SPLIT_VERDICTS = ("not round", "too large", "leaks out")  # what a blob of several balls fails
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -86,10 +43,12 @@ class BallDetectorParams:
     """Tuning of the detector: defaults from the twin's renders and the real dev photos.
 
     Attributes:
-        candidate_red_minus_blue: a candidate pixel's R - B (0-255).
-        candidate_min_red: and its R.
+        candidates: the candidate stage (ball_candidates.py).
         max_candidates: most candidate regions examined per frame (the most ball-sized).
-        crop_margin_px: context around a candidate for the mean shift.
+        crop_margin_px: context around a candidate for the mean shift, at least ...
+        crop_margin_frac: ... and this fraction of the candidate's larger side: a candidate
+            may cover only part of its ball (the lit top), and a crop a fixed few pixels
+            wider than it would cut the ball, whose blob then touches the crop's edge.
         meanshift_spatial_px: mean-shift spatial window radius.
         meanshift_colour: mean-shift colour window radius, for a crop whose brightest
             channel reaches ``meanshift_reference_level``; a darker crop gets a window
@@ -104,15 +63,24 @@ class BallDetectorParams:
             shape to go by, only a strong colour tells a far ball from the yellowish fringe
             where a leg or a stone blurs into the court (saturation ~60-80 against a ball's
             ~120 and up).
-        min_value: of the blob's mean colour.
+        min_value: of the blob's mean colour ...
+        min_value_contrasted: ... or this, for a blob whose R - B stands out from the court
+            around it (``candidates.relative_red_minus_blue``): a far ball in the dusk is
+            dark (value 50-57 on a sunset render) but still much redder than the court.
+        min_pale_contrast: a pale blob (saturation under ``min_saturation``, a far ball in
+            haze) is a ball's colour when its mean R - B stands this far above the court
+            around it (its pixels' fringe brings the mean under the candidates' 14).
         max_chromaticity_step: the blob's pixels are this close to the seed's chromaticity.
+        split_core_fraction: a blob that is no ball is split where its distance transform
+            exceeds this fraction of its maximum (blob_split.py).
         horizon_margin_px: search from this many rows above the horizon.
+        check: the learned last stage (ball_check.py); None keeps every blob that passed.
     """
 
-    candidate_red_minus_blue: int = 20
-    candidate_min_red: int = 60
+    candidates: CandidateParams = CandidateParams()
     max_candidates: int = 24
     crop_margin_px: int = 5
+    crop_margin_frac: float = 0.75
     meanshift_spatial_px: int = 3
     meanshift_colour: int = 28
     meanshift_reference_level: float = 160.0
@@ -123,7 +91,11 @@ class BallDetectorParams:
     min_saturation: int = 45
     min_saturation_tiny: int = 100
     min_value: int = 60
+    min_value_contrasted: int = 45
+    min_pale_contrast: float = 10.0
     max_chromaticity_step: float = 0.09
+    split_core_fraction: float = 0.6
+    check: BallCheck | None = field(default_factory=shipped_check, compare=False)
     horizon_margin_px: int = 4
 
 
@@ -166,40 +138,14 @@ class DetectionTrace:
     candidates: np.ndarray | None = None  # (H, W) bool candidate pixels
     crops: list[tuple[tuple[int, int, int, int], np.ndarray]] = field(default_factory=list)
     components: list[tuple[np.ndarray, str]] = field(default_factory=list)  # (contour, verdict)
-
-
-def candidate_mask(
-    image_bgr: np.ndarray, params: BallDetectorParams, first_row: int, ignore: np.ndarray | None
-) -> np.ndarray:
-    """(H, W) bool: pixels whose colour could be a ball's.
-
-    Red well above blue (optic yellow has red and green, little blue), and a ball's hue: that
-    keeps out the court, white lines and stones in daylight, and at sunset (when the low sun
-    turns everything orange) the lines, skin and stones, whose hue falls below a ball's.
-    """
-    mask = np.zeros(image_bgr.shape[:2], bool)
-    region = image_bgr[first_row:]
-    if region.size == 0:  # the camera looks above the horizon: no ground, no ball
-        return mask
-    wide = region.astype(np.int16)
-    red, blue = wide[:, :, 2], wide[:, :, 0]
-    hue = cv2.cvtColor(region, cv2.COLOR_BGR2HSV)[:, :, 0]
-    lo, hi = params.hue_range
-    mask[first_row:] = (
-        ((red - blue) >= params.candidate_red_minus_blue)
-        & (red >= params.candidate_min_red)
-        & (hue >= lo)
-        & (hue <= hi)
-    )
-    if ignore is not None:
-        mask &= ~ignore
-    return mask
+    # every blob the classical stages passed, with its features, before the learned check
+    checked: list[tuple[BallDetection, np.ndarray]] = field(default_factory=list)
 
 
 def detect_balls(
     image_bgr: np.ndarray,
     size_model: BallSizeModel,
-    params: BallDetectorParams = BallDetectorParams(),
+    params: BallDetectorParams | None = None,
     *,
     horizon_row: float | None = None,
     ignore: np.ndarray | None = None,
@@ -211,7 +157,7 @@ def detect_balls(
     Args:
         image_bgr: (H, W, 3) uint8 image.
         size_model: plausible ball radii per row (CameraSizeModel or PixelSizeModel).
-        params: tuning.
+        params: tuning (None: the defaults, with the shipped learned check).
         horizon_row: image row of the horizon; None searches the whole image.
         ignore: (H, W) bool pixels to leave out (the robot's pickup, letterbox bars).
         multi: all survivors (best first), or only the largest one (the paper's mode).
@@ -220,31 +166,28 @@ def detect_balls(
     Returns:
         Detections, best score first.
     """
+    params = params or BallDetectorParams()
     height, width = image_bgr.shape[:2]
     first_row = (
         0
         if horizon_row is None
         else int(np.clip(np.floor(horizon_row) - params.horizon_margin_px, 0, height))
     )
-    candidates = candidate_mask(image_bgr, params, first_row, ignore)
+    image_bgr = despeckled(image_bgr, params.candidates.impulse_fraction)
+    contrast = contrast_map(image_bgr, params.candidates)
+    candidates, absolute = candidate_masks(
+        image_bgr, contrast, params.candidates, first_row, ignore
+    )
     if trace is not None:
         trace.candidates = candidates
-    count, _, stats, _ = cv2.connectedComponentsWithStats(candidates.astype(np.uint8), 8)
-    plausible = []
-    for x, y, w, h, area in stats[1:]:
-        low, high = size_model.radius_range_px(y + h / 2)
-        if max(w, h) > 2.5 * high + 2:  # far too big for a ball at this row
-            continue
-        misfit = abs(math.sqrt(area / math.pi) - (low + high) / 2) / max(high, 1e-6)
-        plausible.append((misfit, (int(x), int(y), int(w), int(h)), (low, high)))
-    # Examine the most ball-sized first, and not too many: a sunset turns much orange.
-    plausible.sort(key=lambda item: item[0])
-    found: list[BallDetection] = []
-    for _, box, radius_range in plausible[: params.max_candidates]:
-        detection = _examine(image_bgr, candidates, box, radius_range, params, trace)
-        if detection is not None:
-            found.append(detection)
-    found = _suppress_duplicates(found)
+    # max_candidates is per 320x240 frame: a larger photo shows more of the court.
+    most = max(params.max_candidates, round(params.max_candidates * height * width / 76800))
+    found: list[tuple[BallDetection, np.ndarray]] = []
+    for box, radius_range in candidate_regions(
+        candidates, absolute, size_model.radius_range_px, most
+    ):
+        found += _examine(image_bgr, contrast, box, radius_range, params, trace)
+    found = suppress_duplicates(_checked(found, params.check, trace))
     if not multi and found:
         return [max(found, key=lambda d: d.area_px)]
     return sorted(found, key=lambda d: -d.score)
@@ -252,15 +195,19 @@ def detect_balls(
 
 def _examine(
     image: np.ndarray,
-    candidates: np.ndarray,
+    contrast: np.ndarray,
     box: tuple[int, int, int, int],
     radius_range: tuple,
     params: BallDetectorParams,
     trace: DetectionTrace | None,
-) -> BallDetection | None:
-    """Mean shift, flood fill, contour, ellipse and colour tests on one candidate region."""
+) -> list[tuple[BallDetection, np.ndarray]]:
+    """Mean shift, flood fill, contour, ellipse and colour tests on one candidate region.
+
+    A blob that fails as one ball for its shape or size (two touching balls, a ball and the
+    line or the tape it lies on) is cut into the balls it may hold and each part judged.
+    """
     x, y, w, h = box
-    m = params.crop_margin_px
+    m = max(params.crop_margin_px, math.ceil(params.crop_margin_frac * max(w, h)))
     x0, y0 = max(0, x - m), max(0, y - m)
     x1, y1 = min(image.shape[1], x + w + m), min(image.shape[0], y + h + m)
     crop = np.ascontiguousarray(image[y0:y1, x0:x1])
@@ -271,20 +218,68 @@ def _examine(
     )
     if trace is not None:
         trace.crops.append(((x0, y0, x1 - x0, y1 - y0), posterized))
-    yellow = _ball_coloured(posterized, params)
+    contrast_crop = contrast[y0:y1, x0:x1]
+    yellow = _ball_coloured(posterized, contrast_crop, params)
     seed = _seed(posterized, yellow, (x - x0, y - y0, w, h))
     if seed is None:
-        verdict, detection = "not yellow", None
-        blob = np.zeros(yellow.shape, bool)
-    else:
-        blob = _flood(posterized, seed, yellow & _same_chromaticity(posterized, seed, params))
-        verdict, detection = _judge(blob, posterized, (x0, y0), radius_range, params)
-    if trace is not None and blob.any():
-        contours, _ = cv2.findContours(
-            blob.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
+        return []
+    blob = _flood(posterized, seed, yellow & _same_chromaticity(posterized, seed, params))
+    verdict, detection = _judge(blob, posterized, contrast_crop, (x0, y0), radius_range, params)
+    judged = [(blob, verdict, detection)]
+    parts = _parts(blob, params) if detection is None and verdict in SPLIT_VERDICTS else []
+    if parts:
+        judged = [
+            (p, *_judge(p, posterized, contrast_crop, (x0, y0), radius_range, params))
+            for p in parts
+        ]
+    if trace is not None:
+        for part, verdict, _ in judged:
+            contours, _ = cv2.findContours(
+                part.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
+            )
+            if contours:
+                trace.components.append((contours[0] + np.array([x0, y0]), verdict))
+    return [
+        (
+            d,
+            blob_features(
+                crop, posterized, contrast_crop, p, rho=d.rho, delta=d.delta, is_part=bool(parts)
+            ),
         )
-        trace.components.append((contours[0] + np.array([x0, y0]), verdict))
-    return detection
+        for p, _, d in judged
+        if d is not None
+    ]
+
+
+def _parts(blob: np.ndarray, params: BallDetectorParams) -> list[np.ndarray]:
+    """A blob that is no ball, cut into the balls it may hold (none if it cannot be cut).
+
+    Touching balls split at the humps of the distance transform; a single hump is a ball
+    grown into something beside it, and its largest inscribed disc is what is left of it.
+    """
+    parts = split_blob(blob, params.split_core_fraction)
+    if len(parts) > 1:
+        return parts
+    inscribed = inscribed_part(blob)
+    return [] if inscribed is None or np.array_equal(inscribed, blob) else [inscribed]
+
+
+def _checked(
+    found: list[tuple[BallDetection, np.ndarray]],
+    check: BallCheck | None,
+    trace: DetectionTrace | None,
+) -> list[BallDetection]:
+    """The blobs the learned check calls balls, scored with its probability."""
+    if trace is not None:
+        trace.checked += found
+    if check is None or not found:
+        return [detection for detection, _ in found]
+    probability = check.probability(np.stack([features for _, features in found]))
+    return [
+        replace(detection, score=float(p))
+        for (detection, _), p in zip(found, probability, strict=True)
+        if p >= check.threshold
+    ]
 
 
 def _colour_window(crop: np.ndarray, params: BallDetectorParams) -> float:
@@ -297,20 +292,24 @@ def _colour_window(crop: np.ndarray, params: BallDetectorParams) -> float:
     return params.meanshift_colour * min(1.0, max(params.meanshift_min_scale, scale))
 
 
-def _ball_coloured(posterized: np.ndarray, params: BallDetectorParams) -> np.ndarray:
-    """(h, w) bool: posterized patches whose colour is optic yellow, lit or shaded.
+def _ball_coloured(
+    posterized: np.ndarray, contrast: np.ndarray, params: BallDetectorParams
+) -> np.ndarray:
+    """(h, w) bool: posterized patches whose colour is optic yellow, lit or shaded, or pale.
 
     Shading darkens a patch but keeps its hue, so value and saturation are asked for loosely
-    here; the blob's mean colour must pass the full test later.
+    here; the blob's mean colour must pass the full test later. A pale patch (a far ball in
+    haze) counts when its R - B stands out from the court around it (``contrast``).
     """
     hsv = cv2.cvtColor(posterized, cv2.COLOR_BGR2HSV)
+    hue = hsv[:, :, 0]
     lo, hi = params.hue_range
-    return (
-        (hsv[:, :, 0] >= lo)
-        & (hsv[:, :, 0] <= hi)
-        & (hsv[:, :, 1] >= 0.7 * params.min_saturation)
-        & (hsv[:, :, 2] >= 0.6 * params.min_value)
+    lit = hsv[:, :, 2] >= 0.6 * params.min_value
+    vivid = (hue <= hi) & (hsv[:, :, 1] >= 0.7 * params.min_saturation)
+    pale = (hue <= params.candidates.pale_hue_max) & (
+        contrast >= 0.5 * params.candidates.relative_red_minus_blue
     )
+    return (hue >= lo) & lit & (vivid | pale)
 
 
 def _seed(
@@ -357,6 +356,7 @@ def _flood(posterized: np.ndarray, seed: tuple[int, int], yellow: np.ndarray) ->
 def _judge(
     blob: np.ndarray,
     posterized: np.ndarray,
+    contrast: np.ndarray,
     offset: tuple[int, int],
     radius_range: tuple[float, float],
     params: BallDetectorParams,
@@ -388,7 +388,12 @@ def _judge(
     hue, saturation, value = _mean_hsv(posterized, blob)
     lo_hue, hi_hue = params.hue_range
     min_saturation = params.min_saturation_tiny if tiny else params.min_saturation
-    if not (lo_hue <= hue <= hi_hue and saturation >= min_saturation and value >= params.min_value):
+    vivid = hue <= hi_hue and saturation >= min_saturation
+    mean_contrast = float(contrast[blob].mean())
+    contrasted = mean_contrast >= params.candidates.relative_red_minus_blue
+    pale = hue <= params.candidates.pale_hue_max and mean_contrast >= params.min_pale_contrast
+    lit = value >= (params.min_value_contrasted if contrasted else params.min_value)
+    if not (hue >= lo_hue and lit and (vivid or pale)):
         return "not yellow", None
     score = _score(hue, params.hue_range, rho, delta, equivalent_r, radius_range)
     box = (
@@ -453,7 +458,7 @@ def _score(
     return float(np.clip(0.4 * colour + 0.4 * shape + 0.2 * size, 0.0, 1.0))
 
 
-def _suppress_duplicates(found: list[BallDetection]) -> list[BallDetection]:
+def suppress_duplicates(found: list[BallDetection]) -> list[BallDetection]:
     """Keep the best of detections whose centres lie within each other's radius."""
     kept: list[BallDetection] = []
     for detection in sorted(found, key=lambda d: -d.score):

@@ -19,7 +19,8 @@ from ballbot.geometry import Robot, ballbot_robot, regulation_ball
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import StereoFrame
 from ballbot.hal.rig_frames import Side, T_robot_from_camera
-from ballbot.perception.ball_detector import BallDetectorParams, CameraSizeModel, detect_balls
+from ballbot.perception.ball_detector import BallDetectorParams, detect_balls
+from ballbot.perception.ball_size import CameraSizeModel
 from ballbot.perception.camera import horizon_row
 from ballbot.perception.self_mask import self_mask
 from ballbot.perception.stereo import monocular_position

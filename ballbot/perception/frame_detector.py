@@ -20,11 +20,10 @@ from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.ball_detector import (
     BallDetection,
     BallDetectorParams,
-    CameraSizeModel,
     DetectionTrace,
-    PixelSizeModel,
     detect_balls,
 )
+from ballbot.perception.ball_size import CameraSizeModel, PixelSizeModel
 from ballbot.perception.camera import horizon_row
 from ballbot.perception.court_lines import LineDetectorParams, detect_court_lines
 from ballbot.perception.self_mask import self_mask

@@ -6,12 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from ballbot.perception.ball_detector import (
-    BallDetectorParams,
-    DetectionTrace,
-    PixelSizeModel,
-    detect_balls,
-)
+from ballbot.perception.ball_detector import BallDetectorParams, DetectionTrace, detect_balls
+from ballbot.perception.ball_size import PixelSizeModel
 from ballbot.perception.color_threshold import detect_ball_by_threshold
 from ballbot.perception.court_lines import detect_court_lines, merge_segments
 from ballbot.perception.frame_detector import letterbox_rows
@@ -112,8 +108,27 @@ def test_a_far_ball_in_the_dusk_is_not_averaged_into_the_court():
     image[99:105, 149:154] = DUSK_BALL
     found = detect_balls(image, PixelSizeModel(0.5, 4.3))
     assert [d.centre_px for d in found] == [pytest.approx((151, 101.5), abs=0.8)]
-    daylight_window = BallDetectorParams(meanshift_min_scale=1.0, meanshift_reference_level=1.0)
+    # With the daylight window the ball's blob is averaged into the court and comes out too
+    # dark for a ball; only the floor kept for a blob that is much redder than its court
+    # (min_value_contrasted) still lets it through, so that floor is held at daylight's here.
+    daylight_window = BallDetectorParams(
+        meanshift_min_scale=1.0, meanshift_reference_level=1.0, min_value_contrasted=60
+    )
     assert detect_balls(image, PixelSizeModel(0.5, 4.3), daylight_window) == []
+
+
+def test_a_dim_ball_much_redder_than_its_court_is_a_ball_below_the_daylight_value_floor():
+    # A far ball on a sunset render (8 m, 3 x 3 px): value ~58, under the daylight floor of
+    # 60 once its blob is averaged, but its R - B stands ~30 above the court's (~0).
+    rng = np.random.default_rng(7)
+    image = np.clip(rng.normal((26, 38, 27), 2.0, (240, 320, 3)), 0, 255).astype(np.uint8)
+    image[99:102, 149:152] = (24, 56, 58)
+    params = BallDetectorParams()
+    assert params.min_value_contrasted < 58 < params.min_value + 1
+    found = detect_balls(image, PixelSizeModel(0.5, 4.3), params)
+    assert [d.centre_px for d in found] == [pytest.approx((150, 100), abs=0.8)]
+    floor_at_daylight = BallDetectorParams(min_value_contrasted=params.min_value)
+    assert detect_balls(image, PixelSizeModel(0.5, 4.3), floor_at_daylight) == []
 
 
 def test_a_tiny_vivid_blob_is_a_ball_but_a_pale_fringe_is_not():

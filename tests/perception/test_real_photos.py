@@ -24,7 +24,7 @@ def iou(a, b) -> float:
 
 
 def test_most_eval_photos_have_a_labelled_ball_found():
-    """Measured at 16 of 18 (recall 0.43, precision 0.87 over all balls); the bar is 14."""
+    """Measured at 18 of 18 (recall 0.72, precision 0.93 over all balls); the bar is 14."""
     labels = json.loads((PHOTOS / "annotations.json").read_text())["images"]
     hits = images = 0
     for name, label in labels.items():

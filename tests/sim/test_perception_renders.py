@@ -10,7 +10,8 @@ import pytest
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court, regulation_ball
 from ballbot.hal.rig_frames import Side, T_court_from_camera
-from ballbot.perception.ball_detector import CameraSizeModel, detect_balls
+from ballbot.perception.ball_detector import detect_balls
+from ballbot.perception.ball_size import CameraSizeModel
 from ballbot.perception.camera import horizon_row, project_segments
 from ballbot.perception.court_lines import detect_court_lines
 from ballbot.perception.self_mask import self_mask

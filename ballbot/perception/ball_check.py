@@ -1,0 +1,195 @@
+"""The ball detector's last stage: a logistic check over each surviving blob's features.
+
+The classical stages (ball_detector.py) are tuned to miss little; what they let through that is
+no ball (a yellowish fringe on a leg, a leaf, a line's blurred edge, a fragment of a ball) is
+turned away here by a logistic regression over the blob's colour, contrast, texture, shape and
+size, and their pairwise products.
+Its weights are plain numpy arrays in ``ball_check.npz`` beside this module, fitted offline by
+``scripts/train_ball_check.py`` from the real dev photos (and half-size copies of them) and the
+twin's renders; its threshold was chosen by cross-validation on the dev photos. Evaluating it is
+a dot product: no runtime dependency beyond numpy.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+SHIPPED = Path(__file__).with_name("ball_check.npz")
+FEATURES = (
+    "hue",
+    "saturation",
+    "value",
+    "red_minus_blue_contrast",
+    "value_contrast",
+    "saturation_contrast",
+    "rho",
+    "delta",
+    "log_radius_px",
+    "fill",
+    "red_minus_blue_spread",
+    "is_part",
+    "hue_contrast",
+    "red_chromaticity",
+    "green_chromaticity",
+    "background_contrast",
+    "background_contrast_max",
+    "ring_red_minus_blue_spread",
+    "value_spread",
+    "hue_spread",
+    "saturation_unposterized",
+    "aspect",
+)
+N_TERMS = len(FEATURES) + len(FEATURES) * (len(FEATURES) + 1) // 2  # linear and quadratic
+
+
+def expanded(z: np.ndarray) -> np.ndarray:
+    """(N, N_TERMS) the standardized features (N, F) and all their pairwise products.
+
+    The products let a linear model weigh one feature by another (a pale blob passes with a
+    strong contrast, a small one needs a round shape), as a tree would, still a dot product.
+    """
+    z = np.atleast_2d(z)
+    i, j = np.triu_indices(z.shape[1])
+    return np.column_stack([z, z[:, i] * z[:, j]])
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BallCheck:
+    """A fitted logistic check: p = sigmoid(w . q(z) + b), a ball if p >= threshold.
+
+    z = (f - mean) / scale are the standardized features, q(z) them and their pairwise
+    products (``expanded``).
+
+    Attributes:
+        mean: (F,) feature means of the training set.
+        scale: (F,) feature standard deviations of the training set.
+        weights: (N_TERMS,) logistic weights on the expanded standardized features.
+        bias: the intercept.
+        threshold: probability at or above which a blob is a ball.
+    """
+
+    mean: np.ndarray
+    scale: np.ndarray
+    weights: np.ndarray
+    bias: float
+    threshold: float
+
+    def __post_init__(self) -> None:
+        shapes = (self.mean.shape, self.scale.shape, self.weights.shape)
+        if shapes != ((len(FEATURES),), (len(FEATURES),), (N_TERMS,)):
+            raise ValueError(
+                f"BallCheck needs ({len(FEATURES)},) mean and scale and ({N_TERMS},) weights"
+                f" arrays, got {shapes}"
+            )
+        if not 0.0 <= self.threshold <= 1.0:
+            raise ValueError(f"BallCheck threshold must be in [0, 1], got {self.threshold}")
+
+    def probability(self, features: np.ndarray) -> np.ndarray:
+        """(N,) probability that each row of ``features`` (N, F) is a ball."""
+        z = expanded((np.atleast_2d(features) - self.mean) / self.scale) @ self.weights + self.bias
+        return 1.0 / (1.0 + np.exp(-np.clip(z, -50.0, 50.0)))
+
+    def save(self, path: Path) -> None:
+        """Write the arrays to an ``.npz`` file (what ``load_check`` reads)."""
+        np.savez(
+            path,
+            mean=self.mean,
+            scale=self.scale,
+            weights=self.weights,
+            bias=np.array(self.bias),
+            threshold=np.array(self.threshold),
+            features=np.array(FEATURES),
+        )
+
+
+@functools.cache
+def shipped_check() -> BallCheck:
+    """The check shipped with the package (loaded once)."""
+    return load_check(SHIPPED)
+
+
+def load_check(path: Path = SHIPPED) -> BallCheck:
+    """The check stored at ``path`` (the shipped one by default).
+
+    Raises:
+        ValueError: the file was written for another feature list.
+    """
+    with np.load(path) as arrays:
+        names = tuple(str(n) for n in arrays["features"])
+        if names != FEATURES:
+            raise ValueError(f"{path} was fitted on features {names}, this code has {FEATURES}")
+        return BallCheck(
+            mean=arrays["mean"].astype(float),
+            scale=arrays["scale"].astype(float),
+            weights=arrays["weights"].astype(float),
+            bias=float(arrays["bias"]),
+            threshold=float(arrays["threshold"]),
+        )
+
+
+def blob_features(
+    crop_bgr: np.ndarray,
+    posterized: np.ndarray,
+    contrast: np.ndarray,
+    blob: np.ndarray,
+    *,
+    rho: float,
+    delta: float,
+    is_part: bool,
+) -> np.ndarray:
+    """(F,) features of one blob, in the order of ``FEATURES``.
+
+    Args:
+        crop_bgr: (h, w, 3) uint8 image crop around the blob.
+        posterized: (h, w, 3) uint8 its mean-shift posterization.
+        contrast: (h, w) float R - B above the local background (ball_candidates.py).
+        blob: (h, w) bool the blob's pixels.
+        rho: the blob's major/minor axis ratio.
+        delta: 1 - area/ellipse area.
+        is_part: the blob is one part of a blob cut up (touching balls, a ball on a line).
+    """
+    area = int(blob.sum())
+    ring = cv2.dilate(blob.astype(np.uint8), np.ones((5, 5), np.uint8)) == 0
+    if not ring.any():
+        ring = ~blob
+    hsv = cv2.cvtColor(posterized, cv2.COLOR_BGR2HSV).astype(np.float32)
+    hsv_crop = cv2.cvtColor(crop_bgr, cv2.COLOR_BGR2HSV).astype(np.float32)
+    rgb = crop_bgr[:, :, ::-1].astype(np.float32) + 1.0
+    chroma = (rgb / rgb.sum(axis=2, keepdims=True))[blob].mean(axis=0)
+    rb = crop_bgr[:, :, 2].astype(np.float32) - crop_bgr[:, :, 0].astype(np.float32)
+    inside = hsv[blob].mean(axis=0)
+    inside_crop, around = hsv_crop[blob].mean(axis=0), np.median(hsv_crop[ring], axis=0)
+    rows, cols = np.nonzero(blob)
+    width, height = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
+    return np.array(
+        [
+            inside[0],
+            inside[1],
+            inside[2],
+            float(rb[blob].mean() - np.median(rb[ring])),
+            float(inside_crop[2] - around[2]),
+            float(inside_crop[1] - around[1]),
+            rho,
+            delta,
+            math.log(math.sqrt(area / math.pi)),
+            area / (width * height),
+            float(rb[blob].std()),
+            float(is_part),
+            float(inside_crop[0] - around[0]),
+            float(chroma[0]),
+            float(chroma[1]),
+            float(contrast[blob].mean()),
+            float(contrast[blob].max()),
+            float(rb[ring].std()),
+            float(hsv_crop[blob][:, 2].std()),
+            float(hsv_crop[blob][:, 0].std()),
+            float(inside_crop[1]),
+            max(width, height) / min(width, height),
+        ]
+    )
