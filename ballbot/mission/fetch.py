@@ -166,7 +166,9 @@ class Fetch:
         boy = self.boy
         boy.stop_leg("ball taken")
         boy.carrying += 1
-        boy.searched = True  # this point's balls were found: no tour until the next
+        # Found from the parking spot: the point's balls were there to see, no tour until the
+        # next. Found on the tour: it goes on after the delivery (another may lie unseen).
+        boy.searched = boy.searched or not boy.touring
         boy.match.remove(ball)
         boy.match.forget_near(ball.position_m, GHOST_M)  # its doubles, seen from far, are it
         self.target, self.arrived_s = None, None

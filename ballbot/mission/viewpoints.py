@@ -98,7 +98,7 @@ class View(NamedTuple):
     pans_deg: tuple[float, ...]
 
 
-FACING_PANS_DEG = (0.0, 50.0, 90.0, -50.0, -90.0)  # facing the court: ahead, then round
+FACING_PANS_DEG = (-90.0, -30.0, 30.0, 90.0)  # facing the court: from one side round to the other
 ACROSS_PANS_DEG = (0.0, 45.0, 80.0, -40.0)  # across the net: the other half on the left first
 
 

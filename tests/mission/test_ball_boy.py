@@ -38,7 +38,7 @@ def test_a_dead_ball_is_fetched_delivered_and_the_car_reparks():
     assert len(match.ejects) == 1  # one EJECT pulse for the one ball, at the delivery pose
     _, eject_pose = match.ejects[0]
     assert math.hypot(eject_pose[0] - DELIVER[0], eject_pose[1] - DELIVER[1]) < 0.3
-    end = robot.pose()
+    end = robot.pose()  # found from the parking spot: back there to wait, no tour
     assert math.hypot(end[0] - PARK[0], end[1] - PARK[1]) < 0.15
     assert abs(math.remainder(end[2] - PARK[2], math.tau)) < math.radians(8.0)
 
