@@ -1,12 +1,17 @@
 """The ``ballbot`` command: one module per subcommand, parts wired in ``compose``.
 
     ballbot sim run FILE [--seed N] [--report PATH] [--rrd PATH] [--lighting L]
-                       [--hal direct|serial] [--link-corruption P]
+                       [--hal direct|serial] [--link-corruption P] [--record FILE.mcap]
                                                       run a scenario headless, write a report
-                                                      (and a rerun recording: the viz extra)
+                                                      (and a rerun recording: the viz extra;
+                                                      an MCAP log of the stack's HAL traffic)
     ballbot sim suite FILE_OR_DIR... [--report-dir D] [--lighting L] [--hal direct|serial]
                                                       run several, print a table
     ballbot sim snapshot FILE --out DIR               the stereo pair at t = 0, as PNG
+    ballbot replay FILE.mcap [--report PATH] [--rrd PATH]
+                                                      a recorded run through a fresh stack:
+                                                      identical commands, or the first
+                                                      divergence (exit 1)
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
     ballbot plan --start X,Y,DEG (--goal X,Y,DEG | --ball X,Y) [--obstacle X,Y,R ...]
@@ -31,11 +36,11 @@ import traceback
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ballbot.cli import detect, plan, sim
+from ballbot.cli import detect, plan, replay, sim
 from ballbot.cli.args import glue_negative_values
 from ballbot.cli.errors import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_BUG, CliError
 
-SUBCOMMANDS = (sim, detect, plan)  # each adds its parsers with add_commands(subparsers)
+SUBCOMMANDS = (sim, replay, detect, plan)  # each adds its parsers with add_commands(subparsers)
 
 
 class OneLineParser(argparse.ArgumentParser):

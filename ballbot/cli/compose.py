@@ -64,11 +64,14 @@ class DriverParts:
             feeds it every event before the driver; a driver reads its ``estimates()``).
         telemetry: where the stack publishes (None: nowhere).
         start_s: the HAL clock's time when the task starts (a script's first step).
+        planner_timeout_s: the planner's wall-clock guard (the robot's: its CPU may be slower
+            than the expansion budget assumes); None: none, so nothing depends on the machine.
     """
 
     localizer: Localizer | None
     telemetry: Telemetry | None
     start_s: float
+    planner_timeout_s: float | None = None
 
 
 def script_driver(brief: Brief, parts: DriverParts) -> Driver:
@@ -114,7 +117,7 @@ def goto_parts(
 ) -> GotoParts:
     """A goto's parts: the lattice planner over the court's cost map, ``law``, the watch."""
     costmap = CostMap(brief.court)
-    planner = make_planner(costmap, tables=shared_tables())
+    planner = make_planner(costmap, tables=shared_tables(), timeout_s=parts.planner_timeout_s)
     watch = None
     if obstacles:
         watch = ObstacleWatch(costmap, planner.graph.robot, telemetry=parts.telemetry)
@@ -165,6 +168,7 @@ def make_driver(
     telemetry: Telemetry | None = None,
     *,
     start_s: float = 0.0,
+    planner_timeout_s: float | None = None,
 ) -> Driver:
     """The stack's driver for a brief: its task's, localizing if the brief asks.
 
@@ -174,6 +178,8 @@ def make_driver(
         telemetry: where the stack publishes (None: nowhere).
         start_s: the HAL clock's time the task starts at: 0 in the twin, whose clock starts
             there; the robot's ``now_s()`` at start on the robot, whose clock is monotonic.
+        planner_timeout_s: the planner's wall-clock guard (None: the expansion budget alone,
+            the same on every machine: the twin's and a replay's).
 
     Raises:
         SettingError: no driver is registered for the brief's task (key ``driver.kind``).
@@ -198,8 +204,39 @@ def make_driver(
             model=court_model(brief.court),
             telemetry=telemetry,
         )
-    driver = factory(brief, DriverParts(localizer=localizer, telemetry=telemetry, start_s=start_s))
+    parts = DriverParts(
+        localizer=localizer,
+        telemetry=telemetry,
+        start_s=start_s,
+        planner_timeout_s=planner_timeout_s,
+    )
+    driver = factory(brief, parts)
     return driver if localizer is None else LocalizingDriver(driver, localizer)
+
+
+# What a recording says of how its stack was made, besides the brief and the generator: the
+# options of ``make_driver`` a replay passes again. The planner's wall-clock guard is not one:
+# a replay runs on the expansion budget alone (where the robot's guard cut a search short, the
+# replay says so as a divergence there).
+STACK_OPTIONS = ("start_s", "planner_timeout_s")
+
+
+def stack_driver(
+    brief: Brief, rng: np.random.Generator, telemetry: Telemetry | None, stack: dict
+) -> Driver:
+    """The driver a recording's stack was made as (``stack``: its recorded options).
+
+    Raises:
+        SettingError: an option this version does not know (key ``stack``).
+    """
+    unknown = sorted(set(stack) - set(STACK_OPTIONS))
+    if unknown:
+        raise SettingError(
+            f"the recording's stack has options this version does not know: {unknown}",
+            key="stack",
+            hint=f"expected {', '.join(STACK_OPTIONS)}",
+        )
+    return make_driver(brief, rng, telemetry, start_s=float(stack.get("start_s", 0.0)))
 
 
 @functools.cache
@@ -225,8 +262,12 @@ def make_planner(
     headings: int = 8,
     allow_tight_turns: bool = False,
     tables: TableStore | None = None,
+    timeout_s: float | None = None,
 ) -> Planner:
     """The lattice planner over ``costmap``: the built-in primitives or an SBPL file's.
+
+    Its search ends on its expansion budget; ``timeout_s`` adds a wall-clock guard (the
+    robot's; None: none, so the plan does not depend on the machine).
 
     Raises:
         CliError: the primitive file is unreadable or invalid, or has primitives the car
@@ -243,7 +284,7 @@ def make_planner(
             costmap,
             lattice,
             primitives,
-            params=PlannerParams(allow_tight_turns=allow_tight_turns),
+            params=PlannerParams(allow_tight_turns=allow_tight_turns, timeout_s=timeout_s),
             tables=tables,
         )
     except SettingError as error:

@@ -22,8 +22,10 @@ from ballbot.cli.output import ProgressLine, check_outputs, fmt, unique_names, w
 from ballbot.config import ConfigError, SettingError
 from ballbot.hal.serial_robot import SerialLinkError
 from ballbot.mission.brief import Brief
+from ballbot.mission.recording import recording_factory
 from ballbot.scenario import MAX_LINK_CORRUPTION, Lighting, Scenario, load_scenario
 from ballbot.scenario.loader import HAL_NAMES
+from ballbot.telemetry.run_log import COMPRESSIONS, RunRecorder
 
 LIGHTING_HELP = "override the scenarios' lighting preset"
 SNAPSHOT_FILES = ("left.png", "right.png", "calibration.yaml")  # what sim.snapshot writes
@@ -102,8 +104,12 @@ def run_one(
     report_path: Path | None,
     quiet: bool,
     rrd_path: Path | None = None,
+    record_path: Path | None = None,
 ) -> dict:
-    """Run one scenario file with the command's overrides; its report (written if asked)."""
+    """Run one scenario file with the command's overrides; its report (written if asked).
+
+    ``record_path``: an MCAP recording of what the stack consumed and sent (``ballbot replay``).
+    """
     scenario = load(path)  # a bad file is reported even where the twin is not installed
     if getattr(args, "lighting", None):
         court = dataclasses.replace(scenario.court, lighting=Lighting(args.lighting))
@@ -118,13 +124,15 @@ def run_one(
         hal = scenario.link.hal
     except SettingError as error:
         raise setting_error(error, path) from None
-    check_outputs([Path(path)], [report_path, rrd_path])
+    check_outputs([Path(path)], [report_path, rrd_path, record_path])
     progress = None if quiet else ProgressLine()
     telemetry = rerun_telemetry(rrd_path) if rrd_path is not None else None
 
     def driver(brief: Brief, rng: Any) -> Any:
         return make_driver(brief, rng, telemetry)
 
+    compression = getattr(args, "record_compression", "none")
+    driver, recorder = recorded(driver, record_path, compression, source="sim", start_s=0.0)
     finished = False
     try:
         result = runner.run_scenario(
@@ -140,10 +148,48 @@ def run_one(
             progress.done()
         if telemetry is not None:
             telemetry.close(keep=finished)  # an abandoned run leaves the old recording
+        if recorder is not None:
+            recorder.close()  # what was recorded stays: a replay reads up to where it ended
     report = result.report()
     if report_path is not None:
         write_json(report_path, report)
     return report
+
+
+def open_recorder(path: Path, compression: str) -> RunRecorder:
+    """An MCAP recorder into ``path`` (its folder made), or a CliError naming it."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return RunRecorder(path, compression=compression)
+    except OSError as error:
+        raise CliError(f"cannot write recording {path}: {error.strerror or error}") from None
+
+
+def recorded(
+    driver: Any, path: Path | None, compression: str, *, source: str, start_s: float
+) -> tuple[Any, RunRecorder | None]:
+    """The driver factory, recording into ``path`` if given, and the recorder (None: none)."""
+    if path is None:
+        return driver, None
+    recorder = open_recorder(path, compression)
+    return recording_factory(driver, recorder, source=source, stack={"start_s": start_s}), recorder
+
+
+def add_record_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--record FILE.mcap`` and ``--record-compression``."""
+    parser.add_argument(
+        "--record",
+        metavar="FILE.mcap",
+        help="record every HAL event the stack consumes and every command it sends (MCAP, "
+        "Foxglove opens it); ballbot replay checks a fresh stack sends the same",
+    )
+    parser.add_argument(
+        "--record-compression",
+        choices=COMPRESSIONS,
+        default="none",
+        help="none (default: a file cut off anywhere reads up to its last message) or lz4 "
+        "(chunks: smaller, a cut file reads up to its last chunk)",
+    )
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -154,12 +200,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         Path(args.report) if args.report is not None else None,
         args.quiet,
         Path(args.rrd) if args.rrd is not None else None,
+        Path(args.record) if args.record is not None else None,
     )
     print(summary(report))
     if args.report:
         print(f"report    {args.report}")
     if args.rrd:
         print(f"recording {args.rrd}  (view: rerun {args.rrd})")
+    if args.record:
+        print(f"log       {args.record}  (check: ballbot replay {args.record})")
     return EXIT_OK if report["success"] else EXIT_FAILED
 
 
@@ -252,6 +301,7 @@ def add_commands(commands: Any) -> None:
         help="write a rerun recording here (the viz extra): court, poses, particles, the left "
         "image with detected and expected lines, errors over sim time",
     )
+    add_record_arguments(run)
     run.add_argument("--lighting", choices=[m.value for m in Lighting], help=LIGHTING_HELP)
     run.add_argument("--hal", choices=HAL_NAMES, default=None, help=HAL_HELP)
     run.add_argument(

@@ -11,12 +11,9 @@ could give is dropped. Frames come from a CameraRig; without one the robot has n
 from __future__ import annotations
 
 import contextlib
-import errno
 import heapq
 import itertools
 import math
-import os
-import stat
 from dataclasses import asdict, dataclass, field
 from typing import Any, Protocol
 
@@ -30,6 +27,14 @@ from ballbot.hal.calibration import RigCalibration, ideal_rig_calibration
 from ballbot.hal.clock import WaitingClock, WallClock
 from ballbot.hal.messages import DriveCommand, Event, MountCommand, Odometry, Pickup, StereoFrame
 from ballbot.hal.robot import CommandLimits, command_limits
+from ballbot.hal.serial_port import HandshakeFailed as HandshakeFailed
+from ballbot.hal.serial_port import NotASerialPort as NotASerialPort
+from ballbot.hal.serial_port import PortBusy as PortBusy
+from ballbot.hal.serial_port import PortNotFound as PortNotFound
+from ballbot.hal.serial_port import PortNotPermitted as PortNotPermitted
+from ballbot.hal.serial_port import ProtocolVersionMismatch as ProtocolVersionMismatch
+from ballbot.hal.serial_port import SerialLinkError as SerialLinkError
+from ballbot.hal.serial_port import check_port_kind, open_error
 
 PICKUP_CODES = {
     Pickup.OFF: protocol.PickupCode.OFF,
@@ -39,34 +44,6 @@ PICKUP_CODES = {
 
 
 _FAULT_CODES = frozenset(protocol.FaultCode)
-
-
-class SerialLinkError(ConnectionError):
-    """The serial link to the base controller could not be set up."""
-
-
-class PortNotFound(SerialLinkError):
-    """The serial port does not exist."""
-
-
-class PortBusy(SerialLinkError):
-    """Another process holds the serial port."""
-
-
-class PortNotPermitted(SerialLinkError):
-    """This user may not open the serial port."""
-
-
-class NotASerialPort(SerialLinkError):
-    """The path names something that is not a serial port: a directory, a file, a non-tty."""
-
-
-class HandshakeFailed(SerialLinkError):
-    """The device on the port never answered HELLO."""
-
-
-class ProtocolVersionMismatch(SerialLinkError):
-    """The firmware speaks another protocol version."""
 
 
 class CameraRig(Protocol):
@@ -141,6 +118,7 @@ class LinkStats:
     write_errors: int = 0
     faults: dict[str, int] = field(default_factory=dict)
     firmware: dict[str, int] = field(default_factory=dict)
+    cameras: dict[str, int] = field(default_factory=dict)  # the rig's, if it counts (counters())
 
     def as_dict(self) -> dict[str, Any]:
         """Plain data for a report."""
@@ -248,6 +226,9 @@ class SerialRobot:
             if self._rig is not None:
                 for frame in self._rig.poll():
                     self._push(frame.t_s, frame)
+                counters = getattr(self._rig, "counters", None)
+                if counters is not None:
+                    self.stats.cameras = counters()
             if self._pending:
                 return heapq.heappop(self._pending)[2]
             remaining = deadline - self._clock.now_s()
@@ -284,13 +265,13 @@ class SerialRobot:
 
     def _open(self) -> serial.Serial:
         path = self.config.port
-        _check_port_kind(path)
+        check_port_kind(path)
         try:
             return serial.Serial(
                 path, self.config.baud, timeout=0, write_timeout=0.1, exclusive=True
             )
         except serial.SerialException as error:
-            raise _open_error(path, error) from None
+            raise open_error(path, error) from None
 
     def _handshake(self) -> None:
         cfg = self.config
@@ -464,37 +445,3 @@ class SerialRobot:
 
     def _push(self, t_s: float, event: Event) -> None:
         heapq.heappush(self._pending, (t_s, next(self._order), event))
-
-
-def _check_port_kind(path: str) -> None:
-    """Refuse, by name, a path that cannot be a serial port before pyserial tries it."""
-    try:
-        mode = os.stat(path).st_mode
-    except FileNotFoundError:
-        raise PortNotFound(
-            f"serial port {path} does not exist (is the base controller connected? see ls "
-            "/dev/tty*)"
-        ) from None
-    except OSError as error:
-        raise SerialLinkError(f"cannot look at serial port {path}: {error.strerror}") from None
-    if stat.S_ISDIR(mode):
-        raise NotASerialPort(f"{path} is a directory, not a serial port (e.g. /dev/ttyO3)")
-    if stat.S_ISREG(mode):
-        raise NotASerialPort(f"{path} is a regular file, not a serial port (e.g. /dev/ttyO3)")
-
-
-def _open_error(path: str, error: serial.SerialException) -> SerialLinkError:
-    """The typed error for pyserial's failure to open ``path``."""
-    code = getattr(error, "errno", None)
-    if code == errno.ENOENT:
-        return PortNotFound(f"serial port {path} vanished while opening it (unplugged?)")
-    if code == errno.EACCES:
-        return PortNotPermitted(
-            f"serial port {path} is not permitted to this user; add the user to the dialout group "
-            "(deploy/ has the udev rule)"
-        )
-    if code in (errno.EBUSY, errno.EAGAIN) or "lock" in str(error):
-        return PortBusy(f"serial port {path} is busy ({error}); is another program using it?")
-    if code == errno.ENOTTY or "Inappropriate ioctl" in str(error):
-        return NotASerialPort(f"{path} is not a terminal device, so not a serial port")
-    return SerialLinkError(f"cannot open serial port {path}: {error}")

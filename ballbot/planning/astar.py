@@ -1,7 +1,8 @@
 """A* on the lattice graph (Hart, Nilsson and Raphael 1968), the search both planners run.
 
 Pure: the graph, a start, a goal set and a heuristic in, the goal reached and the search tree
-out. The only clock it knows is the ``deadline`` it is handed, asked every 256 expansions.
+out. The only clock it knows is the ``deadline`` it is handed, asked every 256 expansions; its
+budget (``max_expansions``) is counted, the same on every machine.
 Ties on f go to the deeper state (larger g), which reaches the goal with fewer expansions on a
 lattice's many equal-cost paths.
 """
@@ -54,7 +55,7 @@ class Search:
         cost: its g-value (inf: none).
         expansions: states expanded.
         generated: successors whose g-value improved.
-        timed_out: the deadline passed first.
+        timed_out: the budget was spent or the deadline passed first.
         tree: the search tree, to draw the path from or go on from.
     """
 
@@ -81,6 +82,7 @@ def astar(
     h: Heuristic,
     *,
     deadline: Callable[[], bool],
+    max_expansions: int | None = None,
     g: dict[State, float] | None = None,
     touch: Callable[[State], None] | None = None,
     tree: SearchTree | None = None,
@@ -92,7 +94,8 @@ def astar(
         start: the start state.
         goals: the goal states.
         h: a consistent heuristic.
-        deadline: True once the search should give up.
+        deadline: True once the search should give up (asked every 256 expansions).
+        max_expansions: give up after expanding this many states (None: no budget).
         g: g-values, read and written (missing ones are infinite); a fresh dict by default.
         touch: runs before a state's g- or h-value is first read in this search (the adaptive
             planner's lazy update).
@@ -117,7 +120,7 @@ def astar(
             return Search(state, gs, expansions, generated, False, tree)
         closed.add(state)
         expansions += 1
-        if expansions % DEADLINE_EVERY == 0 and deadline():
+        if expansions == max_expansions or (expansions % DEADLINE_EVERY == 0 and deadline()):
             return Search(None, math.inf, expansions, generated, True, tree)
         generated += _relax(graph, state, gs, g, h, touch, tree)
     return Search(done[1], done[0], expansions, generated, False, tree)

@@ -272,6 +272,7 @@ class AdaptivePlanner:
             goal_set,
             self._h.__getitem__,
             deadline=planner.deadline(t0),
+            max_expansions=planner.params.max_expansions,
             g=self._g,
             touch=lambda state: self._initialize(state, user_h),
             tree=self._reused_tree(start, user_h),

@@ -13,8 +13,12 @@ class PlannerParams:
         turn_mult: cost multiplier of a turning primitive.
         reverse_mult: cost multiplier of a reversing one.
         line_weight: weight of the coastal cost (0: off).
-        timeout_s: give up after this long (asked every 256 expansions: a search shorter than
-            that always finishes).
+        max_expansions: give up after expanding this many states: the search's budget, the
+            same on every machine, so a run in the twin and its replay plan alike (some 2 s
+            here at ~40 us an expansion; the longest plans of the benchmarks take 250-2000).
+        timeout_s: also give up after this long on the planner's clock (asked every 256
+            expansions): a wall-clock guard for the robot, whose CPU may be slower than the
+            budget assumes; None (the default): no guard, so nothing depends on the machine.
         heuristic_window_m: half size of the obstacle-free heuristic's table; None (the
             default): the whole map, exact everywhere.
         allow_tight_turns: accept primitives the car cannot drive (turning on the spot, say:
@@ -27,7 +31,8 @@ class PlannerParams:
     turn_mult: float = 1.2
     reverse_mult: float = 2.0
     line_weight: float = 0.0
-    timeout_s: float = 2.0
+    max_expansions: int = 50_000
+    timeout_s: float | None = None
     heuristic_window_m: float | None = None
     allow_tight_turns: bool = False
     max_table_bytes: int = 2**30
@@ -38,10 +43,16 @@ class PlannerParams:
                 f"turn_mult and reverse_mult must be positive, got {self.turn_mult}, "
                 f"{self.reverse_mult}"
             )
-        if not (self.line_weight >= 0.0 and self.timeout_s >= 0.0):
+        if not (self.line_weight >= 0.0 and (self.timeout_s is None or self.timeout_s >= 0.0)):
             raise ValueError(
                 f"line_weight and timeout_s must be non-negative, got {self.line_weight}, "
                 f"{self.timeout_s}"
+            )
+        if isinstance(self.max_expansions, bool) or not (
+            isinstance(self.max_expansions, int) and self.max_expansions > 0
+        ):
+            raise ValueError(
+                f"max_expansions must be a positive integer, got {self.max_expansions}"
             )
         if not self.max_table_bytes > 0:
             raise ValueError(f"max_table_bytes must be positive, got {self.max_table_bytes}")

@@ -83,11 +83,23 @@ class Planner:
         if failure is not None:
             return self.failed(failure, t0)
         h = self.heuristic.for_goals(goals, start)
-        search = astar(self.graph, start, set(goals), h, deadline=self.deadline(t0))
+        search = astar(
+            self.graph,
+            start,
+            set(goals),
+            h,
+            deadline=self.deadline(t0),
+            max_expansions=self.params.max_expansions,
+        )
         return self.result(search, t0)
 
     def deadline(self, t0: float) -> Callable[[], bool]:
-        """Whether ``params.timeout_s`` has passed since ``t0`` (on this planner's clock)."""
+        """Whether ``params.timeout_s`` has passed since ``t0`` (on this planner's clock).
+
+        Never, without a timeout: the expansion budget alone ends the search.
+        """
+        if self.params.timeout_s is None:
+            return lambda: False
         end = t0 + self.params.timeout_s
         return lambda: self.clock() > end
 
@@ -102,10 +114,13 @@ class Planner:
             path = self.graph.path(search.tree.edges_to(search.goal), search.goal, search.cost)
             return PlanResult(path, None, stats)
         if search.timed_out:
-            failure = PlanFailure(
-                FailureKind.TIMED_OUT,
-                f"no path within {self.params.timeout_s:g} s ({search.expansions} expansions)",
+            budget = self.params.max_expansions
+            within = (
+                f"{budget} expansions"
+                if search.expansions >= budget
+                else f"{self.params.timeout_s:g} s ({search.expansions} expansions)"
             )
+            failure = PlanFailure(FailureKind.TIMED_OUT, f"no path within {within}")
         else:
             failure = PlanFailure(
                 FailureKind.NO_PATH,

@@ -20,6 +20,7 @@ import serial
 from ballbot.config import SettingError
 from ballbot.hal import protocol
 from ballbot.hal.messages import DriveCommand, Odometry
+from ballbot.hal.serial_port import open_error
 from ballbot.hal.serial_robot import (
     HandshakeFailed,
     NotASerialPort,
@@ -29,7 +30,6 @@ from ballbot.hal.serial_robot import (
     ProtocolVersionMismatch,
     SerialRobot,
     SerialRobotConfig,
-    _open_error,
 )
 from firmware_emulator.board import KinematicBoard
 from firmware_emulator.firmware import Firmware
@@ -417,6 +417,6 @@ def test_a_firmware_nobody_talks_to_keeps_running_and_links_at_once_when_a_host_
 )
 def test_each_way_pyserial_fails_to_open_becomes_its_typed_one_line_error(code, kind, said):
     # Running as root, a permission error cannot be made for real: map pyserial's exception.
-    error = _open_error("/dev/ttyO3", serial.SerialException(code, os.strerror(code)))
+    error = open_error("/dev/ttyO3", serial.SerialException(code, os.strerror(code)))
     assert type(error) is kind and said in str(error) and "/dev/ttyO3" in str(error)
     assert "\n" not in str(error)

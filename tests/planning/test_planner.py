@@ -169,6 +169,24 @@ def test_every_typed_failure_is_reachable():
     assert boxed.failure.kind is FailureKind.NO_PATH and boxed.stats.expansions > 0
 
 
+def test_the_budget_is_counted_in_expansions_never_read_off_a_clock():
+    """No wall-clock deadline by default: a clock an hour slower per call changes nothing."""
+    hours = iter(range(0, 10**9, 3600))
+    start, goal = np.array([-9.0, 0.0, 0.0]), approach_ball((5.0, 1.0))
+    slow_machine = Planner(CostMap(), tables=TABLES, clock=lambda: float(next(hours)))
+    fast_machine = Planner(CostMap(), tables=TABLES)
+    a, b = slow_machine.plan(start, goal), fast_machine.plan(start, goal)
+    assert a.ok and b.ok and a.path.cost == b.path.cost
+    assert a.stats.expansions == b.stats.expansions > 100
+    tight = PlannerParams(max_expansions=100)
+    for clock in (lambda: float(next(hours)), lambda: 0.0):
+        short = Planner(CostMap(), tables=TABLES, params=tight, clock=clock).plan(start, goal)
+        assert short.failure.kind is FailureKind.TIMED_OUT
+        assert short.stats.expansions == 100 and "100 expansions" in short.failure.message
+    adaptive = AdaptivePlanner(CostMap(), params=tight, tables=TABLES).plan(start, goal)
+    assert adaptive.failure.kind is FailureKind.TIMED_OUT and adaptive.stats.expansions == 100
+
+
 def test_the_heuristic_is_consistent_and_zero_on_the_goal(planner):
     """h(s) <= c(s, s') + h(s') on every edge tried, for a goal across the net."""
     rng = np.random.default_rng(1)
