@@ -23,7 +23,7 @@ from ballbot.mission.viewpoints import (
     ACROSS_OFF_M,
     ACROSS_PANS_DEG,
     ACROSS_X_M,
-    BACK_OFF_M,
+    CORNER_OFF_M,
     FACING_PANS_DEG,
     SIDE_OFF_M,
     SIDE_X_M,
@@ -123,9 +123,9 @@ def travel_m(court: Court, a, b) -> float:
 def candidates(court: Court, park: tuple[float, float, float]) -> list[View]:
     """The viewpoints a tour may use, each off the court, facing it, inside the fence.
 
-    Beside both sidelines either side of the net, behind both baselines, and across the net
-    from the parking spot beside its sideline, between the post and the court (a bench stands
-    behind the post), its pans towards the other half first.
+    Beside both sidelines either side of the net, off the court's four corners (facing its
+    centre), and across the net from the parking spot beside its sideline, between the post
+    and the court (a bench stands behind the post), its pans towards the other half first.
     """
     hx, hy = court.half_length_m, court.doubles_width_m / 2.0
     side = math.copysign(1.0, park[1] or 1.0)
@@ -134,8 +134,9 @@ def candidates(court: Court, park: tuple[float, float, float]) -> list[View]:
         for x in (-SIDE_X_M, SIDE_X_M)
         for s in (-1.0, 1.0)
     ]
-    views += [View((-(hx + BACK_OFF_M), 0.0, 0.0), FACING_PANS_DEG)]
-    views += [View((hx + BACK_OFF_M, 0.0, math.pi), FACING_PANS_DEG)]
+    cx, cy = hx + CORNER_OFF_M, hy + CORNER_OFF_M
+    corners = [(sx * cx, sy * cy) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
+    views += [View((x, y, math.atan2(-y, -x)), FACING_PANS_DEG) for x, y in corners]
     away = math.copysign(1.0, -park[0] or 1.0)
     right = side * away < 0.0  # the other half on the car's right (facing the court)
     pans = tuple(-p for p in ACROSS_PANS_DEG) if right else ACROSS_PANS_DEG

@@ -15,11 +15,14 @@ from ballbot.geometry import Court, Robot
 from ballbot.planning.costmap import Circle, Polygon
 
 # Viewpoints stand this far outside the doubles sideline, this far either side of the net
-# (clear of the posts), and this far behind each baseline: far enough out that the run-off
-# between them and the fence is in view too (docs/ball_boy.md, "The tour").
+# (clear of the posts), and off each corner this far outside both lines: far enough out that
+# the run-off between them and the fence is in view too (docs/ball_boy.md, "Search"). None
+# stands behind a baseline: a look round from there is a look at the fence, no line in view,
+# and the particle filter has drifted from there to the look-alike place 5.5 m nearer the net
+# (the service line for the baseline); a corner shows two lines meeting.
 SIDE_OFF_M = 1.8
 SIDE_X_M = 6.4
-BACK_OFF_M = 2.5
+CORNER_OFF_M = 1.5
 # Across the net: this far from it along the sideline, this far outside it, facing the court:
 # clear of a bench behind the post (where players' benches stand).
 ACROSS_X_M, ACROSS_OFF_M = 3.5, 0.8
@@ -99,6 +102,7 @@ class View(NamedTuple):
 
 
 FACING_PANS_DEG = (-90.0, -30.0, 30.0, 90.0)  # facing the court: from one side round to the other
+
 ACROSS_PANS_DEG = (0.0, 45.0, 80.0, -40.0)  # across the net: the other half on the left first
 
 
