@@ -26,37 +26,12 @@ from ballbot.scenario import load_scenario
 from firmware_emulator import avr, mega
 from firmware_emulator.avr_firmware import AvrFirmware
 from firmware_emulator.board import KinematicBoard
+from firmware_emulator.link import MemoryLine
 from sim.runner import run_scenario  # sets MUJOCO_GL=egl
 
 SCENARIO = Path(__file__).parent.parent / "scenarios" / "drive_square.toml"
 FLASH_BYTES, RAM_BYTES = 256 * 1024, 8 * 1024
 TICK_CYCLES = round(mega.F_CPU_HZ * 0.01)
-
-
-class MemoryLine:
-    """Both ends of a line in memory: the host side writes ``to_firmware``."""
-
-    def __init__(self) -> None:
-        self.to_firmware = bytearray()
-        self.from_firmware = bytearray()
-
-    def read(self, max_bytes: int) -> bytes:
-        """The firmware's end: what the host sent."""
-        data = bytes(self.to_firmware[:max_bytes])
-        del self.to_firmware[:max_bytes]
-        return data
-
-    def write(self, data: bytes) -> None:
-        """The firmware's end: what it sends."""
-        self.from_firmware += data
-
-    def send(self, message: protocol.Message) -> None:
-        """The host's end: queue a frame."""
-        self.to_firmware += protocol.encode_frame(message, 0)
-
-    def received(self) -> None:
-        """The host's end: drop what the firmware sent."""
-        self.from_firmware.clear()
 
 
 def sizes() -> dict[str, int]:

@@ -14,6 +14,8 @@ from typing import Protocol
 import numpy as np
 import serial
 
+from ballbot.hal.protocol import FrameDecoder, Message, encode_frame
+
 
 class ByteLink(Protocol):
     """A serial line seen from one end: bounded non-blocking reads, writes that never block."""
@@ -33,6 +35,40 @@ def _write_nonblocking(fd: int, data: bytes) -> int:
         return os.write(fd, data)
     except OSError:  # EAGAIN: the buffer is full; EIO: the other side has closed
         return 0
+
+
+class MemoryLine:
+    """Both ends of a line in memory, for tests and benchmarks with no pty.
+
+    The firmware's end is a ``ByteLink`` (``read``, ``write``); the host's end queues frames
+    for it (``send``) and decodes what it sent back (``received``).
+    """
+
+    def __init__(self) -> None:
+        self.to_firmware = bytearray()
+        self.from_firmware = bytearray()
+        self.decoder = FrameDecoder()
+        self.seq = 0
+
+    def read(self, max_bytes: int) -> bytes:
+        """The firmware's end: what the host sent, up to ``max_bytes``."""
+        data = bytes(self.to_firmware[:max_bytes])
+        del self.to_firmware[:max_bytes]
+        return data
+
+    def write(self, data: bytes) -> None:
+        """The firmware's end: what it sends."""
+        self.from_firmware += data
+
+    def send(self, message: Message) -> None:
+        """The host's end: queue one frame."""
+        self.to_firmware += encode_frame(message, self.seq)
+        self.seq += 1
+
+    def received(self) -> list[Message]:
+        """The host's end: the messages the firmware sent since the last call."""
+        data, self.from_firmware = bytes(self.from_firmware), bytearray()
+        return [r.message for r in self.decoder.feed(data)]
 
 
 class FdLink:

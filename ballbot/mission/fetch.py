@@ -166,9 +166,10 @@ class Fetch:
         boy = self.boy
         boy.stop_leg("ball taken")
         boy.carrying += 1
-        # Found from the parking spot: the point's balls were there to see, no tour until the
-        # next. Found on the tour: it goes on after the delivery (another may lie unseen).
-        boy.searched = boy.searched or not boy.touring
+        # The point's search ends with its first ball: a tour resumed after each delivery found
+        # few more balls in the sweep's matches and left most of them ending far from the
+        # parking spot (docs/ball_boy.md, "Measured").
+        boy.searched = True
         boy.match.remove(ball)
         boy.match.forget_near(ball.position_m, GHOST_M)  # its doubles, seen from far, are it
         self.target, self.arrived_s = None, None

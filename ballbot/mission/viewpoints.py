@@ -24,8 +24,9 @@ SIDE_OFF_M = 1.8
 SIDE_X_M = 6.4
 CORNER_OFF_M = 1.5
 # Across the net: this far from it along the sideline, this far outside it, facing the court:
-# clear of a bench behind the post (where players' benches stand).
-ACROSS_X_M, ACROSS_OFF_M = 3.5, 0.8
+# clear of a bench behind the post (where players' benches stand: one 1.8 m long, at any angle,
+# 1.2 m behind the post and 2.5 m along, was backed into leaving a viewpoint 3.5 m along).
+ACROSS_X_M, ACROSS_OFF_M = 4.6, 0.8
 EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)

@@ -12,7 +12,8 @@ import pytest
 from ballbot.hal import protocol
 from firmware_emulator.board import KinematicBoard
 from firmware_emulator.firmware import FirmwareConfig
-from tests.firmware_emulator.test_firmware import MemoryLine, of_type
+from firmware_emulator.link import MemoryLine
+from tests.firmware_emulator.test_firmware import of_type
 
 PERIOD_S = 0.01
 

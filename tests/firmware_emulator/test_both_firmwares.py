@@ -16,8 +16,8 @@ from ballbot.hal import protocol
 from firmware_emulator import mega
 from firmware_emulator.board import KinematicBoard
 from firmware_emulator.firmware import Firmware
-from firmware_emulator.link import CorruptingLink
-from tests.firmware_emulator.test_firmware import MemoryLine, of_type
+from firmware_emulator.link import CorruptingLink, MemoryLine
+from tests.firmware_emulator.test_firmware import of_type
 
 PERIOD_S = 0.01
 

@@ -8,36 +8,8 @@ import pytest
 from ballbot.hal import protocol
 from firmware_emulator.board import KinematicBoard
 from firmware_emulator.firmware import Firmware, FirmwareConfig
-from firmware_emulator.link import CorruptingLink
+from firmware_emulator.link import CorruptingLink, MemoryLine
 from firmware_emulator.uart import UartConfig
-
-
-class MemoryLine:
-    """Both ends of a line in memory: the host writes ``to_firmware``, reads ``from_firmware``."""
-
-    def __init__(self) -> None:
-        self.to_firmware = bytearray()
-        self.from_firmware = bytearray()
-        self.decoder = protocol.FrameDecoder()
-        self.seq = 0
-
-    # the firmware's end (ByteLink)
-    def read(self, max_bytes: int) -> bytes:
-        data = bytes(self.to_firmware[:max_bytes])
-        del self.to_firmware[:max_bytes]
-        return data
-
-    def write(self, data: bytes) -> None:
-        self.from_firmware += data
-
-    # the host's end
-    def send(self, message: protocol.Message) -> None:
-        self.to_firmware += protocol.encode_frame(message, self.seq)
-        self.seq += 1
-
-    def received(self) -> list[protocol.Message]:
-        data, self.from_firmware = bytes(self.from_firmware), bytearray()
-        return [r.message for r in self.decoder.feed(data)]
 
 
 def run(firmware: Firmware, seconds: float) -> None:
