@@ -116,7 +116,7 @@ class BallBoyDriver:
         self._view_i = 0  # the next viewpoint
         self._view_s: float | None = None  # when the look from a viewpoint began
         self._view_pans: tuple[float, ...] = ()  # its pans, from where the car stopped
-        self.touring = False  # on the tour of viewpoints (until it is done)
+        self._touring = False  # on the tour of viewpoints (until it is done)
         self.note, self.branch = "", ""
         self._views = tour.plan(parts.court, parts.robot, task.park, SCAN_PANS_DEG)
         self.players = Players.none()
@@ -292,7 +292,7 @@ class BallBoyDriver:
         """The point over, nothing known, a sweep from the parking spot done, not yet toured."""
         if self.match.live(self.now_s) or self.match.known or self.searched:
             return False
-        return self.touring or self._swept()
+        return self._touring or self._swept()
 
     def search_step(self) -> Status:
         """Drive to the next viewpoint and look from it; after the last, the search is done.
@@ -300,9 +300,9 @@ class BallBoyDriver:
         A viewpoint the car cannot reach is passed over; a tour cut short (play, a ball seen)
         goes on from where it was the next time.
         """
-        self.touring = True
+        self._touring = True
         if self._view_i >= len(self._views):
-            self.searched, self.touring, self._view_i = True, False, 0
+            self.searched, self._touring, self._view_i = True, False, 0
             self.say("searched every viewpoint")
             return Status.FAILURE
         if self._view_s is None:

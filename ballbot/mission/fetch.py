@@ -36,10 +36,8 @@ GHOST_M = 0.7  # known balls this near one taken were that ball, placed from afa
 RETARGET_M = 0.3  # seen from near this far from where it was thought: the approach is planned again
 MAX_RETARGETS = 2  # ... at most this often a try
 CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
-JUDGE_M = (
-    2.0  # seen from this near against the net or the fence (ranging error ~7 cm): out of reach
-)
-LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way),
+JUDGE_M = 2.0  # seen this near (ranging error ~7 cm) against the net or the fence: out of reach
+LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
 LOOK_SETTLE_S = 0.4  # each held ``dead_after_s`` and this (the pan's slew, a first sighting)
 
 

@@ -168,7 +168,7 @@ def plan(
 
     Of the candidates, those that add at least ``MIN_GAIN`` of the area to what the others and
     the parked sweep see, in the order that finds a ball soonest on average (every order is
-    tried: there are at most seven).
+    tried: eight viewpoints at most, 40,320 orders, under a second here, once a driver).
     """
     grid = area(court)
     parked = seen(court, robot, park, parked_pans_deg, grid)
