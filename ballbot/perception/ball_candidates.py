@@ -26,6 +26,9 @@ RadiusRange = Callable[[float], tuple[float, float]]
 IMPULSE_DN = 40  # a pixel this far from its 3x3 median is an impulse (salt or pepper)
 
 
+BALL_HUE_RANGE = (19, 54)  # OpenCV hue (0-180) of a ball's felt, shade to sun: both stages' gate
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CandidateParams:
     """Tuning of the candidate stage.
@@ -46,7 +49,7 @@ class CandidateParams:
 
     red_minus_blue: int = 20
     min_red: int = 60
-    hue_range: tuple[int, int] = (19, 54)
+    hue_range: tuple[int, int] = BALL_HUE_RANGE
     relative_red_minus_blue: int = 14
     pale_hue_max: int = 58
     relative_min_red: int = 50

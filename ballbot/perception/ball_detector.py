@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 
 from ballbot.perception.ball_candidates import (
+    BALL_HUE_RANGE,
     CandidateParams,
     candidate_masks,
     candidate_regions,
@@ -87,7 +88,7 @@ class BallDetectorParams:
     meanshift_min_scale: float = 0.35
     max_rho: float = 1.9
     max_delta: float = 0.4
-    hue_range: tuple[int, int] = (19, 54)
+    hue_range: tuple[int, int] = BALL_HUE_RANGE
     min_saturation: int = 45
     min_saturation_tiny: int = 100
     min_value: int = 60
