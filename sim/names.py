@@ -50,6 +50,13 @@ GROUND_GEOM = "court/ground"
 SURFACE_TEXTURE = "court/surface"
 NET_GEOMS = ("net/net_left", "net/net_right")
 
+# The chessboard of the calibration scene (sim/chessboard_views.py), on its mocap frame.
+CHESSBOARD = "chessboard"
+CHESSBOARD_FRAME = "chessboard/"
+CHESSBOARD_FACE_GEOM = "chessboard/face"
+CHESSBOARD_BACKING_GEOM = "chessboard/backing"
+CHESSBOARD_TEXTURE = "chessboard/board"
+
 
 def ball_model(index: int) -> str:
     """Model name (and prefix) of the ball with this index."""
