@@ -12,12 +12,21 @@
                                                       a recorded run through a fresh stack:
                                                       identical commands, or the first
                                                       divergence (exit 1)
+    ballbot robot run CONFIG [--port PATH] [--duration S] [--record FILE.mcap]
+                                                      the config's driver on the real robot
+                                                      until Ctrl-C or SIGTERM (docs/deploy.md)
+    ballbot robot check CONFIG [--port PATH] [--seconds S]
+                                                      preflight: every device opened and
+                                                      measured (exit 1: a problem)
     ballbot detect IMAGE_OR_DIR... [--calib FILE] [--tilt-deg T] [--json PATH] [--draw DIR]
                                                       line and ball detectors on image files
     ballbot plan --start X,Y,DEG (--goal X,Y,DEG | --ball X,Y) [--obstacle X,Y,R ...]
                  [--goal-tolerance-m M] [--goal-tolerance-deg D]
                  [--headings 8|16 | --mprim FILE [--allow-tight-turns]] [--tables DIR]
                  [--json PATH] [--png PATH]           plan on the court (exit 1: no path)
+    ballbot calibrate stereo DIR --board COLSxROWS --square-mm S --out FILE.yaml
+                                                      the stereo rig's calibration from
+                                                      chessboard photos in DIR/left, DIR/right
 
 Exit status: 0 success, 1 a criterion failed (or no path), 2 bad input (a bad scenario file, a
 missing extra, an output that would overwrite an input), 3 an unexpected error (a bug), said
@@ -36,11 +45,11 @@ import traceback
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ballbot.cli import detect, plan, replay, sim
+from ballbot.cli import calibrate, detect, plan, replay, robot, sim
 from ballbot.cli.args import glue_negative_values
 from ballbot.cli.errors import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_BUG, CliError
 
-SUBCOMMANDS = (sim, replay, detect, plan)  # each adds its parsers with add_commands(subparsers)
+SUBCOMMANDS = (sim, replay, robot, detect, plan, calibrate)  # each: add_commands(subparsers)
 
 
 class OneLineParser(argparse.ArgumentParser):

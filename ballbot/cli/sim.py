@@ -19,13 +19,12 @@ from ballbot.cli.args import bounded, seed
 from ballbot.cli.compose import make_driver, rerun_telemetry
 from ballbot.cli.errors import EXIT_FAILED, EXIT_OK, CliError, setting_error
 from ballbot.cli.output import ProgressLine, check_outputs, fmt, unique_names, write_json
+from ballbot.cli.record import add_record_arguments, recorded
 from ballbot.config import ConfigError, SettingError
 from ballbot.hal.serial_robot import SerialLinkError
 from ballbot.mission.brief import Brief
-from ballbot.mission.recording import recording_factory
 from ballbot.scenario import MAX_LINK_CORRUPTION, Lighting, Scenario, load_scenario
 from ballbot.scenario.loader import HAL_NAMES
-from ballbot.telemetry.run_log import COMPRESSIONS, RunRecorder
 
 LIGHTING_HELP = "override the scenarios' lighting preset"
 SNAPSHOT_FILES = ("left.png", "right.png", "calibration.yaml")  # what sim.snapshot writes
@@ -131,8 +130,9 @@ def run_one(
     def driver(brief: Brief, rng: Any) -> Any:
         return make_driver(brief, rng, telemetry)
 
-    compression = getattr(args, "record_compression", "none")
-    driver, recorder = recorded(driver, record_path, compression, source="sim", start_s=0.0)
+    compression = getattr(args, "record_compression", None) or "none"
+    stack = {"start_s": 0.0}
+    driver, recorder = recorded(driver, record_path, compression, source="sim", stack=stack)
     finished = False
     try:
         result = runner.run_scenario(
@@ -154,42 +154,6 @@ def run_one(
     if report_path is not None:
         write_json(report_path, report)
     return report
-
-
-def open_recorder(path: Path, compression: str) -> RunRecorder:
-    """An MCAP recorder into ``path`` (its folder made), or a CliError naming it."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        return RunRecorder(path, compression=compression)
-    except OSError as error:
-        raise CliError(f"cannot write recording {path}: {error.strerror or error}") from None
-
-
-def recorded(
-    driver: Any, path: Path | None, compression: str, *, source: str, start_s: float
-) -> tuple[Any, RunRecorder | None]:
-    """The driver factory, recording into ``path`` if given, and the recorder (None: none)."""
-    if path is None:
-        return driver, None
-    recorder = open_recorder(path, compression)
-    return recording_factory(driver, recorder, source=source, stack={"start_s": start_s}), recorder
-
-
-def add_record_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--record FILE.mcap`` and ``--record-compression``."""
-    parser.add_argument(
-        "--record",
-        metavar="FILE.mcap",
-        help="record every HAL event the stack consumes and every command it sends (MCAP, "
-        "Foxglove opens it); ballbot replay checks a fresh stack sends the same",
-    )
-    parser.add_argument(
-        "--record-compression",
-        choices=COMPRESSIONS,
-        default="none",
-        help="none (default: a file cut off anywhere reads up to its last message) or lz4 "
-        "(chunks: smaller, a cut file reads up to its last chunk)",
-    )
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -176,6 +176,7 @@ class SerialRobot:
         self._last_t_s = -float("inf")
         self._version_error: str | None = None
         self._pong: int | None = None
+        self._mount_rad = (0.0, 0.0)  # the last mount setpoint applied (the servos report none)
         self._port: serial.Serial | None = self._open()  # pyserial flushes what waited on it
         self._handshake()
 
@@ -190,6 +191,11 @@ class SerialRobot:
     def linked(self) -> bool:
         """Whether the firmware has acknowledged our HELLO since its last boot."""
         return self._linked
+
+    @property
+    def mount_rad(self) -> tuple[float, float]:
+        """The last mount setpoint sent (pan_rad, tilt_rad), after limits; (0, 0) before any."""
+        return self._mount_rad
 
     def now_s(self) -> float:
         """The HAL clock."""
@@ -215,6 +221,7 @@ class SerialRobot:
         """Send MOUNT (after limits)."""
         applied = self._limits.clamp_mount(cmd)
         self._send(protocol.Mount(pan_rad=applied.pan_rad, tilt_rad=applied.tilt_rad))
+        self._mount_rad = (applied.pan_rad, applied.tilt_rad)
         return applied
 
     def next_event(self, timeout_s: float) -> Event | None:

@@ -17,16 +17,19 @@ from pathlib import Path
 from ballbot.config import ConfigError, Table
 from ballbot.hal.messages import Estimator
 from ballbot.hal.protocol import CONTROL_RATE_HZ
-from ballbot.localization.priors import KNOWN_POSE_PRIORS, StartPrior
-from ballbot.mission.brief import LocalizationConfig
 from ballbot.scenario import placement
+from ballbot.scenario.briefing import (
+    check_robot_at,
+    read_localization,
+    read_start_told,
+    read_surface,
+)
 from ballbot.scenario.match import check_match, read_match
 from ballbot.scenario.players import player_pose, read_player
 from ballbot.scenario.schema import (
     LINK_COUNTERS,
     LOCALIZATION_METRICS,
     MAX_LINK_CORRUPTION,
-    SURFACES,
     BallConfig,
     CourtConfig,
     Criterion,
@@ -114,7 +117,7 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
         driver=read_task(top.table("driver", {})),
         sim=_sim(top.table("sim", {})),
         link=_link(top.table("link", {}), duration_s),
-        localization=_localization(top.table("localization", {})),
+        localization=read_localization(top.table("localization", {})),
         kidnaps=top.tables("kidnap", lambda t: _kidnap(t, duration_s), max_count=100),
         metrics=top.tables("metrics", lambda t: _metric(t, duration_s), max_count=100),
         criteria=top.tables("criteria", _criterion, max_count=100),
@@ -129,26 +132,12 @@ def parse_scenario(data: dict, *, source: str) -> Scenario:
     return scenario
 
 
-def _rgb(table: Table, name: str, default: tuple[float, float, float]) -> tuple:
-    rgb = table.numbers(name, 3, default)
-    if not all(0.0 <= c <= 1.0 for c in rgb):
-        raise table.error(name, f"RGB components must be in [0, 1], got {list(rgb)}")
-    return rgb
-
-
 def _court(table: Table) -> CourtConfig:
-    surface = table.string("surface", "green")
-    if surface not in SURFACES:
-        raise table.error(
-            "surface",
-            f"unknown surface {surface!r}; expected one of "
-            f"{', '.join(SURFACES)} (or set court_rgb)",
-        )
-    court_rgb = _rgb(table, "court_rgb", SURFACES[surface])
+    colours = read_surface(table)
     config = CourtConfig(
-        court_rgb=court_rgb,
-        runoff_rgb=_rgb(table, "runoff_rgb", court_rgb),
-        line_rgb=_rgb(table, "line_rgb", (0.93, 0.93, 0.92)),
+        court_rgb=colours.court_rgb,
+        runoff_rgb=colours.runoff_rgb,
+        line_rgb=colours.line_rgb,
         lighting=table.choice("lighting", Lighting, "midday", what="lighting preset"),
         shadows=table.boolean("shadows", False),
         distractors=tuple(_distractor(table, name) for name in table.strings("distractors", ())),
@@ -166,51 +155,20 @@ def _distractor(table: Table, name: str) -> Distractor:
     return Distractor(name)
 
 
-def _robot_at(table: Table, name: str, pose: tuple[float, float, float]) -> None:
-    """Refuse a robot pose outside the fenced area (any of it) or through the net or a post."""
-    problem = placement.robot_pose_problem(COURT, ROBOT, pose)
-    if problem is not None:
-        raise table.error(name, problem)
-
-
 def _robot(table: Table) -> RobotStart:
     x_m, y_m, heading_deg = table.numbers("start", 3)
-    _robot_at(table, "start", (x_m, y_m, math.radians(heading_deg)))
-    prior = table.choice("prior", StartPrior, "corner", what="start prior")
-    parked_at = None
-    if prior is StartPrior.PARKED:
-        if not table.has("parked_at"):
-            raise table.error("parked_at", 'prior = "parked" needs the parking spot [x, y, deg]')
-        px, py, pdeg = table.numbers("parked_at", 3)
-        _robot_at(table, "parked_at", (px, py, math.radians(pdeg)))
-        parked_at = (px, py, math.radians(pdeg))
-    elif table.has("parked_at"):
-        raise table.error("parked_at", f'only for prior = "parked", not {prior.value!r}')
+    check_robot_at(table, "start", (x_m, y_m, math.radians(heading_deg)))
+    told = read_start_told(table)
     start = RobotStart(
         pose=(x_m, y_m, math.radians(heading_deg)),
-        prior=prior,
-        parked_at=parked_at,
-        prior_spread=_prior_spread(table, prior),
-        pan_rad=math.radians(table.number("pan_deg", 0.0, minimum=-90.0, maximum=90.0)),
-        tilt_rad=math.radians(table.number("tilt_deg", 12.0, minimum=-90.0, maximum=90.0)),
+        prior=told.prior,
+        parked_at=told.parked_at,
+        prior_spread=told.prior_spread,
+        pan_rad=told.pan_rad,
+        tilt_rad=told.tilt_rad,
     )
     table.finish()
     return start
-
-
-def _prior_spread(table: Table, prior: StartPrior) -> tuple[float, float] | None:
-    """``prior_std_m`` and ``prior_std_deg``: how well a known start is known (both or none)."""
-    given = [name for name in ("prior_std_m", "prior_std_deg") if table.has(name)]
-    if not given:
-        return None
-    if prior not in KNOWN_POSE_PRIORS:
-        raise table.error(given[0], f"only for a known start (corner, parked), not {prior.value!r}")
-    if len(given) == 1:
-        raise table.error(given[0], "set prior_std_m and prior_std_deg together")
-    return (
-        table.number("prior_std_m", minimum=0.005, maximum=2.0),
-        math.radians(table.number("prior_std_deg", minimum=0.1, maximum=45.0)),
-    )
 
 
 def _ball(table: Table, duration_s: float) -> BallConfig:
@@ -291,22 +249,9 @@ def _link(table: Table, duration_s: float) -> LinkConfig:
     return config
 
 
-def _localization(table: Table) -> LocalizationConfig:
-    config = LocalizationConfig(
-        enabled=table.boolean("enabled", False),
-        particles=(
-            table.integer("particles", minimum=10, maximum=100_000)
-            if table.has("particles")
-            else None
-        ),
-    )
-    table.finish()
-    return config
-
-
 def _kidnap(table: Table, duration_s: float) -> Kidnap:
     x_m, y_m, heading_deg = table.numbers("to", 3)
-    _robot_at(table, "to", (x_m, y_m, math.radians(heading_deg)))
+    check_robot_at(table, "to", (x_m, y_m, math.radians(heading_deg)))
     return Kidnap(
         at_s=_before_the_end(table, "at_s", duration_s),
         pose=(x_m, y_m, math.radians(heading_deg)),
