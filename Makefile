@@ -2,12 +2,16 @@
 # out/demo/).
 # make test: ruff (lint and format) and the test suite.
 # make firmware: the C firmware (firmware/build/ballbot.hex) and its simavr harness.
+# make bookworm-check: the robot-side tests in .venv-bookworm, pinned to Debian bookworm's
+# numpy 1.24 and OpenCV 4.6 (deploy/bookworm-constraints.txt); ~10 min, not part of make test.
+# make armhf-check: the robot runtime on Debian bookworm armhf under qemu-arm-static (a cached
+# root, the tests, a replay, robot check); slow (tens of minutes), run by hand.
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test setup lint bench clean
+.PHONY: demo test setup lint bench clean bookworm-check armhf-check
 
 include firmware/firmware.mk
 
@@ -15,8 +19,11 @@ demo: setup
 	$(BIN)/ballbot sim run scenarios/default.toml --report out/demo/report.json \
 		--rrd out/demo/default.rrd
 
+# The suite on TEST_WORKERS processes (pytest-xdist), a test file to each: 2 for these 2-core
+# machines; TEST_WORKERS=0 runs it in this one process.
+TEST_WORKERS ?= 2
 test: setup lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 lint: setup
 	$(BIN)/ruff check .
@@ -32,6 +39,13 @@ bench: setup
 	$(BIN)/python benchmarks/obstacles.py --json out/bench/obstacles.json
 	$(BIN)/python benchmarks/sweep.py --json out/bench/sweep.json
 	$(BIN)/python benchmarks/ball_boy.py --json out/bench/ball_boy.json --quick
+	$(BIN)/python benchmarks/robot_runtime.py --json out/bench/robot_runtime.json
+
+bookworm-check:
+	scripts/bookworm_check.sh
+
+armhf-check: setup
+	HOST_PYTHON=$(BIN)/python scripts/armhf_check.sh
 
 setup: $(STAMP)
 	@scripts/ensure_egl.sh

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import sim  # noqa: F401 - sets MUJOCO_GL=egl (unless set) before anything imports mujoco
 from ballbot.hal.messages import DriveCommand, Odometry
@@ -22,6 +23,12 @@ try:  # the twin is an extra: without it, run the robot-side tests only
 except ModuleNotFoundError:
     HAVE_TWIN = False
     collect_ignore_glob = ["sim/*", "models/*"]
+
+
+# No test depends on the machine's speed: hypothesis's 200 ms deadline per example is off
+# everywhere (the robot's board and its emulation run some ten times slower than CI).
+settings.register_profile("ballbot", deadline=None)
+settings.load_profile("ballbot")
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -40,6 +40,7 @@ kind = "distance"
 """
 
 
+@pytest.mark.sim  # runs the twin
 def test_a_report_onto_the_scenario_is_refused_and_the_scenario_kept(tmp_path, capsys):
     scenario = tmp_path / "quick.toml"
     scenario.write_text(QUICK)
@@ -79,6 +80,7 @@ def test_a_failed_write_leaves_the_previous_report_whole(tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["report.json"]  # no partial file left
 
 
+@pytest.mark.sim  # runs the twin
 def test_suite_reports_of_inputs_with_one_name_do_not_overwrite_each_other(tmp_path):
     for folder in ("near", "far"):
         (tmp_path / folder).mkdir()
@@ -188,6 +190,7 @@ def test_detect_with_the_camera_looking_up_or_down_finds_nothing_and_does_not_cr
     assert capsys.readouterr().out.count("0 balls") == 3
 
 
+@pytest.mark.sim  # runs the twin
 def test_a_link_that_cannot_be_set_up_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
     from ballbot.hal.serial_robot import HandshakeFailed  # noqa: PLC0415
     from sim import runner  # noqa: PLC0415
@@ -203,6 +206,7 @@ def test_a_link_that_cannot_be_set_up_is_one_line_and_exit_2(tmp_path, monkeypat
     assert err.count("\n") == 1 and "HandshakeFailed: no HELLO_ACK" in err and "quick.toml" in err
 
 
+@pytest.mark.sim  # runs the twin
 def test_an_output_onto_a_fifo_is_refused_and_the_fifo_kept(tmp_path, capsys):
     scenario = tmp_path / "quick.toml"
     scenario.write_text(QUICK)

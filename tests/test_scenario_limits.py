@@ -261,6 +261,7 @@ def test_a_byte_order_mark_is_read_past_and_control_characters_are_refused(tmp_p
     assert load_scenario(write(tmp_path, described)).description == "two\n\tlines"
 
 
+@pytest.mark.sim  # runs the twin
 def test_a_criterion_may_let_a_missing_metric_pass():
     from sim.referee import judge  # noqa: PLC0415 - the twin's judge
 

@@ -242,8 +242,8 @@ def covered_fraction(segments: np.ndarray, mask: np.ndarray, samples: int = 9) -
     u = segments[:, None, 0] + t * (segments[:, None, 2] - segments[:, None, 0])
     v = segments[:, None, 1] + t * (segments[:, None, 3] - segments[:, None, 1])
     inside = (u >= 0) & (u < width) & (v >= 0) & (v < height)
-    cols = np.clip(u.astype(np.int64), 0, width - 1)
-    rows = np.clip(v.astype(np.int64), 0, height - 1)
+    cols = np.clip(u.astype(np.intp), 0, width - 1)
+    rows = np.clip(v.astype(np.intp), 0, height - 1)
     return np.mean(mask[rows, cols] & inside, axis=1)
 
 

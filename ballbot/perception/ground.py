@@ -103,7 +103,7 @@ def v_disparity(disparity: np.ndarray, num_disparities: int, valid: np.ndarray) 
     """(H, num_disparities) counts of each integer disparity per row, over ``valid`` pixels."""
     height = disparity.shape[0]
     rows = np.broadcast_to(np.arange(height)[:, None], disparity.shape)[valid]
-    bins = np.clip(np.rint(disparity[valid]).astype(np.int64), 0, num_disparities - 1)
+    bins = np.clip(np.rint(disparity[valid]).astype(np.intp), 0, num_disparities - 1)
     counts = np.bincount(rows * num_disparities + bins, minlength=height * num_disparities)
     return counts.reshape(height, num_disparities)
 

@@ -257,7 +257,7 @@ class ObstacleDetector:
         bins = p.matcher.num_disparities
         if len(px.u) < p.min_pixels:
             return []
-        d_bin = np.clip(np.rint(px.d).astype(np.int64), 0, bins - 1)
+        d_bin = np.clip(np.rint(px.d).astype(np.intp), 0, bins - 1)
         counts = np.bincount(d_bin * rect.width_px + px.u, minlength=bins * rect.width_px)
         counts = counts.reshape(bins, rect.width_px)
         # the rows min_extent_m of height spans at disparity d: f e / Z = e d / b

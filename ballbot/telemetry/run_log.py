@@ -2,9 +2,9 @@
 
 ``RunRecorder`` writes, in the order the stack saw them: what it was made from (the Brief,
 its generator's state), the robot it was handed (calibration, limits), each event (odometry,
-motion capture, stereo frames with PNG images: lossless), each tick of the loop's clock, each
-command sent with what was applied, and after each frame its estimates and the mission's
-status. ``read_run_log`` reads it back in that order into HAL messages.
+motion capture, stereo frames with PNG images: lossless, ``ballbot.telemetry.png``), each tick
+of the loop's clock, each command sent with what was applied, and after each frame its
+estimates and the mission's status. ``read_run_log`` reads it back in that order into HAL messages.
 
 By default the file is unchunked, each message a record of its own flushed at every tick, so a
 file cut off at any byte (power lost on the robot) reads up to its last complete message;
@@ -45,20 +45,12 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import CommandLimits
 from ballbot.telemetry import mcap_schemas as ch
+from ballbot.telemetry.png import encode_png
 from ballbot.telemetry.value_codec import decode, encode
 
 COMPRESSIONS = ("none", "lz4")
 LZ4_CHUNK_BYTES = 256 * 1024
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-# zlib's fastest level, Huffman coding only: lossless all the same, and on the twin's noisy
-# 320x240 images both quicker (4.2 ms against 6.5 here) and smaller (107 kB against 127) than
-# level 1's default strategy.
-PNG_OPTIONS = [
-    cv2.IMWRITE_PNG_COMPRESSION,
-    1,
-    cv2.IMWRITE_PNG_STRATEGY,
-    cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
-]
 
 
 class RunLogError(ValueError):
@@ -141,9 +133,12 @@ class RunRecorder:
         return self._channels[channel.topic]
 
     def _write(self, channel: ch.Channel, t_s: float, data: dict[str, Any]) -> None:
+        self._write_json(channel, t_s, _json(data))
+
+    def _write_json(self, channel: ch.Channel, t_s: float, payload: bytes) -> None:
         channel_id = self._channels.get(channel.topic) or self._register(channel)
         ns = ch.nanoseconds(t_s)
-        self._writer.add_message(channel_id, log_time=ns, data=_json(data), publish_time=ns)
+        self._writer.add_message(channel_id, log_time=ns, data=payload, publish_time=ns)
         self.messages += 1
 
     def run(self, *, source: str, start_s: float, brief: Any, rng_state: Any, stack: Any) -> None:
@@ -181,7 +176,7 @@ class RunRecorder:
                 (ch.LEFT_IMAGE, event.left, "left"),
                 (ch.RIGHT_IMAGE, event.right, "right"),
             ):
-                self._write(channel, event.t_s, _png_message(event.t_s, image, side))
+                self._write_json(channel, event.t_s, _png_message(event.t_s, image, side))
             height, width = event.left.shape[:2]
             data = {
                 "t_s": event.t_s,
@@ -258,16 +253,16 @@ class RunRecorder:
         self._file.close()
 
 
-def _png_message(t_s: float, image: np.ndarray, side: str) -> dict[str, Any]:
-    ok, png = cv2.imencode(".png", image, PNG_OPTIONS)
-    if not ok:
-        raise ValueError(f"cannot PNG-encode a {image.shape} image")
-    return {
-        "timestamp": ch.timestamp(t_s),
-        "frame_id": f"cam_{side}",
-        "data": base64.b64encode(png.tobytes()).decode("ascii"),
-        "format": "png",
-    }
+def _png_message(t_s: float, image: np.ndarray, side: str) -> bytes:
+    """``foxglove.CompressedImage`` as JSON, put together around the PNG's base64 text.
+
+    The base64 alphabet needs no JSON escaping, so the image is never scanned by the JSON
+    encoder; the rest is the same JSON ``_json`` writes (``tests/telemetry/test_run_log.py``).
+    """
+    head = _json({"timestamp": ch.timestamp(t_s), "frame_id": f"cam_{side}"})
+    return b"".join(
+        (head[:-1], b',"data":"', base64.b64encode(encode_png(image)), b'","format":"png"}')
+    )
 
 
 def _png_image(message: dict[str, Any]) -> np.ndarray:

@@ -90,6 +90,9 @@ def test_a_bad_calibration_file_names_the_key(tmp_path):
 
 
 GOOD_WIDTH = "image_width: 320"
+# The left camera's focal length, as the matrix's first number: OpenCV 4.6 (bookworm's) writes
+# it 2.6064507456824111e+02, OpenCV 5 260.64507456824111.
+FOCAL = re.compile(r"data: \[ (260\.6\d*|2\.606\d*e\+02),")
 
 
 @pytest.mark.parametrize(
@@ -103,11 +106,11 @@ GOOD_WIDTH = "image_width: 320"
         (lambda t: t.replace(GOOD_WIDTH, "image_width: 1000000000"), "1 to 16384 px a side"),
         (lambda t: t.replace(GOOD_WIDTH, 'image_width: "abc"'), "must be a number"),
         (
-            lambda t: t.replace("data: [ 260.6", 'data: [ "abc", 260.6', 1),
+            lambda t: FOCAL.sub(r'data: [ "abc", \1,', t, count=1),
             "'camera_matrix_left' must be a matrix of 9 numbers",
         ),
         (
-            lambda t: re.sub(r"data: \[ 260\.6\d*,", "data: [ .Nan,", t, count=1),
+            lambda t: FOCAL.sub("data: [ .Nan,", t, count=1),
             "must be a finite array",
         ),
         (
@@ -123,7 +126,7 @@ def test_a_malformed_calibration_is_one_line_naming_what_is_wrong(tmp_path, mang
     path = tmp_path / "calib.yaml"
     save_rig_calibration(path, RIG)
     text = path.read_text()
-    assert GOOD_WIDTH in text and "data: [ 260.6" in text
+    assert GOOD_WIDTH in text and FOCAL.search(text)
     path.write_text(mangle(text))
     with pytest.raises(ConfigError) as caught:
         load_rig_calibration(path)

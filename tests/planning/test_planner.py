@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 
 import numpy as np
@@ -144,7 +145,11 @@ def test_the_map_says_where_it_changed():
 
 def test_every_typed_failure_is_reachable():
     cm = CostMap()
-    planner = Planner(cm, tables=TABLES, params=PlannerParams(timeout_s=0.0))
+    # The wall-clock guard, on a clock that moves 1 s a reading: it fires at its first look
+    # (after 256 expansions) on any machine.
+    seconds = itertools.count()
+    params = PlannerParams(timeout_s=0.5)
+    planner = Planner(cm, tables=TABLES, params=params, clock=lambda: float(next(seconds)))
     far = planner.plan(np.array([-30.0, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
     assert far.failure.kind is FailureKind.OUTSIDE_MAP and "outside" in far.failure.message
     on_net = planner.plan(np.array([-0.2, 0.0, 0.0]), pose_goal(-5.0, 0.0, 0.0))
@@ -233,8 +238,9 @@ def test_coastal_cost_keeps_the_path_nearer_the_lines():
     cm = CostMap()
     start, goal = np.array([-11.2, 2.1, 0.0]), pose_goal(-3.5, 2.1, 0.0)
     plain = Planner(cm, tables=TABLES).plan(start, goal)
-    # ~10k expansions: a generous deadline, so that a loaded machine changes nothing here
-    params = PlannerParams(line_weight=3.0, timeout_s=60.0)
+    # ~10k expansions, within the default budget of expansions (no wall-clock deadline: the
+    # answer must not depend on the machine's speed)
+    params = PlannerParams(line_weight=3.0)
     coastal = Planner(cm, tables=TABLES, params=params).plan(start, goal)
     assert plain.ok and coastal.ok
 

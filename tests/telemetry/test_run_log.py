@@ -101,6 +101,8 @@ def test_the_file_is_an_mcap_with_foxglove_schemas_that_any_reader_opens(tmp_pat
     } <= schemas
     assert all(c.message_encoding == "json" for c in topics.values())
     assert images[0]["format"] == "png" and images[0]["timestamp"] == {"sec": 0, "nsec": 50_000_000}
+    assert set(images[0]) == {"timestamp", "frame_id", "data", "format"}
+    assert images[0]["frame_id"] == "cam_left"
     assert "/stack/pose/mcl" in topics
 
 
