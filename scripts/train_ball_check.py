@@ -3,8 +3,9 @@
     python scripts/train_ball_check.py [--out ballbot/perception/ball_check.npz] [--json FILE]
 
 Training blobs are what the classical stages pass (the detector run with no check): on the real
-dev photos (``../shared/data/real_court_photos/dev``, the full 640x480 and a half-size copy,
-the robot's 320x240), labelled a ball when the blob's box meets a labelled box at IoU >= 0.3;
+dev photos (``../shared/data/real_court_photos/dev``, the full 640x480 and copies at 0.75 and
+half size, the robot's 320x240), labelled a ball when the blob's box meets a labelled box at
+IoU >= 0.3;
 and on the twin's renders (seeds the benchmark does not use: it uses 2026 and 2027), labelled a
 ball when the blob's centre lies on a ball's box. Never the eval photos.
 
@@ -45,7 +46,9 @@ PHOTOS = Path(__file__).resolve().parents[2] / "shared" / "data" / "real_court_p
 RENDER_SEEDS = (11, 12, 13)
 RENDERS_PER_SEED = 60
 FOLDS, FOLD_SEED = 5, 18
-L2 = 10.0  # on the expanded terms (a 22-feature model's 275): fewer, firmer weights
+# The photo as labelled, and smaller copies: a ball further off, the robot's 320x240 at 0.5.
+DEV_SCALES = (1.0, 0.75, 0.5)
+L2 = 10.0  # on the expanded terms (a 25-feature model's 350): fewer, firmer weights
 # The robot sees the twin's kind of image (320x240, its camera): a render's blob counts for
 # three photo blobs, so the check keeps the far, dim balls of a sunset render.
 RENDER_WEIGHT = 3.0
@@ -86,7 +89,7 @@ def blob_is_ball(blobs: PhotoBlobs) -> np.ndarray:
     )
 
 
-def dev_photos(scales=(1.0, 0.5)) -> dict[str, list[PhotoBlobs]]:
+def dev_photos(scales=DEV_SCALES) -> dict[str, list[PhotoBlobs]]:
     """Blobs of every dev photo, at each scale (the first is the photo as labelled)."""
     labels = json.loads((PHOTOS / "annotations.json").read_text())["images"]
     out = {}

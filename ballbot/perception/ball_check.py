@@ -44,6 +44,9 @@ FEATURES = (
     "hue_spread",
     "saturation_unposterized",
     "aspect",
+    "yellowness_dog_max",
+    "is_spot",
+    "yellowness_contrast",
 )
 N_TERMS = len(FEATURES) + len(FEATURES) * (len(FEATURES) + 1) // 2  # linear and quadratic
 
@@ -136,28 +139,27 @@ def load_check(path: Path = SHIPPED) -> BallCheck:
 def blob_features(
     crop_bgr: np.ndarray,
     posterized: np.ndarray,
-    contrast: np.ndarray,
+    maps: tuple[np.ndarray, np.ndarray],
     blob: np.ndarray,
     *,
     rho: float,
     delta: float,
     is_part: bool,
+    is_spot: bool = False,
 ) -> np.ndarray:
     """(F,) features of one blob, in the order of ``FEATURES``.
 
     Args:
         crop_bgr: (h, w, 3) uint8 image crop around the blob.
         posterized: (h, w, 3) uint8 its mean-shift posterization.
-        contrast: (h, w) float R - B above the local background (ball_candidates.py).
+        maps: (h, w) float R - B above the local background, and the yellowness DoG.
         blob: (h, w) bool the blob's pixels.
         rho: the blob's major/minor axis ratio.
         delta: 1 - area/ellipse area.
         is_part: the blob is one part of a blob cut up (touching balls, a ball on a line).
+        is_spot: the blob is a spot (ball_spots.py), not a mean-shift blob.
     """
-    area = int(blob.sum())
-    ring = cv2.dilate(blob.astype(np.uint8), np.ones((5, 5), np.uint8)) == 0
-    if not ring.any():
-        ring = ~blob
+    (contrast, dog), area, ring = maps, int(blob.sum()), _ring(blob)
     hsv = cv2.cvtColor(posterized, cv2.COLOR_BGR2HSV).astype(np.float32)
     hsv_crop = cv2.cvtColor(crop_bgr, cv2.COLOR_BGR2HSV).astype(np.float32)
     rgb = crop_bgr[:, :, ::-1].astype(np.float32) + 1.0
@@ -165,8 +167,7 @@ def blob_features(
     rb = crop_bgr[:, :, 2].astype(np.float32) - crop_bgr[:, :, 0].astype(np.float32)
     inside = hsv[blob].mean(axis=0)
     inside_crop, around = hsv_crop[blob].mean(axis=0), np.median(hsv_crop[ring], axis=0)
-    rows, cols = np.nonzero(blob)
-    width, height = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
+    width, height = (int(np.ptp(ix)) + 1 for ix in np.nonzero(blob)[::-1])
     return np.array(
         [
             inside[0],
@@ -191,5 +192,22 @@ def blob_features(
             float(hsv_crop[blob][:, 0].std()),
             float(inside_crop[1]),
             max(width, height) / min(width, height),
+            *_yellowness_terms(crop_bgr, dog, blob, ring, is_spot),
         ]
     )
+
+
+def _ring(blob: np.ndarray) -> np.ndarray:
+    """(h, w) bool the pixels more than 2 px from the blob (all others where there are none)."""
+    ring = cv2.dilate(blob.astype(np.uint8), np.ones((5, 5), np.uint8)) == 0
+    return ring if ring.any() else ~blob
+
+
+def _yellowness_terms(
+    crop_bgr: np.ndarray, dog: np.ndarray, blob: np.ndarray, ring: np.ndarray, is_spot: bool
+) -> tuple[float, float, float]:
+    """The blob's peak yellowness DoG, ``is_spot``, its yellowness R + G - 2B against the ring."""
+    channels = crop_bgr.astype(np.float32)
+    yellow = channels[:, :, 2] + channels[:, :, 1] - 2.0 * channels[:, :, 0]
+    contrast = float(yellow[blob].mean() - np.median(yellow[ring]))
+    return float(dog[blob].max()), float(is_spot), contrast

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import cv2
 import numpy as np
@@ -32,7 +31,15 @@ from ballbot.perception.ball_candidates import (
     despeckled,
 )
 from ballbot.perception.ball_check import BallCheck, blob_features, shipped_check
+from ballbot.perception.ball_detection import BallDetection, suppress_duplicates
 from ballbot.perception.ball_size import BallSizeModel
+from ballbot.perception.ball_spots import (
+    SpotParams,
+    coarse_dog,
+    spot_detections,
+    yellowness,
+    yellowness_dog,
+)
 from ballbot.perception.blob_split import inscribed_part, split_blob
 
 TINY_BLOB_PX = 12  # fewer pixels than this carry no useful ellipse
@@ -45,6 +52,7 @@ class BallDetectorParams:
 
     Attributes:
         candidates: the candidate stage (ball_candidates.py).
+        spots: the small-ball stage (ball_spots.py); None leaves small balls to the mean shift.
         max_candidates: most candidate regions examined per frame (the most ball-sized).
         crop_margin_px: context around a candidate for the mean shift, at least ...
         crop_margin_frac: ... and this fraction of the candidate's larger side: a candidate
@@ -73,12 +81,17 @@ class BallDetectorParams:
             around it (its pixels' fringe brings the mean under the candidates' 14).
         max_chromaticity_step: the blob's pixels are this close to the seed's chromaticity.
         split_core_fraction: a blob that is no ball is split where its distance transform
-            exceeds this fraction of its maximum (blob_split.py).
+            exceeds this fraction of its maximum (blob_split.py) ...
+        overlap_core_fraction: ... or this, when that leaves one core and two balls' worth
+            of blob (balls that overlap in the image).
+        pair_min_rho: a blob that passes as a ball but is this elongated is split too, its
+            parts judged beside it (the duplicate suppression keeps the parts when both pass).
         horizon_margin_px: search from this many rows above the horizon.
         check: the learned last stage (ball_check.py); None keeps every blob that passed.
     """
 
     candidates: CandidateParams = CandidateParams()
+    spots: SpotParams | None = SpotParams()
     max_candidates: int = 24
     crop_margin_px: int = 5
     crop_margin_frac: float = 0.75
@@ -96,40 +109,10 @@ class BallDetectorParams:
     min_pale_contrast: float = 10.0
     max_chromaticity_step: float = 0.09
     split_core_fraction: float = 0.6
+    overlap_core_fraction: float = 0.8
+    pair_min_rho: float = 1.4
     check: BallCheck | None = field(default_factory=shipped_check, compare=False)
     horizon_margin_px: int = 4
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class BallDetection:
-    """A ball found in an image.
-
-    Attributes:
-        centre_px: (u, v) of the blob's ellipse centre.
-        radius_px: mean semi-axis of the ellipse (or the blob's equivalent radius).
-        score: confidence in [0, 1] (colour, shape and size agreement).
-        box_xywh: the blob's bounding box.
-        area_px: blob pixels.
-        rho: major/minor axis ratio.
-        delta: 1 - area/ellipse area.
-    """
-
-    centre_px: tuple[float, float]
-    radius_px: float
-    score: float
-    box_xywh: tuple[int, int, int, int]
-    area_px: int
-    rho: float
-    delta: float
-
-    def to_json(self) -> dict[str, Any]:
-        """Box, score, centre and radius, rounded for a report."""
-        return {
-            "box_xywh": list(self.box_xywh),
-            "score": round(self.score, 4),
-            "centre_px": [round(c, 2) for c in self.centre_px],
-            "radius_px": round(self.radius_px, 2),
-        }
 
 
 @dataclass(slots=True)
@@ -181,13 +164,24 @@ def detect_balls(
     )
     if trace is not None:
         trace.candidates = candidates
+    yellow = yellowness(image_bgr)
+    dog = yellowness_dog(yellow, params.spots or SpotParams())
     # max_candidates is per 320x240 frame: a larger photo shows more of the court.
     most = max(params.max_candidates, round(params.max_candidates * height * width / 76800))
     found: list[tuple[BallDetection, np.ndarray]] = []
     for box, radius_range in candidate_regions(
         candidates, absolute, size_model.radius_range_px, most
     ):
-        found += _examine(image_bgr, contrast, box, radius_range, params, trace)
+        found += _examine(image_bgr, (contrast, dog), box, radius_range, params, trace)
+    if params.spots is not None:
+        allowed = np.zeros((height, width), bool)
+        allowed[first_row:] = True
+        if ignore is not None:
+            allowed &= ~ignore
+        coarse = coarse_dog(yellow, params.spots)
+        found += spot_detections(
+            image_bgr, (contrast, dog, coarse), allowed, size_model, params.spots
+        )
     found = suppress_duplicates(_checked(found, params.check, trace))
     if not multi and found:
         return [max(found, key=lambda d: d.area_px)]
@@ -196,7 +190,7 @@ def detect_balls(
 
 def _examine(
     image: np.ndarray,
-    contrast: np.ndarray,
+    maps: tuple[np.ndarray, np.ndarray],
     box: tuple[int, int, int, int],
     radius_range: tuple,
     params: BallDetectorParams,
@@ -206,14 +200,15 @@ def _examine(
 
     A blob that fails as one ball for its shape or size (two touching balls, a ball and the
     line or the tape it lies on) is cut into the balls it may hold and each part judged.
+    ``maps``: the image's R - B ``contrast_map`` and its ``yellowness_dog``.
     """
+    contrast, dog = maps
     x, y, w, h = box
     m = max(params.crop_margin_px, math.ceil(params.crop_margin_frac * max(w, h)))
     x0, y0 = max(0, x - m), max(0, y - m)
     x1, y1 = min(image.shape[1], x + w + m), min(image.shape[0], y + h + m)
     crop = np.ascontiguousarray(image[y0:y1, x0:x1])
-    # maxLevel 0: at full resolution (the default pyramid level 1 smears a 3 px ball's colour
-    # over its neighbours when it is upsampled back).
+    # maxLevel 0: the default level 1 smears a 3 px ball's colour over its neighbours.
     posterized = cv2.pyrMeanShiftFiltering(
         crop, params.meanshift_spatial_px, _colour_window(crop, params), maxLevel=0
     )
@@ -227,24 +222,27 @@ def _examine(
     blob = _flood(posterized, seed, yellow & _same_chromaticity(posterized, seed, params))
     verdict, detection = _judge(blob, posterized, contrast_crop, (x0, y0), radius_range, params)
     judged = [(blob, verdict, detection)]
-    parts = _parts(blob, params) if detection is None and verdict in SPLIT_VERDICTS else []
-    if parts:
-        judged = [
-            (p, *_judge(p, posterized, contrast_crop, (x0, y0), radius_range, params))
-            for p in parts
-        ]
+    if detection is None:
+        parts = _parts(blob, params) if verdict in SPLIT_VERDICTS else []
+        judged = judged if not parts else []
+    else:  # an elongated ball may be two merged: its parts are judged beside it
+        parts = _pair(blob, params) if detection.rho >= params.pair_min_rho else []
+    judged += [
+        (p, *_judge(p, posterized, contrast_crop, (x0, y0), radius_range, params)) for p in parts
+    ]
     if trace is not None:
-        for part, verdict, _ in judged:
-            contours, _ = cv2.findContours(
-                part.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
-            )
-            if contours:
-                trace.components.append((contours[0] + np.array([x0, y0]), verdict))
+        _record(trace, [(part, verdict) for part, verdict, _ in judged], (x0, y0))
     return [
         (
             d,
             blob_features(
-                crop, posterized, contrast_crop, p, rho=d.rho, delta=d.delta, is_part=bool(parts)
+                crop,
+                posterized,
+                (contrast_crop, dog[y0:y1, x0:x1]),
+                p,
+                rho=d.rho,
+                delta=d.delta,
+                is_part=p is not blob,
             ),
         )
         for p, _, d in judged
@@ -252,17 +250,41 @@ def _examine(
     ]
 
 
+def _record(trace: DetectionTrace, judged: list, offset: tuple[int, int]) -> None:
+    """Each judged blob's outline and verdict, in image coordinates, into the trace."""
+    for part, verdict in judged:
+        contours, _ = cv2.findContours(
+            part.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
+        )
+        if contours:
+            trace.components.append((contours[0] + np.array(offset), verdict))
+
+
+def _pair(blob: np.ndarray, params: BallDetectorParams) -> list[np.ndarray]:
+    """The balls a round-enough but elongated blob splits into (none when it does not)."""
+    for fraction in (params.split_core_fraction, params.overlap_core_fraction):
+        parts = split_blob(blob, fraction)
+        if len(parts) > 1:
+            return parts
+    return []
+
+
 def _parts(blob: np.ndarray, params: BallDetectorParams) -> list[np.ndarray]:
     """A blob that is no ball, cut into the balls it may hold (none if it cannot be cut).
 
     Touching balls split at the humps of the distance transform; a single hump is a ball
-    grown into something beside it, and its largest inscribed disc is what is left of it.
+    grown into something beside it, and its largest inscribed disc is what is left of it;
+    unless what lies beside the disc is as thick as a ball: then two balls overlapping so much
+    that their neck is nearly as wide as they are, split again at a higher core fraction.
     """
     parts = split_blob(blob, params.split_core_fraction)
     if len(parts) > 1:
         return parts
     inscribed = inscribed_part(blob)
-    return [] if inscribed is None or np.array_equal(inscribed, blob) else [inscribed]
+    if inscribed is None:
+        parts = split_blob(blob, params.overlap_core_fraction)
+        return parts if len(parts) > 1 else []
+    return [] if np.array_equal(inscribed, blob) else [inscribed]
 
 
 def _checked(
@@ -457,12 +479,3 @@ def _score(
     expected = (low + high) / 2
     size = max(0.0, 1.0 - abs(radius - expected) / max(high - low, 1e-6))
     return float(np.clip(0.4 * colour + 0.4 * shape + 0.2 * size, 0.0, 1.0))
-
-
-def suppress_duplicates(found: list[BallDetection]) -> list[BallDetection]:
-    """Keep the best of detections whose centres lie within each other's radius."""
-    kept: list[BallDetection] = []
-    for detection in sorted(found, key=lambda d: -d.score):
-        if all(math.dist(detection.centre_px, k.centre_px) > max(k.radius_px, 1.5) for k in kept):
-            kept.append(detection)
-    return kept

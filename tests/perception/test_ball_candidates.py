@@ -78,6 +78,7 @@ def test_a_pale_ball_is_found_by_its_contrast_with_the_court_around_it():
         unchecked,
         candidates=dataclasses.replace(params.candidates, relative_red_minus_blue=255),
         min_pale_contrast=255.0,
+        spots=None,  # the spot stage (ball_spots.py) finds it by its yellowness instead
     )
     assert detect_balls(image, ANY_SIZE, absolute_only) == []
 

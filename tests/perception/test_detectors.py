@@ -110,9 +110,10 @@ def test_a_far_ball_in_the_dusk_is_not_averaged_into_the_court():
     assert [d.centre_px for d in found] == [pytest.approx((151, 101.5), abs=0.8)]
     # With the daylight window the ball's blob is averaged into the court and comes out too
     # dark for a ball; only the floor kept for a blob that is much redder than its court
-    # (min_value_contrasted) still lets it through, so that floor is held at daylight's here.
+    # (min_value_contrasted) still lets it through, so that floor is held at daylight's here;
+    # and the spot stage (ball_spots.py), which finds it without the mean shift, is off.
     daylight_window = BallDetectorParams(
-        meanshift_min_scale=1.0, meanshift_reference_level=1.0, min_value_contrasted=60
+        meanshift_min_scale=1.0, meanshift_reference_level=1.0, min_value_contrasted=60, spots=None
     )
     assert detect_balls(image, PixelSizeModel(0.5, 4.3), daylight_window) == []
 
@@ -127,7 +128,8 @@ def test_a_dim_ball_much_redder_than_its_court_is_a_ball_below_the_daylight_valu
     assert params.min_value_contrasted < 58 < params.min_value + 1
     found = detect_balls(image, PixelSizeModel(0.5, 4.3), params)
     assert [d.centre_px for d in found] == [pytest.approx((150, 100), abs=0.8)]
-    floor_at_daylight = BallDetectorParams(min_value_contrasted=params.min_value)
+    # (the spot stage, which has no value floor, off)
+    floor_at_daylight = BallDetectorParams(min_value_contrasted=params.min_value, spots=None)
     assert detect_balls(image, PixelSizeModel(0.5, 4.3), floor_at_daylight) == []
 
 

@@ -1,0 +1,157 @@
+"""Small balls as spots: peaks of a difference of Gaussians over the image's yellowness.
+
+A far ball in a hazy photo is a few pixels across and pale: its hue and saturation sit near the
+court's, its R - B stands a little above the court's, and the mean shift (ball_detector.py)
+averages it into the court or joins it to the line it lies on. What still tells it is a small,
+round spot yellower than what surrounds it: a peak of the difference of Gaussians (a
+scale-space blob detector, Lindeberg 1998; Lowe 2004 for the DoG as the Laplacian's
+approximation) over the yellowness R + G - 2B, which is near zero on the grey lines and the
+green court alike and large on optic yellow. A white line is no peak of it (R + G - 2B ~ 0), and
+a long yellowish fringe is a ridge, not a peak. Each peak's blob is the connected pixels around
+it whose DoG is at least half the peak's: the spot as wide as the ball, whatever its contrast.
+A spot is kept only where it is the scale-space extremum over the two scales: a peak that
+responds more at twice the scale (the same DoG on the half-size image) is the lit middle of a
+larger ball, which the mean shift outlines whole.
+The learned check (ball_check.py) judges the spots with the other blobs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ballbot.perception.ball_check import blob_features
+from ballbot.perception.ball_detection import BallDetection
+from ballbot.perception.ball_size import BallSizeModel
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SpotParams:
+    """Tuning of the spot stage.
+
+    Attributes:
+        inner_sigma_px: the DoG's narrow Gaussian (a ball of 2-5 px radius responds most).
+        outer_sigma_px: its wide one (the court around the ball).
+        min_response: a peak's DoG of R + G - 2B (0-510 scale) at least this; the court's
+            texture, JPEG and salt noise reach ~10 at their 99.5th percentile.
+        blob_fraction: a spot's pixels have at least this fraction of its peak's response.
+        max_radius_px: spots of a larger equivalent radius are left to the mean shift.
+        max_spots: most spots per 320x240 of image, strongest first.
+        window_px: half-width of the window a spot's blob is grown in.
+    """
+
+    inner_sigma_px: float = 1.5
+    outer_sigma_px: float = 4.0
+    min_response: float = 12.0
+    blob_fraction: float = 0.5
+    max_radius_px: float = 5.0
+    max_spots: int = 24
+    window_px: int = 8
+
+
+def yellowness(image_bgr: np.ndarray) -> np.ndarray:
+    """(H, W) float32 R + G - 2B."""
+    channels = image_bgr.astype(np.float32)
+    return channels[:, :, 2] + channels[:, :, 1] - 2.0 * channels[:, :, 0]
+
+
+def yellowness_dog(yellow: np.ndarray, params: SpotParams) -> np.ndarray:
+    """(H, W) float32 difference of Gaussians of the ``yellowness``."""
+    narrow = cv2.GaussianBlur(yellow, (0, 0), params.inner_sigma_px)
+    wide = cv2.GaussianBlur(yellow, (0, 0), params.outer_sigma_px)
+    return narrow - wide
+
+
+def coarse_dog(yellow: np.ndarray, params: SpotParams) -> np.ndarray:
+    """(H/2, W/2) float32 the same DoG at twice the scale (on the half-size yellowness)."""
+    return yellowness_dog(cv2.pyrDown(yellow), params)
+
+
+def spot_peaks(
+    dog: np.ndarray, coarse: np.ndarray, params: SpotParams, allowed: np.ndarray
+) -> list[tuple[int, int]]:
+    """(col, row) of the strongest local maxima of ``dog`` inside ``allowed``, strongest first.
+
+    Only the peaks whose response at twice the scale (``coarse``, half size) is not larger.
+    """
+    peaks = (dog >= cv2.dilate(dog, np.ones((5, 5), np.uint8))) & allowed
+    peaks &= dog >= params.min_response
+    rows, cols = np.nonzero(peaks)
+    half_rows = np.minimum(rows // 2, coarse.shape[0] - 1)
+    half_cols = np.minimum(cols // 2, coarse.shape[1] - 1)
+    finest = coarse[half_rows, half_cols] <= dog[rows, cols]
+    rows, cols = rows[finest], cols[finest]
+    most = max(params.max_spots, round(params.max_spots * dog.size / 76800))
+    order = np.argsort(-dog[rows, cols], kind="stable")[:most]
+    return [(int(cols[i]), int(rows[i])) for i in order]
+
+
+def spot_blob(
+    dog: np.ndarray, peak: tuple[int, int], params: SpotParams
+) -> tuple[tuple[int, int], np.ndarray] | None:
+    """The spot around ``peak``: (crop origin x, y) and its (h, w) bool pixels in the crop.
+
+    The crop is the window around the peak grown by a margin, so the blob never reaches its
+    edge; None when the blob does (it is part of something larger) or is larger than a spot.
+    """
+    col, row = peak
+    m = params.window_px
+    x0, y0 = max(0, col - m), max(0, row - m)
+    x1, y1 = min(dog.shape[1], col + m + 1), min(dog.shape[0], row + m + 1)
+    window = dog[y0:y1, x0:x1] >= params.blob_fraction * dog[row, col]
+    _, labels = cv2.connectedComponents(window.astype(np.uint8), connectivity=4)
+    blob = labels == labels[row - y0, col - x0]
+    if blob[0].any() or blob[-1].any() or blob[:, 0].any() or blob[:, -1].any():
+        return None
+    if np.sqrt(blob.sum() / np.pi) > params.max_radius_px:
+        return None
+    return (x0, y0), blob
+
+
+def spot_detections(
+    image: np.ndarray,
+    maps: tuple[np.ndarray, np.ndarray, np.ndarray],
+    allowed: np.ndarray,
+    size_model: BallSizeModel,
+    params: SpotParams,
+) -> list[tuple[BallDetection, np.ndarray]]:
+    """The spots as ball-sized and round as balls, with their features for the learned check.
+
+    No colour test here: a spot is yellower than the court around it by construction, and
+    how pale a ball may be is the learned check's to judge from the features. ``maps``: the
+    R - B contrast, the yellowness DoG and the same at twice the scale.
+    """
+    contrast, dog, coarse = maps
+    out = []
+    for peak in spot_peaks(dog, coarse, params, allowed):
+        spot = spot_blob(dog, peak, params)
+        if spot is None:
+            continue
+        (x0, y0), blob = spot
+        rows, cols = np.nonzero(blob)
+        w, h = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
+        low, high = size_model.radius_range_px(y0 + float(rows.mean()))
+        radius = math.sqrt(blob.sum() / math.pi)
+        if not low <= radius <= high or max(w, h) > 2 * min(w, h) + 1:
+            continue
+        window = (slice(y0, y0 + blob.shape[0]), slice(x0, x0 + blob.shape[1]))
+        crop = np.ascontiguousarray(image[window])
+        rho = max(w, h) / min(w, h)
+        detection = BallDetection(
+            centre_px=(x0 + float(cols.mean()), y0 + float(rows.mean())),
+            radius_px=radius,
+            score=0.5,
+            box_xywh=(x0 + int(cols.min()), y0 + int(rows.min()), w, h),
+            area_px=int(blob.sum()),
+            rho=rho,
+            delta=0.0,
+        )
+        maps_crop = (contrast[window], dog[window])
+        features = blob_features(
+            crop, crop, maps_crop, blob, rho=rho, delta=0.0, is_part=False, is_spot=True
+        )
+        out.append((detection, features))
+    return out
