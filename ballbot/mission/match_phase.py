@@ -17,6 +17,8 @@ court frame, and which court places the frame showed well); no images, no I/O.
   where they were seen, after their tracks are gone (the cameras look elsewhere).
 - **Forgetting**: a remembered ball that frames showing its place well have not seen for
   ``forget_s`` is gone (a player picked it up, or it was never there).
+- **Watching**: a ball in view now (a confirmed track seen just now) where a dead ball would
+  be fetched, not known dead and not given up: a sweep holds its pan on it.
 - **Candidates**: where a confirmed track was last seen before it left the view, not known
   dead (a ball still rolling as the cameras panned on): the parked sweep looks there again.
 """
@@ -229,6 +231,17 @@ class MatchModel:
         self._last_seen = now
         known = [b.position_m for b in self.known]
         self.candidates = [c for c in self.candidates if not self._near(c, known, CANDIDATE_M)]
+
+    def watching(self, tracks: list[Track]) -> bool:
+        """Whether a ball in view (``tracks``: seen just now) may be dying (module docstring)."""
+        known = [b.position_m for b in self.known]
+        for track in tracks:
+            xy = track.position_m
+            if not bool(self.fetchable(xy[None])[0]) or self._given_up_at(xy):
+                continue
+            if not self._near(xy, known, SAME_BALL_M):
+                return True
+        return False
 
     @staticmethod
     def _near(xy: np.ndarray, places: list[np.ndarray], within_m: float) -> bool:
