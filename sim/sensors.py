@@ -60,19 +60,39 @@ class Gyro:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ImageModel:
-    """What the PS Eye does to the scene the renderer draws: lens blur and sensor noise.
+    """What the PS Eye does to the scene the renderer draws: optics, sensor and colour pipeline.
 
     MuJoCo renders a perfect pinhole with no anti-aliasing: every edge a step, every far ball a
-    few pure-colour pixels. The real camera's optics blur (a Gaussian of about 0.6 px at
-    320x240) and its small sensor adds noise (a few digital numbers, more in the dark).
+    few pure-colour pixels. A real camera records less than that, in this order:
+
+    1. the lens blurs (a Gaussian of about 0.6 px at 320x240: the luma edges of the real photos'
+       5-12 px balls fit 0.4-0.6 px, the renders' 0.5-0.6 px with it);
+    2. the small sensor adds noise (a few digital numbers, more in the dark);
+    3. the colour pipeline mutes and smears colour: a cheap sensor's colour filters leak into one
+       another and its colour matrix does not undo all of it, so colours come out paler than the
+       scene's (``saturation``: chroma scaled about the grey of the same luma); the PS Eye sends
+       YUV 4:2:2 (one chroma sample per two pixels, interpolated from a Bayer mosaic), so its
+       chroma is wider than its luma (``chroma_blur_sigma_px``, a Gaussian on Cr and Cb).
+
+    Measured on far balls 5-12 px across (``benchmarks/render_realism.py``, docs/models.md): the
+    photos' balls and court have about half the renders' saturation, and their chroma edges are
+    1.7-2.0 px wide against luma's 0.4-0.6 px; a far ball is pale and fuzzy in colour, sharp in
+    brightness. ``PHOTO_MATCHED`` is that colour stage. The default leaves colour as rendered:
+    on photo-matched renders the ball detector misses most balls beyond 6 m (docs/perception.md,
+    Renders against photos), so the twin keeps the renders its targets were set on until the
+    detector handles them.
 
     Attributes:
         blur_sigma_px: Gaussian blur standard deviation (0: none).
         noise_std: additive Gaussian noise, digital numbers (0-255).
+        saturation: chroma kept (Cr and Cb about 128 scaled by it; 1: as rendered).
+        chroma_blur_sigma_px: Gaussian blur of the chroma channels (0: none).
     """
 
     blur_sigma_px: float = 0.6
     noise_std: float = 2.0
+    saturation: float = 1.0
+    chroma_blur_sigma_px: float = 0.0
 
     def apply(self, image_bgr: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The image as the camera would record it (a new uint8 array)."""
@@ -91,13 +111,30 @@ class ImageModel:
         return noise
 
     def corrupt(self, image_bgr: np.ndarray, noise: np.ndarray | None) -> np.ndarray:
-        """Blur ``image_bgr`` and add ``noise`` (from ``noise``; consumed) as uint8."""
+        """Blur ``image_bgr``, add ``noise`` (from ``noise``; consumed), mute its colour: uint8."""
         out = image_bgr
         if self.blur_sigma_px > 0:
             out = cv2.GaussianBlur(out, (0, 0), self.blur_sigma_px)
-        if noise is None:
-            return out
-        # In place, the same float32 sums as ``clip(out.astype(float32) + noise, 0, 255)``.
-        noise += out
-        np.clip(noise, 0, 255, out=noise)
-        return noise.astype(np.uint8)
+        if noise is not None:
+            # In place, the same float32 sums as ``clip(out.astype(float32) + noise, 0, 255)``.
+            noise += out
+            np.clip(noise, 0, 255, out=noise)
+            out = noise.astype(np.uint8)
+        return self.colour(out)
+
+    def colour(self, image_bgr: np.ndarray) -> np.ndarray:
+        """The colour pipeline of step 3 on a uint8 image (the image itself when it is neutral)."""
+        if self.saturation == 1.0 and self.chroma_blur_sigma_px <= 0:
+            return image_bgr
+        luma, *chroma = cv2.split(cv2.cvtColor(image_bgr, cv2.COLOR_BGR2YCrCb))
+        for i, channel in enumerate(chroma):
+            if self.chroma_blur_sigma_px > 0:
+                channel = cv2.GaussianBlur(channel, (0, 0), self.chroma_blur_sigma_px)
+            # 128 + saturation (c - 128), rounded and saturated to uint8.
+            beta = 128.0 * (1.0 - self.saturation)
+            chroma[i] = cv2.convertScaleAbs(channel, alpha=self.saturation, beta=beta)
+        return cv2.cvtColor(cv2.merge([luma, *chroma]), cv2.COLOR_YCrCb2BGR)
+
+
+# The colour stage the real photos' far balls call for (docs/models.md): not yet the default.
+PHOTO_MATCHED = ImageModel(saturation=0.5, chroma_blur_sigma_px=1.6)

@@ -116,6 +116,9 @@ def test_image_model_in_place_is_the_float32_formula():
     blurred = cv2.GaussianBlur(image, (0, 0), model.blur_sigma_px)
     formula = np.clip(blurred.astype(np.float32) + noise, 0, 255).astype(np.uint8)
     np.testing.assert_array_equal(model.apply(image, np.random.default_rng(2)), formula)
+    muted = dataclasses.replace(model, saturation=0.5, chroma_blur_sigma_px=1.6)
+    applied = muted.apply(image, np.random.default_rng(2))
+    np.testing.assert_array_equal(applied, muted.colour(formula))
 
 
 def test_cached_grain_and_blocked_texture_are_the_whole_array_formulas():
