@@ -25,6 +25,7 @@ def test_a_ball_boy_loads_into_si_with_its_defaults():
     assert task.park == pytest.approx((-1.2, -6.6, math.pi / 2))
     assert task.deliver == pytest.approx((-13.2, -4.5, math.pi))
     assert (task.quiet_s, task.max_balls, task.retries, task.tick_hz) == (3.0, 2, 2, 10.0)
+    assert ball_boy(tour_after_delivery=True).driver.tour_after_delivery is True
 
 
 @pytest.mark.parametrize(
@@ -40,6 +41,7 @@ def test_a_ball_boy_loads_into_si_with_its_defaults():
         ({"deadafter_s": 2.0}, "did you mean 'dead_after_s'"),
         ({"park": [-5.0, 0.0, 0.0]}, "is on the court"),
         ({"deliver": [-11.8, -4.5, 0.0]}, "is on the court"),
+        ({"tour_after_delivery": 1}, "expected true or false"),
     ],
     ids=[
         "park-in-net",
@@ -52,6 +54,7 @@ def test_a_ball_boy_loads_into_si_with_its_defaults():
         "typo",
         "park-on-court",
         "deliver-on-line",
+        "tour-flag",
     ],
 )
 def test_a_bad_ball_boy_is_refused_by_name(driver, fragment):

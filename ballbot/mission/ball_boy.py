@@ -271,6 +271,7 @@ class BallBoyDriver:
             return Status.RUNNING
         self.delivered += self.carrying
         self.say(f"delivered {self.carrying}; {self.delivered} in all")
+        self._touring = self._touring or (self.task.tour_after_delivery and not self.searched)
         self.carrying, self._eject_from_s = 0, None
         return Status.SUCCESS
 

@@ -32,6 +32,9 @@ class BallBoyTask:
         retries: pickup attempts after the first, each from a new approach, before giving up.
         cruise_mps: the speed on clear, straight path.
         deliver_wait_s: at the delivery pose, the longest wait for a request before ejecting.
+        tour_after_delivery: after a delivery the point's search goes on, from the delivery
+            pose: its tour from where its first ball cut it short, or from its first viewpoint
+            (False: the point's first ball taken ends its search).
     """
 
     kind: ClassVar[str] = "ball_boy"
@@ -47,6 +50,7 @@ class BallBoyTask:
     retries: int = 2
     cruise_mps: float = 1.5
     deliver_wait_s: float = 0.0
+    tour_after_delivery: bool = False
 
     def __post_init__(self) -> None:
         if not all(math.isfinite(v) for v in (*self.park, *self.deliver)):

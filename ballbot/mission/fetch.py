@@ -167,10 +167,9 @@ class Fetch:
         boy = self.boy
         boy.stop_leg("ball taken")
         boy.carrying += 1
-        # The point's search ends with its first ball: a tour resumed after each delivery found
-        # few more balls in the sweep's matches and left most of them ending far from the
-        # parking spot (docs/ball_boy.md, "Measured").
-        boy.searched = True
+        # The point's search ends with its first ball, unless the brief says the tour goes on
+        # after the delivery (docs/ball_boy.md, "Measured": what each costs).
+        boy.searched = boy.searched or not boy.task.tour_after_delivery
         boy.match.remove(ball)
         boy.match.forget_near(ball.position_m, GHOST_M)  # its doubles, seen from far, are it
         self.target, self.arrived_s = None, None

@@ -130,6 +130,7 @@ def _ball_boy(table: Table) -> BallBoyTask:
         retries=table.integer("retries", defaults.retries, minimum=0, maximum=5),
         cruise_mps=number("cruise_mps", 0.05, 2.0),
         deliver_wait_s=number("deliver_wait_s", 0.0, 60.0),
+        tour_after_delivery=table.boolean("tour_after_delivery", defaults.tour_after_delivery),
     )
 
 

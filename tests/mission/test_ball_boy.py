@@ -44,6 +44,15 @@ def test_a_dead_ball_is_fetched_delivered_and_the_car_reparks():
     assert abs(math.remainder(end[2] - PARK[2], math.tau)) < math.radians(8.0)
 
 
+def test_told_to_tour_after_a_delivery_it_searches_on_from_the_delivery_pose():
+    task = BallBoyTask(park=PARK, deliver=DELIVER, tour_after_delivery=True)
+    driver, robot, balls, _ = ball_boy([ScriptedBall(position=np.array([-3.0, -2.0]))], task=task)
+    match = run(driver, robot, balls, until_s=42.0)
+    assert driver.mission().delivered == 1 and len(match.ejects) == 1
+    assert driver.branch == "search"  # not back to the parking spot first
+    assert driver.legs.is_("search")  # on its way to a viewpoint
+
+
 def test_a_ball_is_not_dead_while_play_is_live():
     """A ball at rest while another rolls fast: no fetch until the roll has been over a while."""
     rolling = ScriptedBall(

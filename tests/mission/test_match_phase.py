@@ -10,7 +10,7 @@ import pytest
 from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.mission import tour
 from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, PlayerMotion, Players
-from ballbot.mission.mount import SCAN_PANS_DEG
+from ballbot.mission.mount import GLANCE_S, SCAN_PANS_DEG
 from ballbot.mission.viewpoints import fetchable, footprint_on_court, in_play, nearest_exit
 from tests.mission.ball_boy_world import DELIVER, FakeTrack
 
@@ -178,9 +178,9 @@ def test_the_tour_finds_a_ball_sooner_than_going_round_the_court():
         for v in order:
             t += tour.travel_m(COURT, here, v.pose) / tour.TOUR_MPS + tour.LEG_S
             new = tour.seen(COURT, ROBOT, v.pose, v.pans_deg, grid) & unseen
-            total += (t + tour.LOOK_S * len(v.pans_deg) / 2) * new.sum()
+            total += (t + GLANCE_S * len(v.pans_deg) / 2) * new.sum()
             unseen &= ~new
-            t += tour.LOOK_S * len(v.pans_deg)
+            t += GLANCE_S * len(v.pans_deg)
             here = v.pose
         return total / (~parked).sum()
 
