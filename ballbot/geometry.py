@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CourtLine:
@@ -279,10 +281,10 @@ class Robot:
         Returns:
             (left_rad, right_rad), each shaped like ``steering_rad``.
         """
-        t = np.tan(np.asarray(steering_rad, dtype=float))
+        t = tm.tan(np.asarray(steering_rad, dtype=float))
         half_w, wheelbase = self.track_m / 2.0, self.wheelbase_m
-        left = np.arctan2(wheelbase * t, wheelbase - half_w * t)
-        right = np.arctan2(wheelbase * t, wheelbase + half_w * t)
+        left = tm.arctan2(wheelbase * t, wheelbase - half_w * t)
+        right = tm.arctan2(wheelbase * t, wheelbase + half_w * t)
         return left, right
 
 

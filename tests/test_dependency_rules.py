@@ -15,7 +15,7 @@ import pytest
 ROOT = Path(__file__).parent.parent
 TWIN = ("sim", "mujoco", "dm_control", "firmware_emulator")
 # Facts: modules that import nothing of the stack but each other.
-FACTS = ("ballbot.geometry", "ballbot.config", "ballbot.court_raster")
+FACTS = ("ballbot.geometry", "ballbot.config", "ballbot.court_raster", "ballbot.transcendental")
 # What the twin may see of the stack: the HAL, the telemetry interface, the facts, the scenario
 # descriptions and the stack's seam (Driver, Brief, the loop); never its algorithms.
 SIM_MAY_IMPORT = (
@@ -159,6 +159,33 @@ def no_global_random_state(path: str, source: str) -> list[str]:
     ]
 
 
+# numpy's functions that numpy 1.24-1.26 (AVX-512) computes by one of two routines, chosen by
+# where the arrays lie (ballbot/transcendental.py): the stack calls them only through that module.
+LAYOUT_DEPENDENT = ("sin", "cos", "tan", "arctan", "arctan2", "exp", "log", "power")
+
+
+def transcendentals_only_through_their_module(path: str, source: str) -> list[str]:
+    """``np.sin(x)`` of a strided ``x`` may give other bits run to run: ``tm.sin(x)`` does not."""
+    if path == "ballbot/transcendental.py":
+        return []
+    broken = []
+    for node in ast.walk(ast.parse(source)):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in ("np", "numpy")
+            and node.attr in LAYOUT_DEPENDENT
+        ):
+            broken.append(f"{path}:{node.lineno} uses {node.value.id}.{node.attr}")
+        elif isinstance(node, ast.ImportFrom) and node.module == "numpy":
+            broken += [
+                f"{path}:{node.lineno} imports numpy.{alias.name}"
+                for alias in node.names
+                if alias.name in LAYOUT_DEPENDENT
+            ]
+    return broken
+
+
 RULES: dict[str, tuple[Rule, tuple[str, ...]]] = {
     "stack_never_imports_the_twin": (stack_never_imports_the_twin, ("ballbot",)),
     "twin_sees_only_the_hal_the_facts_and_the_seam": (
@@ -173,6 +200,10 @@ RULES: dict[str, tuple[Rule, tuple[str, ...]]] = {
     "only_the_composition_reads_scenarios": (only_the_composition_reads_scenarios, ("ballbot",)),
     "rerun_stays_an_extra": (rerun_stays_an_extra, ("ballbot",)),
     "no_global_random_state": (no_global_random_state, ("ballbot", "sim", "firmware_emulator")),
+    "transcendentals_only_through_their_module": (
+        transcendentals_only_through_their_module,
+        ("ballbot",),
+    ),
 }
 
 
@@ -244,6 +275,9 @@ BROKEN = [
         "from ballbot.telemetry.rerun_scene import POSE_RGB\n",
     ),
     ("no_global_random_state", "sim/x.py", "x = np.random.normal(0, 1)\n"),
+    ("transcendentals_only_through_their_module", "ballbot/x.py", "c = np.cos(p[:, 2])\n"),
+    ("transcendentals_only_through_their_module", "ballbot/x.py", "f = numpy.arctan2\n"),
+    ("transcendentals_only_through_their_module", "ballbot/x.py", "from numpy import exp\n"),
 ]
 
 
@@ -265,6 +299,8 @@ ALLOWED = [
         "sim/x.py",
         "from ballbot.mission.driver import run_driver\n",
     ),
+    ("transcendentals_only_through_their_module", "ballbot/x.py", "c = tm.cos(np.hypot(x, y))\n"),
+    ("transcendentals_only_through_their_module", "ballbot/transcendental.py", "np.sin(x)\n"),
 ]
 
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure  # no pyplot: no global figure state, no display
 
+import ballbot.transcendental as tm
 from ballbot.scenario import placement
 from ballbot.scenario.sweep import SweepSpec, Vary
 
@@ -111,7 +112,7 @@ def _court_scatter(ax: Any, values: list[Any], passed: np.ndarray, name: str) ->
         ax.scatter(xy[:, 0], xy[:, 1], s=10, color=colour, label="pass" if ok else "fail")
         if xy.shape[1] == 3:  # a pose: its heading as a short tick
             heading = np.radians(xy[:, 2])
-            u, v = np.cos(heading), np.sin(heading)
+            u, v = tm.cos(heading), tm.sin(heading)
             ax.quiver(xy[:, 0], xy[:, 1], u, v, color=colour, scale=40.0, width=0.003)
     ax.set_aspect("equal")
     ax.set_title(name, fontsize=9)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Robot
 from ballbot.planning.costmap import CostMap
 
@@ -27,7 +28,7 @@ def footprint_points(poses: np.ndarray, robot: Robot, step_m: float = 0.05) -> n
             np.column_stack([np.full_like(across, front), across]),
         ]
     )
-    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    c, s = tm.cos(poses[:, 2])[:, None], tm.sin(poses[:, 2])[:, None]
     x = poses[:, 0:1] + c * outline[:, 0] - s * outline[:, 1]
     y = poses[:, 1:2] + s * outline[:, 0] + c * outline[:, 1]
     return np.stack([x, y], axis=-1)

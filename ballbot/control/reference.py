@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.planning.results import Path
 
 SAMPLE_M = 0.02  # the spacing of appended samples (the planner's own)
@@ -299,7 +300,7 @@ def _bent(
 
 def _travel(poses: np.ndarray) -> np.ndarray:
     d = np.diff(poses[:, :2], axis=0)
-    return np.arctan2(d[:, 1], d[:, 0])
+    return tm.arctan2(d[:, 1], d[:, 0])
 
 
 def _reference(poses: np.ndarray, reverse: np.ndarray, wheelbase_m: float) -> Reference:
@@ -310,13 +311,13 @@ def _reference(poses: np.ndarray, reverse: np.ndarray, wheelbase_m: float) -> Re
     per_step = np.diff(theta) / signed_ds
     curvature = np.append(per_step, per_step[-1])
     s = np.concatenate([[0.0], np.cumsum(step)])
-    front = poses[:, :2] + wheelbase_m * np.column_stack([np.cos(theta), np.sin(theta)])
+    front = poses[:, :2] + wheelbase_m * np.column_stack([tm.cos(theta), tm.sin(theta)])
     return Reference(
         poses=np.column_stack([poses[:, :2], wrap(theta)]),
         reverse=reverse,
         curvature=curvature,
         s_m=s,
         front=front,
-        front_heading=wrap(theta + np.arctan(wheelbase_m * curvature)),
+        front_heading=wrap(theta + tm.arctan(wheelbase_m * curvature)),
         wheelbase_m=wheelbase_m,
     )

@@ -12,6 +12,7 @@ import enum
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.calibration import RigCalibration
 
 
@@ -24,13 +25,13 @@ class Side(enum.Enum):
 
 def rotation_z(angle_rad: float) -> np.ndarray:
     """Rotation matrix (3, 3) about z by ``angle_rad`` (counter-clockwise positive)."""
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    c, s = tm.cos(angle_rad), tm.sin(angle_rad)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def rotation_y(angle_rad: float) -> np.ndarray:
     """Rotation matrix (3, 3) about y by ``angle_rad``; positive pitches +x downwards."""
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    c, s = tm.cos(angle_rad), tm.sin(angle_rad)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 

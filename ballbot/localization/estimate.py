@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.localization.court_model import wrap_angle
 
 
@@ -124,7 +125,7 @@ def mode_of(particles: np.ndarray, weights: np.ndarray) -> Mode | None:
     if total <= 0.0:
         return None
     w = weights / total
-    heading = math.atan2(float(w @ np.sin(particles[:, 2])), float(w @ np.cos(particles[:, 2])))
+    heading = math.atan2(float(w @ tm.sin(particles[:, 2])), float(w @ tm.cos(particles[:, 2])))
     mean = np.array([float(w @ particles[:, 0]), float(w @ particles[:, 1]), heading])
     delta = particles - mean
     delta[:, 2] = wrap_angle(delta[:, 2])

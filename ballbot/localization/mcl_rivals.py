@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.localization.proposals import far_from
 from ballbot.localization.rivals import Verdict
 
@@ -32,7 +33,7 @@ class RivalChecks:
             np.argsort(-score),
             lambda poses, seen: self._fit(poses, seen, by_chance=True) * self._net(poses, seen),
             twin_is_answer=self.params.keep_symmetry,
-            log_prior=lambda poses: np.log(self._prior_weight(poses)),
+            log_prior=lambda poses: tm.log(self._prior_weight(poses)),
             change=change,
         )
 

@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.localization.court_model import wrap_angle
 
 
@@ -55,7 +56,7 @@ def arc_step(pose: np.ndarray, distance_m, turn_rad, lateral_m=0.0) -> np.ndarra
     half = 0.5 * np.asarray(turn_rad, dtype=float)
     chord = np.asarray(distance_m, dtype=float) * np.sinc(half / np.pi)
     mid = pose[..., 2] + half
-    cos, sin = np.cos(mid), np.sin(mid)
+    cos, sin = tm.cos(mid), tm.sin(mid)
     out = np.empty(np.broadcast_shapes(pose.shape, np.shape(mid) + (3,)))
     out[..., 0] = pose[..., 0] + chord * cos - lateral_m * sin
     out[..., 1] = pose[..., 1] + chord * sin + lateral_m * cos

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Court, itf_doubles_court
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.observation import (
@@ -118,7 +119,7 @@ def band_segments(
     segments = lines_in_mask(mask, params)
     if not len(segments):
         return segments
-    angle = np.arctan2(segments[:, 3] - segments[:, 1], segments[:, 2] - segments[:, 0])
+    angle = tm.arctan2(segments[:, 3] - segments[:, 1], segments[:, 2] - segments[:, 0])
     slope = np.abs(angle) % math.pi
     slope = np.minimum(slope, math.pi - slope)
     return segments[slope <= band.min_angle_rad]
@@ -134,7 +135,7 @@ def expected_band(
     """The band's halves (S, 2, 3) as each particle's camera would see them."""
     particles = np.asarray(particles, float).reshape(-1, 3)
     n, s = len(particles), len(segments_court)
-    cos, sin = np.cos(particles[:, 2]), np.sin(particles[:, 2])
+    cos, sin = tm.cos(particles[:, 2]), tm.sin(particles[:, 2])
     rel = segments_court[None, :, :, :2] - particles[:, None, None, :2]  # (N, S, 2, 2)
     x = cos[:, None, None] * rel[..., 0] + sin[:, None, None] * rel[..., 1]
     y = -sin[:, None, None] * rel[..., 0] + cos[:, None, None] * rel[..., 1]

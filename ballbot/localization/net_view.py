@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel
 from ballbot.perception.camera import project_points
@@ -112,7 +113,7 @@ def net_counts(
         )
         return judged, bare
     points = net_points(model, params)
-    cos, sin = np.cos(particles[:, 2]), np.sin(particles[:, 2])
+    cos, sin = tm.cos(particles[:, 2]), tm.sin(particles[:, 2])
     rel = points[None, :, :2] - particles[:, None, :2]  # (N, M, 2)
     x = cos[:, None] * rel[..., 0] + sin[:, None] * rel[..., 1]
     y = -sin[:, None] * rel[..., 0] + cos[:, None] * rel[..., 1]

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel
 from ballbot.perception.camera import ground_depth_row, project_camera_segments
@@ -158,7 +159,7 @@ def expected_lines(
     """
     particles = np.asarray(particles, dtype=float).reshape(-1, 3)
     n, lines = len(particles), len(model.segments_m)
-    cos, sin = np.cos(particles[:, 2]), np.sin(particles[:, 2])
+    cos, sin = tm.cos(particles[:, 2]), tm.sin(particles[:, 2])
     # Court line ends in each particle's robot frame: R(theta)^T (p - t).
     rel = model.segments_m[None, :, :, :] - particles[:, None, None, :2]  # (N, L, 2, 2)
     x = cos[:, None, None] * rel[..., 0] + sin[:, None, None] * rel[..., 1]
@@ -246,14 +247,14 @@ def match_probabilities(
     s1 = ((d1 - e0) * along).sum(axis=-1)
     low, high = np.minimum(s0, s1), np.maximum(s0, s1)
     gap = np.maximum(0.0, np.maximum(low - length, -high))
-    angle_d = np.arctan2(d1[..., 1] - d0[..., 1], d1[..., 0] - d0[..., 0])
-    angle_e = np.arctan2(along[..., 1], along[..., 0])
+    angle_d = tm.arctan2(d1[..., 1] - d0[..., 1], d1[..., 0] - d0[..., 0])
+    angle_e = tm.arctan2(along[..., 1], along[..., 0])
     diff = np.abs(angle_d - angle_e) % math.pi
     diff = np.minimum(diff, math.pi - diff)
     exponent = (perp**2 + gap**2) / (2.0 * params.sigma_px**2) + diff**2 / (
         2.0 * params.sigma_angle_rad**2
     )
-    return np.exp(-exponent)
+    return tm.exp(-exponent)
 
 
 def reliability(detected: np.ndarray, params: ObservationParams) -> np.ndarray:

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel, wrap_angle
 from ballbot.perception.camera import backproject_to_plane
@@ -52,7 +53,7 @@ def line_candidates(
         mid = ground[j].mean(axis=0)
         for flip in (0.0, math.pi):
             heading = court_angle + flip - math.atan2(seen[1], seen[0])
-            cos, sin = np.cos(heading), np.sin(heading)
+            cos, sin = tm.cos(heading), tm.sin(heading)
             position = places - np.column_stack(
                 [cos * mid[0] - sin * mid[1], sin * mid[0] + cos * mid[1]]
             )
@@ -69,7 +70,7 @@ def _places_along_lines(model: CourtModel, step_m: float) -> tuple[np.ndarray, n
         places.append(a + u[:, None] * (b - a))
         directions.append(np.repeat(direction[None], n, axis=0))
     directions = np.vstack(directions)
-    return np.vstack(places), np.arctan2(directions[:, 1], directions[:, 0])
+    return np.vstack(places), tm.arctan2(directions[:, 1], directions[:, 0])
 
 
 def prior_weight(
@@ -88,7 +89,7 @@ def prior_weight(
     d2 = np.sum((poses[:, :2] - centre[:2]) ** 2, axis=1)
     turn = wrap_angle(poses[:, 2] - centre[2])
     exponent = 0.5 * d2 / sigma_m**2 + 0.5 * (turn / turn_sigma_rad) ** 2
-    return np.maximum(np.exp(-exponent), floor)
+    return np.maximum(tm.exp(-exponent), floor)
 
 
 def near_modes(poses: np.ndarray, modes: list, radius_m: float, turn_rad: float) -> np.ndarray:

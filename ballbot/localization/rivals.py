@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.localization.court_model import half_turn, wrap_angle
 from ballbot.localization.motion import arc_step
 from ballbot.localization.proposals import far_from
@@ -126,7 +127,7 @@ Score = Callable[[np.ndarray, object], np.ndarray]  # (M, 3) poses, a view -> (M
 def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Poses a (..., 3) followed by the relative motion b (..., 3), broadcast."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    cos, sin = np.cos(a[..., 2]), np.sin(a[..., 2])
+    cos, sin = tm.cos(a[..., 2]), tm.sin(a[..., 2])
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
     out[..., 0] = a[..., 0] + cos * b[..., 0] - sin * b[..., 1]
     out[..., 1] = a[..., 1] + sin * b[..., 0] + cos * b[..., 1]
@@ -242,7 +243,7 @@ class Rivals:
         out = np.empty((len(poses), len(views)))
         for k, (_, odometry, view) in enumerate(views):
             then = compose(poses, between(now, odometry)[None])
-            out[:, k] = np.log(np.maximum(score(then, view), 1e-300))
+            out[:, k] = tm.log(np.maximum(score(then, view), 1e-300))
         return out
 
     def _refine(

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.control.reference import Reference, reference_path
 from ballbot.geometry import Robot, regulation_ball
 from ballbot.planning.costmap import Circle
@@ -43,7 +44,7 @@ def planning_goal(
     headings = np.array(headings_rad)
     back = robot.intake_x_m + RUN_IN_M
     bx, by = ball
-    poses = np.column_stack([bx - back * np.cos(headings), by - back * np.sin(headings), headings])
+    poses = np.column_stack([bx - back * tm.cos(headings), by - back * tm.sin(headings), headings])
     return Goal(poses=poses, tolerance_m=RUN_IN_REGION_M)
 
 

@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import StereoFrame
 from ballbot.hal.rig_frames import Side, T_court_from_camera
@@ -79,7 +80,7 @@ def _shown(camera: np.ndarray, rig: RigCalibration) -> Callable[[np.ndarray], np
 
     def shown(places: np.ndarray) -> np.ndarray:
         d = np.asarray(places, dtype=float).reshape(-1, 2) - origin
-        bearing = np.abs(np.remainder(np.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi))
+        bearing = np.abs(np.remainder(tm.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi))
         bearing = np.abs(bearing - np.pi)
         distance = np.hypot(d[:, 0], d[:, 1])
         return (bearing <= half) & (distance >= SHOWN_RANGE_M[0]) & (distance <= SHOWN_RANGE_M[1])

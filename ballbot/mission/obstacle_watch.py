@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.control.reference import Reference
 from ballbot.geometry import Robot
 from ballbot.hal.calibration import RigCalibration
@@ -132,7 +133,7 @@ class ObstacleWatch:
         def in_view(places: np.ndarray) -> np.ndarray:
             d = np.asarray(places, dtype=float).reshape(-1, 2) - camera[:2, 3]
             bearing = np.abs(
-                np.remainder(np.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi) - np.pi
+                np.remainder(tm.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi) - np.pi
             )
             distance = np.hypot(d[:, 0], d[:, 1])
             return (bearing <= half) & (distance >= VIEW_RANGE_M[0]) & (distance <= VIEW_RANGE_M[1])

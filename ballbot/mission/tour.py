@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Court, Robot
 from ballbot.mission.mount import GLANCE_S
 from ballbot.mission.viewpoints import (
@@ -60,7 +61,7 @@ def seen(
     w, h = robot.image_width_px, robot.image_height_px
     half_fov = math.atan(math.tan(robot.diagonal_fov_rad / 2.0) * w / math.hypot(w, h))
     d = xy - np.asarray(pose[:2], dtype=float)
-    bearing = np.arctan2(d[:, 1], d[:, 0]) - float(pose[2])
+    bearing = tm.arctan2(d[:, 1], d[:, 0]) - float(pose[2])
     off = np.full(len(xy), math.inf)
     for pan in pans_deg:
         off = np.minimum(

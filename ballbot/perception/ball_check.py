@@ -20,6 +20,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+import ballbot.transcendental as tm
+
 SHIPPED = Path(__file__).with_name("ball_check.npz")
 FEATURES = (
     "hue",
@@ -96,7 +98,7 @@ class BallCheck:
     def probability(self, features: np.ndarray) -> np.ndarray:
         """(N,) probability that each row of ``features`` (N, F) is a ball."""
         z = expanded((np.atleast_2d(features) - self.mean) / self.scale) @ self.weights + self.bias
-        return 1.0 / (1.0 + np.exp(-np.clip(z, -50.0, 50.0)))
+        return 1.0 / (1.0 + tm.exp(-np.clip(z, -50.0, 50.0)))
 
     def save(self, path: Path) -> None:
         """Write the arrays to an ``.npz`` file (what ``load_check`` reads)."""

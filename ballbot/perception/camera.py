@@ -12,6 +12,7 @@ import math
 import cv2
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 
 
@@ -137,7 +138,7 @@ def horizon_row(intrinsics: CameraIntrinsics, tilt_rad: float) -> float:
     Rays above this row never meet the ground. (Rows increase downwards, so looking down
     raises the horizon in the image.)
     """
-    return intrinsics.cy_px - intrinsics.fy_px * float(np.tan(tilt_rad))
+    return intrinsics.cy_px - intrinsics.fy_px * float(tm.tan(tilt_rad))
 
 
 def horizon_row_for_pose(T_court_from_cam: np.ndarray, intrinsics: CameraIntrinsics) -> float:

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+import ballbot.transcendental as tm
+
 BORDER_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 
 
@@ -187,7 +189,7 @@ def stripe_widths_px(mask: np.ndarray, segments: np.ndarray, reach_px: int = 30)
 def segment_angles(segments: np.ndarray) -> np.ndarray:
     """Undirected angle of each segment (N, 4) in [0, pi)."""
     return np.mod(
-        np.arctan2(segments[:, 3] - segments[:, 1], segments[:, 2] - segments[:, 0]), math.pi
+        tm.arctan2(segments[:, 3] - segments[:, 1], segments[:, 2] - segments[:, 0]), math.pi
     )
 
 

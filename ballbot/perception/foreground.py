@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+import ballbot.transcendental as tm
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ForegroundParams:
@@ -278,7 +280,7 @@ def gate_lines(
     segments = np.asarray(segments, float).reshape(-1, 4)
     du, dv = segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]
     length = np.hypot(du, dv)
-    from_vertical = np.degrees(np.arctan2(np.abs(du), np.abs(dv)))
+    from_vertical = np.degrees(tm.arctan2(np.abs(du), np.abs(dv)))
     keep = ~((length < gate.short_px) & (from_vertical < gate.vertical_deg))
     if occluders is not None and occluders.any():
         size = 2 * gate.next_to_px + 1

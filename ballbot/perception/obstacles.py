@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Robot, ballbot_robot
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.rig_frames import Side, T_court_from_robot, T_robot_from_camera
@@ -234,7 +235,7 @@ class ObstacleDetector:
         p = self.params
         sight = court - camera
         ranges = np.hypot(sight[:, 0], sight[:, 1])
-        bearings = np.arctan2(sight[:, 1], sight[:, 0])
+        bearings = tm.arctan2(sight[:, 1], sight[:, 0])
         low = float(bearings.min())
         bins = ((bearings - low) / p.bearing_bin_rad).astype(np.int64)
         centres = low + (np.arange(int(bins.max()) + 1) + 0.5) * p.bearing_bin_rad
@@ -242,7 +243,7 @@ class ObstacleDetector:
         rays = (
             camera
             + steps[None, :, None]
-            * np.stack([np.cos(centres), np.sin(centres)], axis=-1)[:, None, :]
+            * np.stack([tm.cos(centres), tm.sin(centres)], axis=-1)[:, None, :]
         )
         hit = np.asarray(known(rays.reshape(-1, 2)), dtype=bool).reshape(rays.shape[:2])
         first = np.where(hit.any(axis=1), steps[np.argmax(hit, axis=1)], np.inf)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.config import SettingError
 from ballbot.geometry import Robot
 from ballbot.planning.params import PlannerParams
@@ -102,7 +103,7 @@ def make_edge(
     samples = np.rint(prim.poses[:, :2] / res).astype(np.int64)
     rear, front, _ = robot.footprint_m
     middle = 0.5 * (rear + front)
-    centres = swept[:, :2] + middle * np.column_stack([np.cos(swept[:, 2]), np.sin(swept[:, 2])])
+    centres = swept[:, :2] + middle * np.column_stack([tm.cos(swept[:, 2]), tm.sin(swept[:, 2])])
     centres = np.unique(np.rint(centres / res).astype(np.int64), axis=0)
     return Edge(
         prim,

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Robot, ballbot_robot
 from ballbot.planning.primitives import Lattice, wrap
 
@@ -101,8 +102,8 @@ def approach_ball(
     headings = np.array(lattice.headings_rad)
     poses = np.column_stack(
         [
-            ball_xy_m[0] - ahead * np.cos(headings),
-            ball_xy_m[1] - ahead * np.sin(headings),
+            ball_xy_m[0] - ahead * tm.cos(headings),
+            ball_xy_m[1] - ahead * tm.sin(headings),
             headings,
         ]
     )

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.planning.primitives import (
     Lattice,
     Primitive,
@@ -87,7 +88,7 @@ def derived_motion(poses: np.ndarray) -> tuple[bool, np.ndarray]:
     """(reverse, curvature per step) of a pose sequence: see the module docstring."""
     step = np.diff(poses[:, :2], axis=0)
     heading = poses[:-1, 2]
-    along = step[:, 0] * np.cos(heading) + step[:, 1] * np.sin(heading)
+    along = step[:, 0] * tm.cos(heading) + step[:, 1] * tm.sin(heading)
     reverse = bool(along.sum() < 0)
     distance = np.hypot(step[:, 0], step[:, 1]) * (-1.0 if reverse else 1.0)
     turn = np.array([wrap(b - a) for a, b in zip(poses[:-1, 2], poses[1:, 2], strict=True)])

@@ -19,6 +19,7 @@ from typing import Protocol
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Robot
 from ballbot.planning.costmap import Circle, CostMap, Polygon, Shape
 
@@ -178,7 +179,7 @@ class ObstacleLayer:
                 out.append(np.array(shape.vertices))
             else:
                 a = np.linspace(0.0, 2.0 * math.pi, points, endpoint=False)
-                ring = np.column_stack([np.cos(a), np.sin(a)])
+                ring = np.column_stack([tm.cos(a), tm.sin(a)])
                 out.append(drawn.centre_m + drawn.radius_m * ring)
         return out
 
@@ -232,9 +233,9 @@ def _shape(drawn: Drawn) -> Shape:
     heading = math.atan2(drawn.sweep_m[1], drawn.sweep_m[0])
     arc = np.linspace(-math.pi / 2, math.pi / 2, ARC_POINTS)
     ahead = drawn.centre_m + drawn.sweep_m
-    front = ahead + drawn.radius_m * np.column_stack([np.cos(heading + arc), np.sin(heading + arc)])
+    front = ahead + drawn.radius_m * np.column_stack([tm.cos(heading + arc), tm.sin(heading + arc)])
     back = drawn.centre_m + drawn.radius_m * np.column_stack(
-        [np.cos(heading + math.pi + arc), np.sin(heading + math.pi + arc)]
+        [tm.cos(heading + math.pi + arc), tm.sin(heading + math.pi + arc)]
     )
     return Polygon(tuple((float(x), float(y)) for x, y in np.vstack([front, back])))
 
@@ -248,7 +249,7 @@ def footprint_distance_m(poses: np.ndarray, points: np.ndarray, robot: Robot) ->
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     rear, front, half = robot.footprint_m
     d = points[None, :, :] - poses[:, None, :2]
-    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    c, s = tm.cos(poses[:, 2])[:, None], tm.sin(poses[:, 2])[:, None]
     along = c * d[..., 0] + s * d[..., 1]
     across = -s * d[..., 0] + c * d[..., 1]
     dx = np.maximum(np.maximum(rear - along, along - front), 0.0)

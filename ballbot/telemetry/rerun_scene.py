@@ -14,6 +14,7 @@ import math
 import numpy as np
 import rerun as rr
 
+import ballbot.transcendental as tm
 from ballbot.court_raster import SurfaceColours
 from ballbot.geometry import Court, Robot, regulation_ball
 
@@ -218,7 +219,7 @@ def ellipse_points(centre: np.ndarray, covariance: np.ndarray, sigmas: float = 2
     values, vectors = np.linalg.eigh(np.asarray(covariance, dtype=float)[:2, :2])
     axes = vectors * (sigmas * np.sqrt(np.maximum(values, 0.0)))
     angle = np.linspace(0.0, 2.0 * math.pi, 33)
-    xy = centre[:2] + np.column_stack([np.cos(angle), np.sin(angle)]) @ axes.T
+    xy = centre[:2] + np.column_stack([tm.cos(angle), tm.sin(angle)]) @ axes.T
     return np.column_stack([xy, np.full(len(xy), 0.03)])
 
 

@@ -18,7 +18,7 @@ import pytest
 from ballbot.cli.compose import make_driver
 from ballbot.cli.replay import replay
 from ballbot.hal.kinematic_robot import KinematicRobot, KinematicRobotConfig
-from ballbot.hal.messages import DriveCommand, Odometry
+from ballbot.hal.messages import DriveCommand, Odometry, StereoFrame
 from ballbot.mission.driver import run_driver
 from ballbot.mission.recording import recording_factory
 from ballbot.mission.replay import ReplayRobot, same_bits
@@ -60,6 +60,32 @@ def test_a_recorded_run_replays_identical_twice(recording):
         assert report["events"] == pytest.approx(RUN_S * (50 + 15), abs=3)
         assert report["polls"] >= report["events"]
         assert report["commands"] > 100  # a drive command at least every odometry
+
+
+def strided(image: np.ndarray) -> np.ndarray:
+    """The same pixels laid out otherwise: every other column of a wider buffer, an odd address."""
+    height, width, channels = image.shape
+    buffer = np.zeros(1 + height * 2 * width * channels, np.uint8)
+    view = buffer[1:].reshape(height, 2 * width, channels)[:, ::2]
+    view[...] = image
+    return view
+
+
+def test_a_replay_of_the_same_pixels_in_another_layout_is_identical(recording):
+    """What the stack sends depends on the images' values, not on where or how they lie."""
+    log = read_run_log(recording)
+    frames = 0
+    for k, item in enumerate(log.items):
+        if isinstance(item, StereoFrame):
+            log.items[k] = dataclasses.replace(
+                item, left=strided(item.left), right=strided(item.right)
+            )
+            frames += 1
+    moved = next(i for i in log.items if isinstance(i, StereoFrame))
+    assert frames > 40 and not moved.left.flags.c_contiguous and moved.left.ctypes.data % 2 == 1
+    robot, report = replay(log)
+    assert robot.divergence is None, robot.divergence.said()
+    assert report["result"] == "identical" and report["commands"] > 100
 
 
 def test_the_recording_holds_what_the_stack_consumed_and_sent(recording):
