@@ -179,9 +179,10 @@ class BallBoyDriver:
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
         was_live = self.match.live(frame.t_s)
+        standing = None if pose is None or abs(self._speed_mps) > MOVING_MPS else pose[:2]
         for ball in self.match.update(
             frame.t_s, tracker.targets(frame.t_s), tracker.stationary(frame.t_s), self.players,
-            shown,
+            shown, standing,
         ):  # fmt: skip
             self.say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
         if self.match.live(frame.t_s) and not was_live:
@@ -322,8 +323,7 @@ class BallBoyDriver:
     def _view_pans_from(self, view: viewpoints.View) -> tuple[float, ...]:
         """The view's pans from where the car stopped: the same bearings on the court.
 
-        A viewpoint's heading tolerance is wide (``VIEW_TOLERANCE``: no loop to square up);
-        the mount makes up the difference, up to its stops.
+        Its heading tolerance is wide (``VIEW_TOLERANCE``): the mount makes up the difference.
         """
         pose = self.pose()
         if pose is None:

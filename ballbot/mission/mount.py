@@ -129,7 +129,8 @@ class Mount:
         """Parked: look at the first candidate place for a dwell, else sweep round and round.
 
         A candidate looked at is taken off ``candidates`` (a list of (2,) court points). The
-        sweep glances at each pan unless ``busy`` (play live, or a ball in view).
+        sweep glances at each pan unless ``busy`` (play live, or a ball in view), after the
+        first whole sweep since the start.
         """
         if self.scan_s is None or self._parked is None:
             self.scan_s = now_s
@@ -149,7 +150,9 @@ class Mount:
                     del candidates[i]
                     break
             self._parked.at_s = now_s  # the sweep goes on from the pan it was at
-        self._step(self._parked, now_s, DWELL_S, busy, cycle=True)
+        # The first whole sweep holds every pan: put down by the court, the car has not yet
+        # seen what the match is doing (play it cannot see may be on: docs/ball_boy.md).
+        self._step(self._parked, now_s, DWELL_S, busy or not self.looked, cycle=True)
         self.swept_since(self.scan_s)
 
     def swept_since(self, since_s: float) -> bool:

@@ -55,6 +55,34 @@ def test_a_fast_ball_or_a_running_player_makes_play_live_for_quiet_s():
         assert m.phase(6.0 + PARAMS.quiet_s) is MatchPhase.DEAD
 
 
+def test_a_ball_rolling_in_unseen_play_keeps_the_point_unsettled_for_settle_s():
+    """No play seen, but a ball rolls in (a fault's, the rally played on out of view)."""
+    m = model()
+    car = np.array([1.2, -6.6])
+    rolling = [FakeTrack(position_m=np.array([4.0, -4.5]), speed_mps=0.8)]
+    feed_from(m, 2.0, 3.5, rolling, car)
+    assert m.phase(3.5 + PARAMS.settle_s - 0.1) is MatchPhase.UNKNOWN  # not known over
+    assert m.live(3.5 + PARAMS.settle_s - 0.1)
+    assert m.phase(3.5 + PARAMS.settle_s + 0.1) is MatchPhase.DEAD
+
+
+@pytest.mark.parametrize(
+    ("car", "where"),
+    [(None, (4.0, -4.5)), ((4.5, -5.5), (4.0, -4.5)), ((1.2, -6.6), (-13.7 + 0.6, -4.5))],
+    ids=["car-driving", "beside-the-car", "just-ejected"],
+)
+def test_a_ball_the_car_itself_set_rolling_settles_nothing(car, where):
+    m = model()
+    rolling = [FakeTrack(position_m=np.array(where), speed_mps=0.8)]
+    feed_from(m, 2.0, 3.5, rolling, None if car is None else np.array(car))
+    assert m.phase(3.6) is MatchPhase.DEAD
+
+
+def feed_from(m: MatchModel, t0: float, t1: float, tracks, car) -> None:
+    for t in np.arange(t0, t1, 1 / 15):
+        m.update(float(t), tracks, [], Players.none(), None, car)
+
+
 def test_a_walking_player_is_not_live_play():
     m = model()
     feed(m, 3.0, 6.0, [], [], players((3.0, 1.0), speed=(1.2, 0.0)))
