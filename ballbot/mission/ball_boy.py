@@ -49,8 +49,13 @@ from ballbot.mission.fetch import Fetch
 from ballbot.mission.goto import GotoParts
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.legs import Legs
-from ballbot.mission.match_phase import MatchModel, PhaseParams, PlayerMotion, Players
-from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG, SETTLE_S, Mount
+from ballbot.mission.match_phase import (
+    MatchModel,
+    PhaseParams,
+    PlayerMotion,
+    Players,
+)
+from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG, Mount
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -68,6 +73,7 @@ PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad)
 # from the pose itself puts them, and a tighter heading costs a loop on arrival.
 DELIVER_TOLERANCE = (0.2, math.radians(20.0))
 VIEW_TOLERANCE = (0.5, math.radians(55.0))  # a viewpoint's (the mount turns the rest)
+VIEW_SETTLE_S = 0.6  # a viewpoint's pans are each held ``dead_after_s`` and this
 PARKED_NEAR = (0.3, math.radians(25.0))  # a re-park that stops this near is parked
 REPARK_RETRY_S = 3.0  # a re-park that stopped farther is tried again this much later
 
@@ -179,10 +185,9 @@ class BallBoyDriver:
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
         was_live = self.match.live(frame.t_s)
-        standing = None if pose is None or abs(self._speed_mps) > MOVING_MPS else pose[:2]
         for ball in self.match.update(
             frame.t_s, tracker.targets(frame.t_s), tracker.stationary(frame.t_s), self.players,
-            shown, standing,
+            shown,
         ):  # fmt: skip
             self.say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
         if self.match.live(frame.t_s) and not was_live:
@@ -315,7 +320,7 @@ class BallBoyDriver:
                 return Status.RUNNING
             self._view_s = self.now_s
             self._view_pans = self._view_pans_from(self._views[self._view_i])
-        dwell_s = self.task.dead_after_s + SETTLE_S
+        dwell_s = self.task.dead_after_s + VIEW_SETTLE_S
         if self.sweep_mount(self._view_s, self._view_pans, dwell_s):
             self._view_s, self._view_i = None, self._view_i + 1
         return Status.RUNNING
@@ -323,7 +328,8 @@ class BallBoyDriver:
     def _view_pans_from(self, view: viewpoints.View) -> tuple[float, ...]:
         """The view's pans from where the car stopped: the same bearings on the court.
 
-        Its heading tolerance is wide (``VIEW_TOLERANCE``): the mount makes up the difference.
+        A viewpoint's heading tolerance is wide (``VIEW_TOLERANCE``: no loop to square up);
+        the mount makes up the difference, up to its stops.
         """
         pose = self.pose()
         if pose is None:
@@ -361,15 +367,12 @@ class BallBoyDriver:
 
     def scan_step(self) -> Status:
         """Parked: look where a ball was last seen, else sweep the court (always RUNNING)."""
-        busy = self.match.live(self.now_s) or self.match.watching(
-            self.balls.tracker.targets(self.now_s)
-        )
-        self.mount.parked_sweep(self.now_s, self.pose(), self.match.candidates, busy)
+        self.mount.parked_sweep(self.now_s, self.pose(), self.match.candidates)
         return Status.RUNNING
 
     def _swept(self) -> bool:
         """A whole parked sweep since play was last live, nothing left to look at."""
-        swept = self.mount.swept_since(self.match.last_live_s)
+        swept = self.mount.swept_since(self.now_s, self.match.last_live_s)
         return swept and not self.match.candidates and self.mount.look is None
 
     def stop_leg(self, why: str, owner: str | None = None) -> None:
@@ -452,12 +455,8 @@ class BallBoyDriver:
     def sweep_mount(
         self, since_s: float, pans_deg: tuple[float, ...], dwell_s: float = DWELL_S
     ) -> bool:
-        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held.
-
-        Each pan is a glance, held ``dwell_s`` while a ball that may be dying is in view.
-        """
-        busy = self.match.watching(self.balls.tracker.targets(self.now_s))
-        return self.mount.sweep(self.now_s, since_s, pans_deg, dwell_s=dwell_s, busy=busy)
+        """Point the mount at ``pans_deg`` in turn from ``since_s``; True once all were held."""
+        return self.mount.sweep(self.now_s, since_s, pans_deg, dwell_s=dwell_s)
 
     def point_mount(self, pan_rad: float) -> None:
         """Pan the mount to ``pan_rad`` (at the brief's tilt), if not there already."""

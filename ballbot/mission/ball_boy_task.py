@@ -27,8 +27,6 @@ class BallBoyTask:
         live_ball_mps: a tracked ball faster than this means the point is live ...
         live_player_mps: ... and so does a player moving faster than this (running) ...
         quiet_s: ... until this long has passed without either.
-        settle_s: a ball seen rolling in means a shot: the point is not known to be over
-            until this long after (play unseen, a fault's ball lies while the rally goes on).
         player_clear_m: no player may stand within this of a dead ball (they may pick it up).
         max_balls: balls per trip (the pickup's tube holds three).
         retries: pickup attempts after the first, each from a new approach, before giving up.
@@ -47,7 +45,6 @@ class BallBoyTask:
     live_ball_mps: float = 2.0
     live_player_mps: float = 1.6
     quiet_s: float = 2.0
-    settle_s: float = 6.0
     player_clear_m: float = 1.0
     max_balls: int = 3
     retries: int = 2
@@ -65,7 +62,6 @@ class BallBoyTask:
             "live_ball_mps": self.live_ball_mps,
             "live_player_mps": self.live_player_mps,
             "quiet_s": self.quiet_s,
-            "settle_s": self.settle_s,
             "player_clear_m": self.player_clear_m,
         }
         for name, value in positive.items():

@@ -25,7 +25,6 @@ from py_trees.common import Status
 from ballbot.mission import approach
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.match_phase import KnownBall
-from ballbot.mission.mount import SETTLE_S
 from ballbot.telemetry import Level
 
 if TYPE_CHECKING:
@@ -39,6 +38,7 @@ MAX_RETARGETS = 2  # ... at most this often a try
 CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
 JUDGE_M = 2.0  # seen this near (ranging error ~7 cm) against the net or the fence: out of reach
 LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
+LOOK_SETTLE_S = 0.4  # each held ``dead_after_s`` and this (the pan's slew, a first sighting)
 
 
 class Fetch:
@@ -73,7 +73,7 @@ class Fetch:
         """Look round after a pickup; else approach the target, confirm, retry or give up."""
         boy = self.boy
         if self.look_s is not None:
-            dwell_s = boy.task.dead_after_s + SETTLE_S
+            dwell_s = boy.task.dead_after_s + LOOK_SETTLE_S
             if not boy.sweep_mount(self.look_s, LOOK_PANS_DEG, dwell_s):
                 return Status.RUNNING
             self.look_s = None
@@ -121,10 +121,7 @@ class Fetch:
         if seen is not None and self._out_of_reach(seen):
             return self._out_of_reach_give_up(ball, seen)
         moved = seen is not None and float(np.hypot(*(seen - ball.position_m))) > RETARGET_M
-        # Seen from near, elsewhere: plan again; against the net or the fence, drive on until
-        # it is seen near enough to judge (``JUDGE_M``).
-        moved = moved and bool(boy.match.fetchable(seen[None])[0])
-        if moved and self.retargets < MAX_RETARGETS:
+        if moved and self.retargets < MAX_RETARGETS:  # seen from near, elsewhere: plan again
             self.retargets += 1
             boy.match.move(ball, seen)
             boy.say(f"#{ball.ball_id} is at {np.round(seen, 2).tolist()}, seen from near")

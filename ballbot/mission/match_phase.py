@@ -9,11 +9,6 @@ court frame, and which court places the frame showed well); no images, no I/O.
   than ``live_player_mps`` (running), is live play; the point is over once ``quiet_s`` has passed
   without either. Until then (and from the start, before anything has been seen for that long)
   the point is taken as live: the robot keeps off the court while it does not know.
-- **Settling**: a ball seen rolling (faster than ``ROLLING_MPS``, over ``ROLLED_M``) where a
-  dead ball would be fetched, with the car standing and not beside it (not its own doing),
-  means a shot was played; when no play was seen (the players out of the cameras' reach) the
-  point may still be on: a fault's ball lies in the run-off while the second serve is played.
-  The point is not known to be over until ``settle_s`` after a ball was last seen rolling.
 - **A dead ball**: a confirmed track at rest (the tracker's stationary test over
   ``dead_after_s``) inside the fenced area, outside what is never fetched (the delivery zone),
   with no player within ``player_clear_m`` of it, once the point is over. A ball seen at rest
@@ -22,8 +17,6 @@ court frame, and which court places the frame showed well); no images, no I/O.
   where they were seen, after their tracks are gone (the cameras look elsewhere).
 - **Forgetting**: a remembered ball that frames showing its place well have not seen for
   ``forget_s`` is gone (a player picked it up, or it was never there).
-- **Watching**: a ball in view now (a confirmed track seen just now) where a dead ball would
-  be fetched, not known dead and not given up: a sweep holds its pan on it.
 - **Candidates**: where a confirmed track was last seen before it left the view, not known
   dead (a ball still rolling as the cameras panned on): the parked sweep looks there again.
 """
@@ -46,8 +39,6 @@ MOVED_M = 0.6  # a fast track is live play once its recent sightings span this m
 CANDIDATE_M = 0.8  # a track's last place this near a known ball or another candidate is that
 MAX_CANDIDATES = 5  # places remembered to look at again, the latest
 NOISE_SIGMAS = 2.0  # a far ball at rest may spread this many sightings' sigmas (its ranging)
-ROLLING_MPS, ROLLED_M = 0.3, 0.3  # a ball rolling: this fast, gone this far (settling)
-OWN_DOING_M = 2.0  # a ball rolling this near the car: the car's (pushed, missed, ejected)
 
 
 class MatchPhase(enum.Enum):
@@ -66,7 +57,6 @@ class PhaseParams:
     live_ball_mps: float = 2.0
     live_player_mps: float = 1.6
     quiet_s: float = 2.0
-    settle_s: float = 6.0
     player_clear_m: float = 1.0
     forget_s: float = 1.5
 
@@ -78,7 +68,6 @@ class PhaseParams:
             live_ball_mps=task.live_ball_mps,
             live_player_mps=task.live_player_mps,
             quiet_s=task.quiet_s,
-            settle_s=task.settle_s,
             player_clear_m=task.player_clear_m,
         )
 
@@ -172,7 +161,6 @@ class MatchModel:
         self.params = params
         self.fetchable = fetchable
         self.last_live_s = start_s
-        self.last_rolled_s = -np.inf  # a ball last seen rolling (settling)
         self.seen_live = False
         self.cue = ""  # what last said play is live, in words
         self.known: list[KnownBall] = []
@@ -186,8 +174,6 @@ class MatchModel:
         """The phase at ``now_s``."""
         if now_s - self.last_live_s < self.params.quiet_s:
             return MatchPhase.LIVE if self.seen_live else MatchPhase.UNKNOWN
-        if now_s - self.last_rolled_s < self.params.settle_s:
-            return MatchPhase.UNKNOWN
         return MatchPhase.DEAD
 
     def live(self, now_s: float) -> bool:
@@ -201,7 +187,6 @@ class MatchModel:
         stationary: list[Track],
         players: Players,
         shown: Places | None,
-        car_m: np.ndarray | None = None,
     ) -> list[KnownBall]:
         """Take one frame's perception; returns the balls newly known dead.
 
@@ -212,8 +197,6 @@ class MatchModel:
             players: the obstacle tracker's confirmed tracks.
             shown: which court places this frame showed well (None: it showed nothing: no
                 pose to place them by).
-            car_m: (2,) where the car stands, if it stands (None: driving, or no pose): only
-                then is a ball seen rolling (settling).
         """
         dt, self._last_s = max(0.0, t_s - self._last_s), t_s
         p = self.params
@@ -229,8 +212,6 @@ class MatchModel:
             self.cue = f"a player at {xy} running {speed:.1f} m/s"
         if fast or len(running):
             self.last_live_s, self.seen_live = t_s, True
-        if car_m is not None and any(self._rolling(t, known, car_m) for t in tracks):
-            self.last_rolled_s = t_s
         new = self._note_dead(stationary, players)
         self._note_candidates(tracks)
         self._forget(dt, tracks, shown)
@@ -249,39 +230,20 @@ class MatchModel:
         known = [b.position_m for b in self.known]
         self.candidates = [c for c in self.candidates if not self._near(c, known, CANDIDATE_M)]
 
-    def watching(self, tracks: list[Track]) -> bool:
-        """Whether a ball in view (``tracks``: seen just now) may be dying (module docstring)."""
-        known = [b.position_m for b in self.known]
-        for track in tracks:
-            xy = track.position_m
-            if not bool(self.fetchable(xy[None])[0]) or self._given_up_at(xy):
-                continue
-            if not self._near(xy, known, SAME_BALL_M):
-                return True
-        return False
-
     @staticmethod
     def _near(xy: np.ndarray, places: list[np.ndarray], within_m: float) -> bool:
         return any(float(np.hypot(*(xy - place))) < within_m for place in places)
 
-    def _moving(self, track: Track, mps: float | None = None, moved_m: float = MOVED_M) -> bool:
-        """Faster than ``mps`` (``live_ball_mps``), and gone ``moved_m`` of late (not one jump).
+    def _moving(self, track: Track) -> bool:
+        """Fast now, and gone ``MOVED_M`` across its recent window (not one jumpy sighting).
 
         A far ball's sightings spread with its ranging noise: that much more, for a far one.
         """
-        mps = self.params.live_ball_mps if mps is None else mps
-        if track.speed_mps <= mps or len(track.recent) < 2:
+        if track.speed_mps <= self.params.live_ball_mps or len(track.recent) < 2:
             return False
         points = np.array([xy for _, xy in track.recent])
         spread = float(np.hypot(*(points.max(axis=0) - points.min(axis=0))))
-        return spread >= moved_m + NOISE_SIGMAS * getattr(track, "noise_m", 0.0)
-
-    def _rolling(self, track: Track, known: list[np.ndarray], car_m: np.ndarray) -> bool:
-        """A ball rolling where a dead one would be fetched, not a known one, not the car's."""
-        xy = track.position_m
-        if float(np.hypot(*(xy - car_m))) < OWN_DOING_M or self._near(xy, known, 1.5):
-            return False
-        return bool(self.fetchable(xy[None])[0]) and self._moving(track, ROLLING_MPS, ROLLED_M)
+        return spread >= MOVED_M + NOISE_SIGMAS * getattr(track, "noise_m", 0.0)
 
     def player_near(self, ball: KnownBall, players: Players) -> bool:
         """Whether a player stands within ``player_clear_m`` of ``ball``."""

@@ -20,7 +20,6 @@ import numpy as np
 
 import ballbot.transcendental as tm
 from ballbot.geometry import Court, Robot
-from ballbot.mission.mount import GLANCE_S
 from ballbot.mission.viewpoints import (
     ACROSS_OFF_M,
     ACROSS_PANS_DEG,
@@ -37,6 +36,7 @@ AREA_MARGIN_M = 1.5  # the area searched: this far inside the fence (nearer, not
 AREA_STEP_M = 0.5  # its grid
 TOUR_MPS = 1.0  # the average speed of a leg round the court (turns, the slowing near the lines)
 LEG_S = 4.0  # and what each leg costs besides (starting, squaring up)
+LOOK_S = 1.8  # each pan of a look
 MIN_GAIN = 0.01  # a viewpoint that shows less than this share of the area is left out
 AROUND_M = 0.6  # a leg keeps this far off the court's lines and the net's ends
 
@@ -186,7 +186,7 @@ def plan(
         del views[i], masks[i]
     places = [park] + [v.pose for v in views]
     legs_s = np.array([[travel_m(court, a, b) / TOUR_MPS + LEG_S for b in places] for a in places])
-    looks_s = [GLANCE_S * len(v.pans_deg) for v in views]  # a glance each: nothing in view
+    looks_s = [LOOK_S * len(v.pans_deg) for v in views]
     news = masks + [~parked]
     best = min(
         itertools.permutations(range(len(views))),

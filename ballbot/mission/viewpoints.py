@@ -31,7 +31,10 @@ EXIT_MARGIN_M = 0.35  # an exit leaves the footprint this far outside the lines
 FENCE_MARGIN_M = 0.3  # a dead ball nearer the fence than this is not fetched ...
 NET_MARGIN_M = 0.12  # ... nor one this near the net's plane (the car's nose meets the net)
 PLAY_MARGIN_M = (1.5, 4.0)  # players play this far past the sidelines and the baselines
-DELIVERED_M = 1.0  # balls within this of where an eject puts them are the delivered ones ...
+# Balls within this of where an eject puts them are the delivered ones: they roll up to half a
+# metre, and one seen from the parking spot 12-13 m away is ranged to +-0.3 m (twice that at
+# 2 sigma; at 1.0 m the car once went back for a ball it had just delivered) ...
+DELIVERED_M = 1.5
 EJECTED_AHEAD_M = 1.0  # ... this far ahead of the delivery pose's rear axle (measured: 0.8 m)
 EJECTED_RADIUS_M = 0.3  # the ejected balls' zone, as an obstacle (clear of the car's nose)
 

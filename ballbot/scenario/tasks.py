@@ -125,7 +125,6 @@ def _ball_boy(table: Table) -> BallBoyTask:
         live_ball_mps=number("live_ball_mps", 0.3, 20.0),
         live_player_mps=number("live_player_mps", 0.3, 8.0),
         quiet_s=number("quiet_s", 0.5, 30.0),
-        settle_s=number("settle_s", 0.5, 60.0),
         player_clear_m=number("player_clear_m", 0.1, 5.0),
         max_balls=table.integer("max_balls", defaults.max_balls, minimum=1, maximum=3),
         retries=table.integer("retries", defaults.retries, minimum=0, maximum=5),

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court
-from ballbot.mission.ball_boy import LOST_AFTER_S
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.driver import run_driver
 from ballbot.mission.viewpoints import footprint_on_court
@@ -47,7 +46,7 @@ def test_a_dead_ball_is_fetched_delivered_and_the_car_reparks():
 def test_told_to_tour_after_a_delivery_it_searches_on_from_the_delivery_pose():
     task = BallBoyTask(park=PARK, deliver=DELIVER, tour_after_delivery=True)
     driver, robot, balls, _ = ball_boy([ScriptedBall(position=np.array([-3.0, -2.0]))], task=task)
-    match = run(driver, robot, balls, until_s=42.0)
+    match = run(driver, robot, balls, until_s=50.0)
     assert driver.mission().delivered == 1 and len(match.ejects) == 1
     assert driver.branch == "search"  # not back to the parking spot first
     assert driver.legs.is_("search")  # on its way to a viewpoint
@@ -70,16 +69,15 @@ def test_a_ball_is_not_dead_while_play_is_live():
 def test_play_restarting_sends_the_car_off_the_court_and_keeps_it_off():
     far = ScriptedBall(position=np.array([-3.0, 2.5]))
     restart = ScriptedBall(  # the next point's, from past the fence (so no dead ball of ours)
-        position=np.array([9.0, 10.0]), roll_s=9.0, velocity=(-0.5, -2.1), roll_for_s=18.5
+        position=np.array([9.0, 10.0]), roll_s=16.0, velocity=(-0.5, -2.1), roll_for_s=10.0
     )
     driver, robot, balls, _ = ball_boy([far, restart])
     match = run(driver, robot, balls, until_s=27.5)
     on_court = [(t, footprint_on_court(COURT, ROBOT, pose)) for t, pose in match.poses]
-    assert any(on for t, on in on_court if t < 9.0)  # it was out fetching when play restarted
+    assert any(on for t, on in on_court if t < 16.0)  # it was out fetching when play restarted
     assert not far.taken
-    # Play is live from 9 s (seen at once): backed off the court (0.5 m/s, 4.3 m) within 10 s,
-    # and kept off.
-    assert not any(on for t, on in on_court if 19.0 <= t < 27.5)
+    # Play is live from 16 s (seen at once): backed off the court (0.5 m/s) within 9 s, kept off.
+    assert not any(on for t, on in on_court if 25.0 <= t < 27.5)
 
 
 def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():
@@ -95,7 +93,7 @@ def test_a_ball_that_cannot_be_taken_is_tried_three_times_then_given_up():
 def test_a_ball_seen_from_near_against_the_net_is_given_up_without_a_try():
     """Placed from afar 0.35 m off the net, it lies against it (rolled there unseen as slow)."""
     creeping = ScriptedBall(
-        position=np.array([-0.4, -3.0]), roll_s=3.0, velocity=(0.2, 0.0), roll_for_s=1.75
+        position=np.array([-0.4, -3.0]), roll_s=12.5, velocity=(0.1, 0.0), roll_for_s=3.5
     )
     driver, robot, balls, _ = ball_boy([creeping])
     match = run(driver, robot, balls, until_s=40.0)
@@ -111,10 +109,10 @@ def test_a_ball_seen_from_near_against_the_net_is_given_up_without_a_try():
 
 def test_a_lost_fix_stops_the_car_where_it_is():
     driver, robot, balls, truth = ball_boy([ScriptedBall(position=np.array([-3.0, 1.0]))])
-    truth.lost_from_s, truth.lost_for_s = 5.0, 30.0  # lost as the car sets off for the ball
-    match = run(driver, robot, balls, until_s=16.0)
+    truth.lost_from_s, truth.lost_for_s = 5.0, 30.0
+    match = run(driver, robot, balls, until_s=12.0)
     assert driver.branch == "safety"
-    later = [pose for t, pose in match.poses if t >= 5.0 + LOST_AFTER_S + 4.0]  # motor's lag
+    later = [pose for t, pose in match.poses if t >= 8.0]
     assert np.ptp(np.array(later)[:, :2], axis=0).max() < 0.02  # standing still
     assert driver.last_command.speed_mps == 0.0
 

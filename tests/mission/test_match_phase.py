@@ -10,7 +10,7 @@ import pytest
 from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.mission import tour
 from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, PlayerMotion, Players
-from ballbot.mission.mount import GLANCE_S, SCAN_PANS_DEG
+from ballbot.mission.mount import SCAN_PANS_DEG
 from ballbot.mission.viewpoints import fetchable, footprint_on_court, in_play, nearest_exit
 from tests.mission.ball_boy_world import DELIVER, FakeTrack
 
@@ -53,34 +53,6 @@ def test_a_fast_ball_or_a_running_player_makes_play_live_for_quiet_s():
         feed(m, 5.0, 6.0, tracks, [], who)
         assert m.phase(6.0) is MatchPhase.LIVE
         assert m.phase(6.0 + PARAMS.quiet_s) is MatchPhase.DEAD
-
-
-def test_a_ball_rolling_in_unseen_play_keeps_the_point_unsettled_for_settle_s():
-    """No play seen, but a ball rolls in (a fault's, the rally played on out of view)."""
-    m = model()
-    car = np.array([1.2, -6.6])
-    rolling = [FakeTrack(position_m=np.array([4.0, -4.5]), speed_mps=0.8)]
-    feed_from(m, 2.0, 3.5, rolling, car)
-    assert m.phase(3.5 + PARAMS.settle_s - 0.1) is MatchPhase.UNKNOWN  # not known over
-    assert m.live(3.5 + PARAMS.settle_s - 0.1)
-    assert m.phase(3.5 + PARAMS.settle_s + 0.1) is MatchPhase.DEAD
-
-
-@pytest.mark.parametrize(
-    ("car", "where"),
-    [(None, (4.0, -4.5)), ((4.5, -5.5), (4.0, -4.5)), ((1.2, -6.6), (-13.7 + 0.6, -4.5))],
-    ids=["car-driving", "beside-the-car", "just-ejected"],
-)
-def test_a_ball_the_car_itself_set_rolling_settles_nothing(car, where):
-    m = model()
-    rolling = [FakeTrack(position_m=np.array(where), speed_mps=0.8)]
-    feed_from(m, 2.0, 3.5, rolling, None if car is None else np.array(car))
-    assert m.phase(3.6) is MatchPhase.DEAD
-
-
-def feed_from(m: MatchModel, t0: float, t1: float, tracks, car) -> None:
-    for t in np.arange(t0, t1, 1 / 15):
-        m.update(float(t), tracks, [], Players.none(), None, car)
 
 
 def test_a_walking_player_is_not_live_play():
@@ -206,9 +178,9 @@ def test_the_tour_finds_a_ball_sooner_than_going_round_the_court():
         for v in order:
             t += tour.travel_m(COURT, here, v.pose) / tour.TOUR_MPS + tour.LEG_S
             new = tour.seen(COURT, ROBOT, v.pose, v.pans_deg, grid) & unseen
-            total += (t + GLANCE_S * len(v.pans_deg) / 2) * new.sum()
+            total += (t + tour.LOOK_S * len(v.pans_deg) / 2) * new.sum()
             unseen &= ~new
-            t += GLANCE_S * len(v.pans_deg)
+            t += tour.LOOK_S * len(v.pans_deg)
             here = v.pose
         return total / (~parked).sum()
 
