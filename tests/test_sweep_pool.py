@@ -43,14 +43,12 @@ def faulty_job(spec, index):
 def test_a_run_that_raises_hangs_or_dies_is_recorded_and_the_rest_complete(tmp_path):
     sweep = spec(tmp_path)
     start = time.monotonic()
-    # The timeout counts from the run's hand-over, a fresh worker's imports included: 15 s
-    # leaves room for them on a loaded machine (the test suite's other workers).
-    records = list(LocalPool(2, timeout_s=15.0, job=faulty_job).run(sweep, range(8)))
-    assert time.monotonic() - start < 120.0
+    records = list(LocalPool(2, timeout_s=4.0, job=faulty_job).run(sweep, range(8)))
+    assert time.monotonic() - start < 60.0
     by_index = {r["index"]: r for r in records}
     assert sorted(by_index) == list(range(8)) and len(records) == 8
     assert by_index[1]["status"] == "error" and "the run broke" in by_index[1]["error"]
-    assert by_index[2]["status"] == "timeout" and "15 s" in by_index[2]["error"]
+    assert by_index[2]["status"] == "timeout" and "4 s" in by_index[2]["error"]
     assert by_index[3]["status"] == "crash" and "(7)" in by_index[3]["error"]
     for index in (1, 2, 3):  # a lost run still says which run it was
         assert by_index[index]["seed"] == draw_run(sweep, index).seed

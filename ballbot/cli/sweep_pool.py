@@ -12,6 +12,7 @@ and each process's caches are paid once per worker, not once per run.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -38,12 +39,18 @@ def default_workers() -> int:
 
 
 ORPHAN_CHECK_S = 1.0  # how often a worker looks whether the sweep that started it is gone
+READY = "ready"  # a worker's first message: its imports done, its runs' clocks may start
+STARTUP_S = 120.0  # the longest wait for it (then its first run's clock counts its start-up)
 
 
 def _worker_main(conn: Any, spec: SweepSpec, job: Job) -> None:
     """A worker's loop: an index in, a record out, until told to stop (None) or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     _exit_when_orphaned(os.getppid())
+    try:
+        conn.send(READY)
+    except OSError:  # the sweep is gone already
+        return
     while True:
         try:
             index = conn.recv()
@@ -94,6 +101,11 @@ class LocalPool:
         )
         process.start()
         theirs.close()
+        # A run's timeout counts from its hand-over: wait out the worker's imports first (a
+        # worker that dies here is found dead under its first run).
+        with contextlib.suppress(EOFError, OSError):
+            if ours.poll(STARTUP_S):
+                ours.recv()
         return _Worker(process, ours)
 
     def run(self, spec: SweepSpec, indices: Sequence[int]) -> Iterator[dict[str, Any]]:
