@@ -169,7 +169,10 @@ def test_a_terminated_sweep_stops_its_workers_and_says_how_to_resume(one_worker,
 
 
 def test_runs_past_the_timeout_are_recorded_with_a_command_to_run_each_alone(tmp_path, capsys):
-    spec = short_spec(tmp_path)
+    spec = short_spec(tmp_path)  # runs of a minute: far past the timeout
+    spec.write_text(
+        spec.read_text() + '[[vary]]\nkey = "duration_s"\nkind = "uniform"\nrange = [60, 61]\n'
+    )
     out = tmp_path / "slow"
     argv = ["sim", "sweep", str(spec), "--out", str(out), "--runs", "2", "--timeout-s", "0.2"]
     assert main(argv) == 1
