@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from ballbot.config import SettingError
+from ballbot.geometry import itf_doubles_court
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import Event, Odometry, StereoFrame
 from ballbot.hal.robot import Robot
@@ -288,7 +289,7 @@ class _Referee(LoopHooks):
     def after_poll(self, now_s: float) -> None:
         """Sample truth on its clock; report progress on the wall clock; watch the physics."""
         if self.failure is None:
-            self.failure = physics_failure(self.world.data)
+            self.failure = physics_failure(self.world.data) or escape_failure(self.world.car_pose())
         while self.world.time_s >= self._next_truth_s - 1e-9:
             self.recorder.record(
                 self.world.truth(),
@@ -324,6 +325,8 @@ def status_line(status: MissionStatus | None) -> str:
     )
 
 
+COURT = itf_doubles_court()  # the scene's (sim/scene.py)
+
 # MuJoCo's warnings that the state blew up (it then resets the simulation and goes on).
 DIVERGED = {
     mujoco.mjtWarning.mjWARN_BADQPOS: "positions",
@@ -342,6 +345,21 @@ def physics_failure(data: mujoco.MjData) -> str | None:
                 f"{stat.lastinfo}); MuJoCo reset the simulation, so the run stopped there"
             )
     return None
+
+
+def escape_failure(pose: np.ndarray) -> str | None:
+    """Why the car is where no car can be, past the fence (the contacts let it through), or None.
+
+    Its rear axle past a fence's inner face: its body is through the fence, as no push of a
+    motor on a solid fence can put it.
+    """
+    half_x, half_y = COURT.area_half_extent_m
+    if abs(float(pose[0])) <= half_x and abs(float(pose[1])) <= half_y:
+        return None
+    return (
+        f"the car passed through the fence, to ({pose[0]:.2f}, {pose[1]:.2f}) m (the fenced "
+        f"area is +-{half_x:.2f} x +-{half_y:.2f} m); the physics is wrong, so the run stopped"
+    )
 
 
 def prepare_scenario(

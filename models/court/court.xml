@@ -19,14 +19,16 @@
          each sideline. Acrylic hard court: rubber tyres about 0.8-1.0 (the tyre's own). -->
     <geom name="ground" type="plane" size="18.285 9.145 0.1" material="surface" contype="1"
           conaffinity="6" friction="0.8 0.005 0.0001"/>
-    <!-- Fence with windscreen, 3 m high, on the boundary of the run-off. -->
-    <geom name="fence_far" type="box" size="0.02 9.185 1.5" pos="18.305 0 1.5"
+    <!-- Fence with windscreen, 3 m high, its inner faces on the boundary of the run-off. Half
+         a metre thick (outwards): a car pressed into a corner turns in its contacts, and a
+         4 cm box let its rear axle pass the face, after which the contact pushed it through. -->
+    <geom name="fence_far" type="box" size="0.25 9.645 1.5" pos="18.535 0 1.5"
           material="windscreen" contype="1" conaffinity="6"/>
-    <geom name="fence_near" type="box" size="0.02 9.185 1.5" pos="-18.305 0 1.5"
+    <geom name="fence_near" type="box" size="0.25 9.645 1.5" pos="-18.535 0 1.5"
           material="windscreen" contype="1" conaffinity="6"/>
-    <geom name="fence_left" type="box" size="18.285 0.02 1.5" pos="0 9.165 1.5"
+    <geom name="fence_left" type="box" size="18.785 0.25 1.5" pos="0 9.395 1.5"
           material="windscreen" contype="1" conaffinity="6"/>
-    <geom name="fence_right" type="box" size="18.285 0.02 1.5" pos="0 -9.165 1.5"
+    <geom name="fence_right" type="box" size="18.785 0.25 1.5" pos="0 -9.395 1.5"
           material="windscreen" contype="1" conaffinity="6"/>
   </worldbody>
 </mujoco>

@@ -260,8 +260,9 @@ def test_court_net_and_ball_agree_with_the_geometry(full_scene):
     m = full_scene
     half_x, half_y = COURT.area_half_extent_m
     assert m.geom(names.GROUND_GEOM).size[:2] == pytest.approx((half_x, half_y))
-    assert m.geom("court/fence_far").pos[0] == pytest.approx(half_x + 0.02)
-    assert m.geom("court/fence_left").pos[1] == pytest.approx(half_y + 0.02)
+    far, left = m.geom("court/fence_far"), m.geom("court/fence_left")
+    assert far.pos[0] - far.size[0] == pytest.approx(half_x)  # the fence's inner faces
+    assert left.pos[1] - left.size[1] == pytest.approx(half_y)
     post = m.geom("net/post_left")
     assert post.pos[1] == pytest.approx(COURT.post_y_m)
     assert post.pos[2] + post.size[1] == pytest.approx(COURT.net_height_posts_m)

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
-from ballbot.geometry import ballbot_robot
+from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.hal.messages import DriveCommand
 from ballbot.mission.script import ScriptedDriver
-from sim.runner import run_scenario
+from sim.runner import escape_failure, run_scenario
 from tests.conftest import drive_for, scenario_from
 
 pytestmark = pytest.mark.sim
@@ -24,6 +25,7 @@ OBSTACLE_METRICS = [
 ]
 # The hands reach farthest: the forearm capsules (radius 4 cm) end 0.10 m ahead and 0.21 m to
 # the side of the player's frame (models/player/player.xml).
+COURT = itf_doubles_court()
 PLAYER_RADIUS_M = math.hypot(0.10, 0.21) + 0.04
 SHOE_TOES_M = 0.04 + 0.14  # how far the shoes reach ahead of the player's frame
 
@@ -97,6 +99,21 @@ def test_driving_into_the_fence_or_the_net_is_one_collision_and_no_player_contac
     assert result.metrics["player_contacts"] == 0
     assert result.metrics["min_player_distance_m"] == math.inf  # no players
     assert [e.obstacle for e in result.log.obstacles.contacts] == [obstacle]
+
+
+@pytest.mark.parametrize("start", [[-16.5, 7.5, 135.0], [16.5, -7.5, -45.0]])
+def test_a_car_pressed_into_a_corner_of_the_fence_at_full_speed_stays_inside(start):
+    result = drive({"robot": {"start": start}}, duration_s=8.0, speed_mps=1.5)
+    half_x, half_y = COURT.area_half_extent_m
+    inside = (np.abs(result.log.pose[:, 0]) < half_x) & (np.abs(result.log.pose[:, 1]) < half_y)
+    assert inside.all() and result.failure is None
+    assert result.metrics["collisions"] >= 1
+
+
+def test_a_car_past_the_fence_is_a_physics_failure_naming_where():
+    assert escape_failure(np.array([-17.0, 9.0, 0.0])) is None
+    said = escape_failure(np.array([-7.31, 19.47, -1.45]))
+    assert said is not None and "through the fence" in said and "(-7.31, 19.47)" in said
 
 
 def test_driving_on_the_court_and_picking_up_a_ball_is_no_collision():
