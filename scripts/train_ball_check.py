@@ -9,8 +9,10 @@ IoU >= 0.3;
 and on the twin's renders (seeds the benchmark does not use: it uses 2026 and 2027), labelled a
 ball when the blob's centre lies on a ball's box. Never the eval photos.
 
-The fit is a logistic regression with an L2 penalty, by Newton's method (IRLS) from zero:
-deterministic, so the same data gives the same arrays bit for bit. The threshold is the one that
+The fit is a logistic regression with an L2 penalty, by Newton's method (IRLS) from zero, and
+gradient-boosted trees (depth 3, Newton steps on the log-loss, splits between the quantiles of
+each feature, no sampling) whose probability is averaged with it: deterministic, so the same
+data gives the same arrays bit for bit. The threshold is the one that
 maximizes F1 of ball detections (recall and precision over the labelled balls, as the benchmark
 counts them) over 5-fold cross-validation on the dev photos, grouped by photo (folds drawn with
 a fixed seed); each fold is fitted on the other folds' photos and all the renders.
@@ -29,7 +31,7 @@ import numpy as np
 
 from ballbot.geometry import ballbot_robot, regulation_ball
 from ballbot.hal.rig_frames import Side
-from ballbot.perception.ball_check import FEATURES, SHIPPED, BallCheck, expanded
+from ballbot.perception.ball_check import FEATURES, SHIPPED, BallCheck, BoostedTrees, expanded
 from ballbot.perception.ball_detector import (
     BallDetection,
     BallDetectorParams,
@@ -52,6 +54,10 @@ L2 = 10.0  # on the expanded terms (a 25-feature model's 350): fewer, firmer wei
 # The robot sees the twin's kind of image (320x240, its camera): a render's blob counts for
 # three photo blobs, so the check keeps the far, dim balls of a sunset render.
 RENDER_WEIGHT = 3.0
+# The trees split on what the photos' blobs need; weighted as much as the photos' blobs (3: the
+# trees fit the renders' blobs and lose the photos': cross-validated F1 0.80 against 0.85).
+TREE_RENDER_WEIGHT = 1.0
+TREES, TREE_DEPTH, TREE_RATE, TREE_L2, TREE_BINS, TREE_MIN_HESSIAN = 40, 3, 0.2, 1.0, 32, 1.0
 UNCHECKED = BallDetectorParams(check=None)
 
 
@@ -151,12 +157,7 @@ def fit_logistic(
     scale = features.std(axis=0)
     scale[scale < 1e-9] = 1.0
     x = np.column_stack([expanded((features - mean) / scale), np.ones(len(features))])
-    positives = max(labels.sum(), 1.0)
-    weight = np.where(
-        labels > 0, len(labels) / (2 * positives), len(labels) / (2 * (len(labels) - positives))
-    )
-    if sample_weight is not None:
-        weight = weight * sample_weight
+    weight = balanced(labels, sample_weight)
     penalty = np.full(x.shape[1], L2)
     penalty[-1] = 0.0
     beta = np.zeros(x.shape[1])
@@ -171,6 +172,93 @@ def fit_logistic(
     return BallCheck(
         mean=mean, scale=scale, weights=beta[:-1], bias=float(beta[-1]), threshold=threshold
     )
+
+
+def balanced(labels: np.ndarray, sample_weight: np.ndarray | None) -> np.ndarray:
+    """(N,) sample weights with the two classes weighing the same."""
+    positives = max(labels.sum(), 1.0)
+    weight = np.where(
+        labels > 0, len(labels) / (2 * positives), len(labels) / (2 * (len(labels) - positives))
+    )
+    return weight if sample_weight is None else weight * sample_weight
+
+
+def fit_trees(
+    features: np.ndarray, labels: np.ndarray, sample_weight: np.ndarray | None = None
+) -> BoostedTrees:
+    """Gradient-boosted trees on the log-loss, balanced classes, deterministic."""
+    weight = balanced(labels, sample_weight)
+    edges = [
+        np.unique(np.quantile(column, np.linspace(0, 1, TREE_BINS + 1)[1:-1]))
+        for column in features.T
+    ]
+    codes = np.column_stack(
+        [np.searchsorted(e, column) for e, column in zip(edges, features.T, strict=True)]
+    )
+    codes = codes + np.arange(features.shape[1]) * TREE_BINS  # one bin space per feature
+    valid = np.arange(TREE_BINS - 1)[None, :] < np.array([len(e) for e in edges])[:, None]
+    prior = np.sum(weight * labels) / np.sum(weight)
+    bias = float(np.log(prior / (1.0 - prior)))
+    margin = np.full(len(labels), bias)
+    trees = []
+    for _ in range(TREES):
+        p = 1.0 / (1.0 + np.exp(-margin))
+        tree = _fit_tree(features, codes, edges, valid, weight * (p - labels), weight * p * (1 - p))
+        margin = margin + tree[2][tree[3]]
+        trees.append(tree[:3])
+    feature, split, leaf = (np.array(a) for a in zip(*trees, strict=True))
+    return BoostedTrees(feature=feature, split=split, leaf=leaf, bias=bias)
+
+
+def _fit_tree(features, codes, edges, valid, gradient, hessian):
+    """One tree, level by level: (feature, split, leaf) rows and each sample's leaf index."""
+    nodes = 2**TREE_DEPTH - 1
+    feature, split = np.zeros(nodes, dtype=np.intp), np.full(nodes, np.inf)
+    node = np.zeros(len(gradient), dtype=np.intp)
+    for level in range(TREE_DEPTH):
+        for k in range(2**level - 1, 2 ** (level + 1) - 1):
+            inside = node == k
+            best = _best_split(codes[inside], gradient[inside], hessian[inside], valid)
+            if best is not None:
+                feature[k], split[k] = best[0], edges[best[0]][best[1]]
+        right = features[np.arange(len(node)), feature[node]] > split[node]
+        node = 2 * node + 1 + right
+    node = node - nodes
+    g = np.bincount(node, weights=gradient, minlength=nodes + 1)
+    h = np.bincount(node, weights=hessian, minlength=nodes + 1)
+    return feature, split, -TREE_RATE * g / (h + TREE_L2), node
+
+
+def _best_split(codes, gradient, hessian, valid) -> tuple[int, int] | None:
+    """(feature, bin) of the split of most gain (left: bins <= bin), None if none gains."""
+    if len(gradient) == 0:
+        return None
+    count = valid.shape[0] * TREE_BINS
+    sums = [
+        np.bincount(codes.ravel(), weights=np.repeat(v, codes.shape[1]), minlength=count)
+        .reshape(valid.shape[0], TREE_BINS)
+        .cumsum(axis=1)
+        for v in (gradient, hessian)
+    ]
+    (g_left, g_all), (h_left, h_all) = ((c[:, :-1], c[:, -1:]) for c in sums)
+    g_right, h_right = g_all - g_left, h_all - h_left
+    gain = (
+        g_left**2 / (h_left + TREE_L2)
+        + g_right**2 / (h_right + TREE_L2)
+        - g_all**2 / (h_all + TREE_L2)
+    )
+    gain[~valid | (h_left < TREE_MIN_HESSIAN) | (h_right < TREE_MIN_HESSIAN)] = -np.inf
+    best = np.unravel_index(np.argmax(gain), gain.shape)
+    return (int(best[0]), int(best[1])) if gain[best] > 0 else None
+
+
+def fit_check(
+    features: np.ndarray, labels: np.ndarray, is_render: np.ndarray, threshold: float = 0.5
+) -> BallCheck:
+    """The logistic (renders weighted RENDER_WEIGHT) and the trees (TREE_RENDER_WEIGHT)."""
+    logistic = fit_logistic(features, labels, np.where(is_render, RENDER_WEIGHT, 1.0), threshold)
+    trees = fit_trees(features, labels, np.where(is_render, TREE_RENDER_WEIGHT, 1.0))
+    return replace(logistic, trees=trees)
 
 
 def detections_score(
@@ -206,9 +294,9 @@ def stacked(photos: list[PhotoBlobs]) -> tuple[np.ndarray, np.ndarray]:
 def with_renders(
     features: np.ndarray, labels: np.ndarray, renders: tuple[np.ndarray, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Photo and render blobs stacked, with their sample weights (renders: RENDER_WEIGHT)."""
-    weight = np.concatenate([np.ones(len(labels)), np.full(len(renders[1]), RENDER_WEIGHT)])
-    return np.vstack([features, renders[0]]), np.concatenate([labels, renders[1]]), weight
+    """Photo and render blobs stacked, and which are the renders'."""
+    is_render = np.concatenate([np.zeros(len(labels), bool), np.ones(len(renders[1]), bool)])
+    return np.vstack([features, renders[0]]), np.concatenate([labels, renders[1]]), is_render
 
 
 def cross_validate(
@@ -222,7 +310,7 @@ def cross_validate(
     for fold in folds:
         train = [b for n in names if n not in fold for b in dev[n]]
         features, labels = stacked(train)
-        check = fit_logistic(*with_renders(features, labels, renders))
+        check = fit_check(*with_renders(features, labels, renders))
         for name in fold:
             held.append(dev[name][0])
             probabilities.append(check.probability(dev[name][0].features))
@@ -250,7 +338,7 @@ def train(renders_per_seed: int = RENDERS_PER_SEED) -> tuple[BallCheck, dict[str
     renders = render_blobs(renders_per_seed)
     cv = cross_validate(dev, renders)
     features, labels = stacked([b for n in sorted(dev) for b in dev[n]])
-    check = fit_logistic(*with_renders(features, labels, renders), threshold=cv["threshold"])
+    check = fit_check(*with_renders(features, labels, renders), threshold=cv["threshold"])
     return check, cv
 
 

@@ -1,13 +1,15 @@
-"""The ball detector's last stage: a logistic check over each surviving blob's features.
+"""The ball detector's last stage: a learned check over each surviving blob's features.
 
 The classical stages (ball_detector.py) are tuned to miss little; what they let through that is
 no ball (a yellowish fringe on a leg, a leaf, a line's blurred edge, a fragment of a ball) is
-turned away here by a logistic regression over the blob's colour, contrast, texture, shape and
-size, and their pairwise products.
-Its weights are plain numpy arrays in ``ball_check.npz`` beside this module, fitted offline by
-``scripts/train_ball_check.py`` from the real dev photos (and half-size copies of them) and the
-twin's renders; its threshold was chosen by cross-validation on the dev photos. Evaluating it is
-a dot product: no runtime dependency beyond numpy.
+turned away here by the mean of two probabilities: a logistic regression over the blob's colour,
+contrast, texture, shape and size and their pairwise products, and a small ensemble of
+gradient-boosted trees (Friedman's gradient boosting, Newton steps as in XGBoost) over the same
+features.
+Both are plain numpy arrays in ``ball_check.npz`` beside this module, fitted offline by
+``scripts/train_ball_check.py`` from the real dev photos (and smaller copies of them) and the
+twin's renders; the threshold was chosen by cross-validation on the dev photos. Evaluating it is
+a dot product and a few table look-ups: no runtime dependency beyond numpy.
 """
 
 from __future__ import annotations
@@ -65,11 +67,50 @@ def expanded(z: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class BoostedTrees:
+    """Gradient-boosted trees of one depth D, complete, in level order: p = sigmoid(margin).
+
+    Node k of a tree sends a blob right when ``features[feature[k]] > split[k]``; its children
+    are 2k + 1 and 2k + 2, and the 2^D leaves follow the 2^D - 1 inner nodes.
+
+    Attributes:
+        feature: (T, 2^D - 1) int index into ``FEATURES`` of each inner node.
+        split: (T, 2^D - 1) float the node's threshold, in the feature's own units.
+        leaf: (T, 2^D) float the leaves' additions to the log-odds.
+        bias: the initial log-odds.
+    """
+
+    feature: np.ndarray
+    split: np.ndarray
+    leaf: np.ndarray
+    bias: float
+
+    def __post_init__(self) -> None:
+        trees, nodes = self.feature.shape
+        if self.split.shape != (trees, nodes) or self.leaf.shape != (trees, nodes + 1):
+            raise ValueError(
+                f"BoostedTrees needs (T, 2^D - 1) feature and split and (T, 2^D) leaf arrays,"
+                f" got {self.feature.shape}, {self.split.shape}, {self.leaf.shape}"
+            )
+
+    def margin(self, features: np.ndarray) -> np.ndarray:
+        """(N,) the log-odds of each row of ``features`` (N, F): the bias plus one leaf a tree."""
+        x = np.atleast_2d(features)
+        trees, nodes = self.feature.shape
+        node = np.zeros((len(x), trees), dtype=np.intp)
+        rows, tree = np.arange(len(x))[:, None], np.arange(trees)[None, :]
+        for _ in range(int(nodes + 1).bit_length() - 1):  # the depth
+            right = x[rows, self.feature[tree, node]] > self.split[tree, node]
+            node = 2 * node + 1 + right
+        return self.bias + self.leaf[tree, node - nodes].sum(axis=1)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class BallCheck:
-    """A fitted logistic check: p = sigmoid(w . q(z) + b), a ball if p >= threshold.
+    """A fitted check: p = sigmoid(w . q(z) + b), averaged with the trees' p where there are any.
 
     z = (f - mean) / scale are the standardized features, q(z) them and their pairwise
-    products (``expanded``).
+    products (``expanded``); a ball if p >= threshold.
 
     Attributes:
         mean: (F,) feature means of the training set.
@@ -77,6 +118,7 @@ class BallCheck:
         weights: (N_TERMS,) logistic weights on the expanded standardized features.
         bias: the intercept.
         threshold: probability at or above which a blob is a ball.
+        trees: boosted trees over the raw features, or None (the logistic alone).
     """
 
     mean: np.ndarray
@@ -84,6 +126,7 @@ class BallCheck:
     weights: np.ndarray
     bias: float
     threshold: float
+    trees: BoostedTrees | None = None
 
     def __post_init__(self) -> None:
         shapes = (self.mean.shape, self.scale.shape, self.weights.shape)
@@ -98,10 +141,19 @@ class BallCheck:
     def probability(self, features: np.ndarray) -> np.ndarray:
         """(N,) probability that each row of ``features`` (N, F) is a ball."""
         z = expanded((np.atleast_2d(features) - self.mean) / self.scale) @ self.weights + self.bias
-        return 1.0 / (1.0 + tm.exp(-np.clip(z, -50.0, 50.0)))
+        p = _sigmoid(z)
+        return p if self.trees is None else 0.5 * (p + _sigmoid(self.trees.margin(features)))
 
     def save(self, path: Path) -> None:
         """Write the arrays to an ``.npz`` file (what ``load_check`` reads)."""
+        trees = {}
+        if self.trees is not None:
+            trees = {
+                "tree_feature": self.trees.feature,
+                "tree_split": self.trees.split,
+                "tree_leaf": self.trees.leaf,
+                "tree_bias": np.array(self.trees.bias),
+            }
         np.savez(
             path,
             mean=self.mean,
@@ -110,7 +162,12 @@ class BallCheck:
             bias=np.array(self.bias),
             threshold=np.array(self.threshold),
             features=np.array(FEATURES),
+            **trees,
         )
+
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + tm.exp(-np.clip(z, -50.0, 50.0)))
 
 
 @functools.cache
@@ -135,7 +192,19 @@ def load_check(path: Path = SHIPPED) -> BallCheck:
             weights=arrays["weights"].astype(float),
             bias=float(arrays["bias"]),
             threshold=float(arrays["threshold"]),
+            trees=_load_trees(arrays),
         )
+
+
+def _load_trees(arrays) -> BoostedTrees | None:
+    if "tree_feature" not in arrays:
+        return None
+    return BoostedTrees(
+        feature=arrays["tree_feature"].astype(np.intp),
+        split=arrays["tree_split"].astype(float),
+        leaf=arrays["tree_leaf"].astype(float),
+        bias=float(arrays["tree_bias"]),
+    )
 
 
 def blob_features(

@@ -180,7 +180,7 @@ def detect_balls(
             allowed &= ~ignore
         coarse = coarse_dog(yellow, params.spots)
         found += spot_detections(
-            image_bgr, (contrast, dog, coarse), allowed, size_model, params.spots
+            image_bgr, (contrast, dog, coarse, yellow), allowed, size_model, params.spots
         )
     found = suppress_duplicates(_checked(found, params.check, trace))
     if not multi and found:

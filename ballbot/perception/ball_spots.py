@@ -9,6 +9,10 @@ approximation) over the yellowness R + G - 2B, which is near zero on the grey li
 green court alike and large on optic yellow. A white line is no peak of it (R + G - 2B ~ 0), and
 a long yellowish fringe is a ridge, not a peak. Each peak's blob is the connected pixels around
 it whose DoG is at least half the peak's: the spot as wide as the ball, whatever its contrast.
+The peak's half-response blob is a larger ball's lit core (a 12-16 px ball gives a 6 px blob,
+IoU under 0.3 with the ball): the spot is grown to the connected pixels whose yellowness is at
+least halfway from the window's median (the court) to the core's mean, and that is its blob when
+it stays inside a wider window and is as ball-sized and round as a spot must be.
 A spot is kept only where it is the scale-space extremum over the two scales: a peak that
 responds more at twice the scale (the same DoG on the half-size image) is the lit middle of a
 larger ball, which the mean shift outlines whole.
@@ -41,6 +45,8 @@ class SpotParams:
         max_radius_px: spots of a larger equivalent radius are left to the mean shift.
         max_spots: most spots per 320x240 of image, strongest first.
         window_px: half-width of the window a spot's blob is grown in.
+        extent_window_px: half-width of the window its half-contrast extent is grown in (0:
+            the spot is its half-response blob).
     """
 
     inner_sigma_px: float = 1.5
@@ -50,6 +56,7 @@ class SpotParams:
     max_radius_px: float = 5.0
     max_spots: int = 24
     window_px: int = 8
+    extent_window_px: int = 16
 
 
 def yellowness(image_bgr: np.ndarray) -> np.ndarray:
@@ -111,9 +118,45 @@ def spot_blob(
     return (x0, y0), blob
 
 
+def spot_extent(
+    yellow: np.ndarray,
+    peak: tuple[int, int],
+    spot: tuple[tuple[int, int], np.ndarray],
+    params: SpotParams,
+) -> tuple[tuple[int, int], np.ndarray] | None:
+    """The spot grown to half its yellowness contrast: (crop origin x, y), (h, w) bool pixels.
+
+    The crop is the grown blob's box and ``window_px`` around it (the ring its features read,
+    as wide as a spot's own). None when the blob reaches its window's edge (part of something
+    larger) or holds no more than the spot's own blob.
+    """
+    (x0, y0), core = spot
+    col, row = peak
+    m = params.extent_window_px
+    x1, y1 = max(0, col - m), max(0, row - m)
+    window = yellow[y1 : min(yellow.shape[0], row + m + 1), x1 : min(yellow.shape[1], col + m + 1)]
+    middle = window.size // 2
+    court = float(np.partition(window, middle, axis=None)[middle])
+    inside = yellow[y0 : y0 + core.shape[0], x0 : x0 + core.shape[1]][core]
+    above = (window >= 0.5 * (float(inside.mean()) + court)).astype(np.uint8)
+    if not above[row - y1, col - x1]:
+        return None
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(above, connectivity=4)
+    label = labels[row - y1, col - x1]
+    x, y, w, h, area = (int(v) for v in stats[label])
+    if x == 0 or y == 0 or x + w == window.shape[1] or y + h == window.shape[0]:
+        return None
+    if area <= core.sum():
+        return None
+    margin = params.window_px  # as much court around it as a spot's own window has
+    bx, by = max(0, x - margin), max(0, y - margin)
+    blob = labels[by : y + h + margin, bx : x + w + margin] == label
+    return (x1 + bx, y1 + by), blob
+
+
 def spot_detections(
     image: np.ndarray,
-    maps: tuple[np.ndarray, np.ndarray, np.ndarray],
+    maps: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     allowed: np.ndarray,
     size_model: BallSizeModel,
     params: SpotParams,
@@ -122,21 +165,22 @@ def spot_detections(
 
     No colour test here: a spot is yellower than the court around it by construction, and
     how pale a ball may be is the learned check's to judge from the features. ``maps``: the
-    R - B contrast, the yellowness DoG and the same at twice the scale.
+    R - B contrast, the yellowness DoG, the same at twice the scale, and the yellowness.
     """
-    contrast, dog, coarse = maps
+    contrast, dog, coarse, yellow = maps
     out = []
     for peak in spot_peaks(dog, coarse, params, allowed):
         spot = spot_blob(dog, peak, params)
         if spot is None:
             continue
-        (x0, y0), blob = spot
+        extent = spot_extent(yellow, peak, spot, params) if params.extent_window_px > 0 else None
+        sized = [s for s in (extent, spot) if s is not None and _ball_sized(s, size_model)]
+        if not sized:
+            continue
+        (x0, y0), blob = sized[0]
         rows, cols = np.nonzero(blob)
         w, h = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
-        low, high = size_model.radius_range_px(y0 + float(rows.mean()))
         radius = math.sqrt(blob.sum() / math.pi)
-        if not low <= radius <= high or max(w, h) > 2 * min(w, h) + 1:
-            continue
         window = (slice(y0, y0 + blob.shape[0]), slice(x0, x0 + blob.shape[1]))
         crop = np.ascontiguousarray(image[window])
         rho = max(w, h) / min(w, h)
@@ -155,3 +199,12 @@ def spot_detections(
         )
         out.append((detection, features))
     return out
+
+
+def _ball_sized(spot: tuple[tuple[int, int], np.ndarray], size_model: BallSizeModel) -> bool:
+    """A spot's blob is as large as a ball at its row and about as wide as tall."""
+    (_, y0), blob = spot
+    rows, cols = np.nonzero(blob)
+    w, h = int(np.ptp(cols)) + 1, int(np.ptp(rows)) + 1
+    low, high = size_model.radius_range_px(y0 + float(rows.mean()))
+    return low <= math.sqrt(blob.sum() / math.pi) <= high and max(w, h) <= 2 * min(w, h) + 1

@@ -13,6 +13,7 @@ from ballbot.perception.ball_spots import (
     SpotParams,
     coarse_dog,
     spot_blob,
+    spot_extent,
     spot_peaks,
     yellowness,
     yellowness_dog,
@@ -47,6 +48,28 @@ def test_a_small_pale_ball_is_a_spot_as_wide_as_it_and_a_white_line_is_none():
     rows, cols = np.nonzero(blob)
     assert 4 <= np.ptp(cols) + 1 <= 8 and 4 <= np.ptp(rows) + 1 <= 8
     assert (x0 + cols.mean(), y0 + rows.mean()) == pytest.approx((200, 170), abs=0.6)
+
+
+def test_a_spot_grows_from_its_lit_core_to_the_whole_ball():
+    image = court()
+    cv2.circle(image, (200, 170), 6, PALE_BALL_BGR, -1)
+    cv2.circle(image, (200, 168), 3, (150, 215, 205), -1)  # the lit top, yellower
+    dog, peaks = spots(image)
+    core = spot_blob(dog, peaks[0], SpotParams())
+    (x0, y0), blob = spot_extent(yellowness(image), peaks[0], core, SpotParams())
+    rows, cols = np.nonzero(blob)
+    assert blob.sum() > core[1].sum()
+    assert 11 <= np.ptp(cols) + 1 <= 14 and 11 <= np.ptp(rows) + 1 <= 14
+    assert (x0 + cols.mean(), y0 + rows.mean()) == pytest.approx((200, 170), abs=0.6)
+
+
+def test_a_spot_on_something_larger_does_not_grow_into_it():
+    image = court()
+    image[182:189, :] = PALE_BALL_BGR  # a yellowish stripe longer than the window
+    cv2.circle(image, (200, 185), 3, (150, 215, 205), -1)
+    dog, peaks = spots(image)
+    core = spot_blob(dog, peaks[0], SpotParams())
+    assert spot_extent(yellowness(image), peaks[0], core, SpotParams()) is None
 
 
 def test_the_middle_of_a_large_ball_is_no_spot():
