@@ -12,10 +12,11 @@ ball when the blob's centre lies on a ball's box. Never the eval photos.
 The fit is a logistic regression with an L2 penalty, by Newton's method (IRLS) from zero, and
 gradient-boosted trees (depth 3, Newton steps on the log-loss, splits between the quantiles of
 each feature, no sampling) whose probability is averaged with it: deterministic, so the same
-data gives the same arrays bit for bit. The threshold is the one that
-maximizes F1 of ball detections (recall and precision over the labelled balls, as the benchmark
-counts them) over 5-fold cross-validation on the dev photos, grouped by photo (folds drawn with
-a fixed seed); each fold is fitted on the other folds' photos and all the renders.
+data gives the same arrays bit for bit. The threshold is the lowest (the most recall) whose
+precision of ball detections (recall and precision over the labelled balls, as the benchmark
+counts them) is at least PRECISION_FLOOR over 5-fold cross-validation on the dev photos, grouped
+by photo (folds drawn with a fixed seed); each fold is fitted on the other folds' photos and all
+the renders. (The threshold of best F1 is reported beside it.)
 """
 
 from __future__ import annotations
@@ -59,6 +60,11 @@ RENDER_WEIGHT = 3.0
 TREE_RENDER_WEIGHT = 1.0
 TREES, TREE_DEPTH, TREE_RATE, TREE_L2, TREE_BINS, TREE_MIN_HESSIAN = 40, 3, 0.2, 1.0, 32, 1.0
 UNCHECKED = BallDetectorParams(check=None)
+# The target is recall and precision >= 0.85 each; recall is the short one (the candidates
+# stop it at 0.84), so the threshold buys recall down to this CV precision: the target and a
+# margin for photos the threshold was not chosen on. Best F1 (0.69 on dev) gives precision 0.94
+# for recall 0.80; this floor, 0.50, gives 0.88 for 0.83.
+PRECISION_FLOOR = 0.88
 
 
 @dataclass(slots=True)
@@ -302,7 +308,7 @@ def with_renders(
 def cross_validate(
     dev: dict[str, list[PhotoBlobs]], renders: tuple[np.ndarray, np.ndarray]
 ) -> dict[str, float]:
-    """Out-of-fold probabilities on the dev photos; the threshold of best F1 and its numbers."""
+    """Out-of-fold probabilities on the dev photos; the chosen threshold and its numbers."""
     names = sorted(dev)
     order = np.random.default_rng(FOLD_SEED).permutation(len(names))
     folds = [[names[i] for i in order[k::FOLDS]] for k in range(FOLDS)]
@@ -314,18 +320,19 @@ def cross_validate(
         for name in fold:
             held.append(dev[name][0])
             probabilities.append(check.probability(dev[name][0].features))
-    best = None
+    rows = []
     for threshold in np.round(np.arange(0.05, 0.96, 0.01), 2):
         tp, balls, found = detections_score(held, probabilities, float(threshold))
         recall, precision = tp / max(balls, 1), tp / max(found, 1)
         f1 = 2 * recall * precision / max(recall + precision, 1e-9)
-        if best is None or f1 > best["f1"] + 1e-12:
-            best = {
-                "threshold": float(threshold),
-                "f1": f1,
-                "recall": recall,
-                "precision": precision,
-            }
+        rows.append(
+            {"threshold": float(threshold), "f1": f1, "recall": recall, "precision": precision}
+        )
+    best_f1 = max(rows, key=lambda r: r["f1"])  # the first of ties
+    floor = [r for r in rows if r["precision"] >= PRECISION_FLOOR]
+    best = dict(min(floor, key=lambda r: r["threshold"]) if floor else best_f1)
+    best["threshold_best_f1"] = best_f1["threshold"]
+    best["recall_best_f1"], best["precision_best_f1"] = best_f1["recall"], best_f1["precision"]
     unchecked = detections_score(held, [np.ones(len(b.features)) for b in held], 0.5)
     best["recall_unchecked"] = unchecked[0] / max(unchecked[1], 1)
     best["precision_unchecked"] = unchecked[0] / max(unchecked[2], 1)
