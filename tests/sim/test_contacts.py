@@ -23,9 +23,9 @@ OBSTACLE_METRICS = [
     {"name": kind, "kind": kind}
     for kind in ("min_player_distance_m", "player_contacts", "collisions")
 ]
+COURT = itf_doubles_court()
 # The hands reach farthest: the forearm capsules (radius 4 cm) end 0.10 m ahead and 0.21 m to
 # the side of the player's frame (models/player/player.xml).
-COURT = itf_doubles_court()
 PLAYER_RADIUS_M = math.hypot(0.10, 0.21) + 0.04
 SHOE_TOES_M = 0.04 + 0.14  # how far the shoes reach ahead of the player's frame
 
