@@ -49,12 +49,7 @@ from ballbot.mission.fetch import Fetch
 from ballbot.mission.goto import GotoParts
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.legs import Legs
-from ballbot.mission.match_phase import (
-    MatchModel,
-    PhaseParams,
-    PlayerMotion,
-    Players,
-)
+from ballbot.mission.match_phase import MatchModel, PhaseParams, PlayerMotion, Players
 from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG, Mount
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
