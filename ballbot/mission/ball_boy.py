@@ -51,6 +51,7 @@ from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.legs import Legs
 from ballbot.mission.match_phase import MatchModel, PhaseParams, PlayerMotion, Players
 from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG, Mount
+from ballbot.mission.search import Search
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -67,8 +68,6 @@ PARK_TOLERANCE = (0.08, math.radians(6.0))  # a leg's arrival tolerance (m, rad)
 # ... and the delivery's: its balls land within ``viewpoints.DELIVERED_M`` of where an eject
 # from the pose itself puts them, and a tighter heading costs a loop on arrival.
 DELIVER_TOLERANCE = (0.2, math.radians(20.0))
-VIEW_TOLERANCE = (0.5, math.radians(55.0))  # a viewpoint's (the mount turns the rest)
-VIEW_SETTLE_S = 0.6  # a viewpoint's pans are each held ``dead_after_s`` and this
 PARKED_NEAR = (0.3, math.radians(25.0))  # a re-park that stops this near is parked
 REPARK_RETRY_S = 3.0  # a re-park that stopped farther is tried again this much later
 
@@ -107,13 +106,8 @@ class BallBoyDriver:
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
         self._parked, self._park_retry_s = False, -math.inf
         self.mount = Mount(parts.tilt_rad)
-        self.searched = False  # the viewpoints toured since play was last live
-        self._view_i = 0  # the next viewpoint
-        self._view_s: float | None = None  # when the look from a viewpoint began
-        self._view_pans: tuple[float, ...] = ()  # its pans, from where the car stopped
-        self._touring = False  # on the tour of viewpoints (until it is done)
         self.note, self.branch = "", ""
-        self._views = tour.plan(parts.court, parts.robot, task.park, SCAN_PANS_DEG)
+        self.search = Search(self, tour.plan(parts.court, parts.robot, task.park, SCAN_PANS_DEG))
         self.players = Players.none()
         self._motion = PlayerMotion()
 
@@ -187,8 +181,8 @@ class BallBoyDriver:
             self.say(f"dead ball #{ball.ball_id} at {ball.position_m.round(2).tolist()}")
         if self.match.live(frame.t_s) and not was_live:
             self.say(f"play is live: {self.match.cue}")
-        if self.match.live(frame.t_s):  # a new point: a whole sweep again before any tour
-            self.searched = False
+        if self.match.live(frame.t_s):  # a new point: a whole lap again after it
+            self.search.on_point()
 
     def pose(self) -> np.ndarray | None:
         """The pose to act on: the filter's, as a goto would trust it (None: none yet)."""
@@ -259,7 +253,7 @@ class BallBoyDriver:
         now = self.now_s
         if self._eject_from_s is None:
             if not self.leg_is("deliver"):
-                task = self._pose_task(self.task.deliver, DELIVER_TOLERANCE)
+                task = self.pose_task(self.task.deliver, DELIVER_TOLERANCE)
                 self.start_leg("deliver", task)
                 return Status.RUNNING
             status = self.leg_status()
@@ -272,7 +266,8 @@ class BallBoyDriver:
             return Status.RUNNING
         self.delivered += self.carrying
         self.say(f"delivered {self.carrying}; {self.delivered} in all")
-        self._touring = self._touring or (self.task.tour_after_delivery and not self.searched)
+        search = self.search
+        search.touring = search.touring or (self.task.tour_after_delivery and not search.searched)
         self.carrying, self._eject_from_s = 0, None
         return Status.SUCCESS
 
@@ -285,52 +280,12 @@ class BallBoyDriver:
         return self.fetch.step()
 
     def should_search(self) -> bool:
-        """The point over, nothing known, a sweep from the parking spot done, not yet toured."""
-        if self.match.live(self.now_s) or self.match.known or self.searched:
-            return False
-        return self._touring or self._swept()
+        """The point over, nothing known, a parked sweep done, not yet searched (``Search``)."""
+        return self.search.should_search()
 
     def search_step(self) -> Status:
-        """Drive to the next viewpoint and look from it; after the last, the search is done.
-
-        A viewpoint the car cannot reach is passed over; a tour cut short (play, a ball seen)
-        goes on from where it was the next time.
-        """
-        self._touring = True
-        if self._view_i >= len(self._views):
-            self.searched, self._touring, self._view_i = True, False, 0
-            self.say("searched every viewpoint")
-            return Status.FAILURE
-        if self._view_s is None:
-            if not self.leg_is("search"):
-                view = self._views[self._view_i].pose
-                self.start_leg("search", self._pose_task(view, VIEW_TOLERANCE))
-                return Status.RUNNING
-            status = self.leg_status()
-            if status is Status.RUNNING:
-                return status
-            self.stop_leg("at a viewpoint")
-            if status is Status.FAILURE:
-                self._view_i += 1
-                return Status.RUNNING
-            self._view_s = self.now_s
-            self._view_pans = self._view_pans_from(self._views[self._view_i])
-        dwell_s = self.task.dead_after_s + VIEW_SETTLE_S
-        if self.sweep_mount(self._view_s, self._view_pans, dwell_s):
-            self._view_s, self._view_i = None, self._view_i + 1
-        return Status.RUNNING
-
-    def _view_pans_from(self, view: viewpoints.View) -> tuple[float, ...]:
-        """The view's pans from where the car stopped: the same bearings on the court.
-
-        A viewpoint's heading tolerance is wide (``VIEW_TOLERANCE``: no loop to square up);
-        the mount makes up the difference, up to its stops.
-        """
-        pose = self.pose()
-        if pose is None:
-            return view.pans_deg
-        off_deg = math.degrees(math.remainder(view.pose[2] - float(pose[2]), math.tau))
-        return tuple(pan + off_deg for pan in view.pans_deg)
+        """One step of the tour (``search.Search``)."""
+        return self.search.step()
 
     def park_step(self) -> Status:
         """Back to the parking spot; SUCCESS once there.
@@ -352,7 +307,7 @@ class BallBoyDriver:
             return Status.SUCCESS
         if self.now_s < self._park_retry_s:
             return Status.FAILURE
-        self.start_leg("re-park", self._pose_task(self.task.park))
+        self.start_leg("re-park", self.pose_task(self.task.park))
         return Status.RUNNING
 
     def _near(self, goal: tuple[float, float, float]) -> bool:
@@ -365,7 +320,7 @@ class BallBoyDriver:
         self.mount.parked_sweep(self.now_s, self.pose(), self.match.candidates)
         return Status.RUNNING
 
-    def _swept(self) -> bool:
+    def swept(self) -> bool:
         """A whole parked sweep since play was last live, nothing left to look at."""
         swept = self.mount.swept_since(self.now_s, self.match.last_live_s)
         return swept and not self.match.candidates and self.mount.look is None
@@ -383,7 +338,7 @@ class BallBoyDriver:
         elif owner == "deliver":
             self._eject_from_s = None
         elif owner == "search":
-            self._view_s = None  # the viewpoint's look again, when the tour goes on
+            self.search.reset()  # the viewpoint's look again, when the tour goes on
 
     # --- the work ----------------------------------------------------------------------------
 
@@ -432,9 +387,10 @@ class BallBoyDriver:
             self.say(f"the leg failed: {note}", Level.WARN)
         return status
 
-    def _pose_task(
+    def pose_task(
         self, goal: tuple[float, float, float], tolerance: tuple[float, float] = PARK_TOLERANCE
     ) -> GotoTask:
+        """A leg to ``goal``, reached within ``tolerance`` (m, rad), at the brief's speed."""
         tolerance_m, tolerance_rad = tolerance
         return GotoTask(
             goal=goal,

@@ -166,7 +166,8 @@ class Fetch:
         boy.carrying += 1
         # The point's search ends with its first ball, unless the brief says the tour goes on
         # after the delivery (docs/ball_boy.md, "Measured": what each costs).
-        boy.searched = boy.searched or not boy.task.tour_after_delivery
+        if not boy.task.tour_after_delivery:
+            boy.search.end()
         boy.match.remove(ball)
         boy.match.forget_near(ball.position_m, GHOST_M)  # its doubles, seen from far, are it
         self.target, self.arrived_s = None, None

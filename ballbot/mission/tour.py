@@ -31,7 +31,9 @@ from ballbot.mission.viewpoints import (
     View,
 )
 
-VIEW_RANGE_M = 8.0  # the ball detector's sure reach (docs/perception.md: recall 0.8 at 8 m)
+# The ball detector's reach on the twin's renders: recall per frame 0.85-0.95 at 10-12 m in
+# every light (docs/ball_boy.md), so a ball at rest is seen over a look's 2.4 s pan.
+VIEW_RANGE_M = 12.0
 AREA_MARGIN_M = 1.5  # the area searched: this far inside the fence (nearer, nothing is fetched)
 AREA_STEP_M = 0.5  # its grid
 TOUR_MPS = 1.0  # the average speed of a leg round the court (turns, the slowing near the lines)

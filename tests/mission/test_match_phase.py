@@ -118,7 +118,7 @@ def test_the_nearest_exit_is_off_the_court_across_the_nearest_side():
         assert math.hypot(exit_pose[0] - pose[0], exit_pose[1] - pose[1]) < 3.0
 
 
-def _seen(pose, pans_deg, xy: np.ndarray, range_m: float = 8.0) -> np.ndarray:
+def _seen(pose, pans_deg, xy: np.ndarray, range_m: float = tour.VIEW_RANGE_M) -> np.ndarray:
     """(N,) which court points a left camera at ``pose`` sees at any of ``pans_deg``.
 
     Within ``range_m`` (the detector's reach), inside the image's width, and not through the
@@ -150,7 +150,7 @@ def test_the_parking_spots_sweep_and_the_tour_see_nearly_all_of_the_fenced_area(
     area = np.stack(np.meshgrid(xs, ys), -1).reshape(-1, 2)  # where the sweep's balls die
     parked = _seen(park, SCAN_PANS_DEG, area)
     seen = parked | np.any([_seen(v.pose, v.pans_deg, area) for v in views], axis=0)
-    assert parked.mean() < 0.2  # the parked car alone sees little: the tour is needed
+    assert parked.mean() < 0.35  # the parked car alone sees a third: the tour is needed
     assert seen.mean() >= 0.93  # the old tour, facing the court from near the lines: 0.75
     run_off = (np.abs(area[:, 0]) > COURT.half_length_m) | (
         np.abs(area[:, 1]) > COURT.doubles_width_m / 2
