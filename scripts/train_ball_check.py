@@ -58,12 +58,14 @@ RENDER_WEIGHT = 3.0
 # The trees split on what the photos' blobs need; weighted as much as the photos' blobs (3: the
 # trees fit the renders' blobs and lose the photos': cross-validated F1 0.80 against 0.85).
 TREE_RENDER_WEIGHT = 1.0
-TREES, TREE_DEPTH, TREE_RATE, TREE_L2, TREE_BINS, TREE_MIN_HESSIAN = 40, 3, 0.2, 1.0, 32, 1.0
+# 80 trees, not 40: the fainter spots (ball_spots.py, min_response 10) need the capacity
+# (CV recall at the precision floor 0.848 against 0.833, and over fold seeds 7 and 29 too).
+TREES, TREE_DEPTH, TREE_RATE, TREE_L2, TREE_BINS, TREE_MIN_HESSIAN = 80, 3, 0.2, 1.0, 32, 1.0
 UNCHECKED = BallDetectorParams(check=None)
 # The target is recall and precision >= 0.85 each; recall is the short one (the candidates
-# stop it at 0.84), so the threshold buys recall down to this CV precision: the target and a
-# margin for photos the threshold was not chosen on. Best F1 (0.69 on dev) gives precision 0.94
-# for recall 0.80; this floor, 0.50, gives 0.88 for 0.83.
+# stop it at 0.85), so the threshold buys recall down to this CV precision: the target and a
+# margin for photos the threshold was not chosen on. Best F1 (0.65 on dev) gives precision 0.93
+# for recall 0.83; this floor, 0.52, gives 0.887 for 0.848.
 PRECISION_FLOOR = 0.88
 
 

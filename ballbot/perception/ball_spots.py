@@ -40,7 +40,8 @@ class SpotParams:
         inner_sigma_px: the DoG's narrow Gaussian (a ball of 2-5 px radius responds most).
         outer_sigma_px: its wide one (the court around the ball).
         min_response: a peak's DoG of R + G - 2B (0-510 scale) at least this; the court's
-            texture, JPEG and salt noise reach ~10 at their 99.5th percentile.
+            texture, JPEG and salt noise reach ~10 at their 99.5th percentile (12 gave 3
+            fewer dev balls a blob; 8 more noise than the check turns away).
         blob_fraction: a spot's pixels have at least this fraction of its peak's response.
         max_radius_px: spots of a larger equivalent radius are left to the mean shift.
         max_spots: most spots per 320x240 of image, strongest first.
@@ -51,7 +52,7 @@ class SpotParams:
 
     inner_sigma_px: float = 1.5
     outer_sigma_px: float = 4.0
-    min_response: float = 12.0
+    min_response: float = 10.0
     blob_fraction: float = 0.5
     max_radius_px: float = 5.0
     max_spots: int = 24
