@@ -202,7 +202,9 @@ class BallBoyDriver:
 
         Lost: not localized, and the images agree with the estimate less than ``LOST_QUALITY``
         for ``LOST_AFTER_S``; found again once they agree ``FOUND_QUALITY`` (or it is
-        localized).
+        localized). A fix lost in a fetch's last metre (``Fetch.on_ball``) waits for the
+        pickup and its confirmation: that approach steers by the ball's sightings, and a hold
+        there (often facing the fence, no line in view) would start the try over and over.
         """
         now = self.now_s
         if now - self._odometry_s > LINK_TIMEOUT_S:
@@ -216,7 +218,9 @@ class BallBoyDriver:
             self._lost_since = None
             return None
         self._lost_since = now if self._lost_since is None else self._lost_since
-        return "localization lost" if now - self._lost_since >= LOST_AFTER_S else None
+        if now - self._lost_since < LOST_AFTER_S or self.fetch.on_ball():
+            return None  # the last metre of a fetch servos on the ball: the pickup first
+        return "localization lost"
 
     def hold_step(self) -> Status:
         """Stand still; sweep the mount round and round so the court's lines come into view."""

@@ -38,6 +38,7 @@ MAX_RETARGETS = 2  # ... at most this often a try
 CLOSE_M = 3.5  # the target must be seen from this near on the approach, or it is not there
 JUDGE_M = 2.0  # seen this near (ranging error ~7 cm) against the net or the fence: out of reach
 LOOK_PANS_DEG = (75.0, -75.0)  # after a pickup with room for more (ahead was seen on the way)
+ON_BALL_M = 1.0  # this near the target the approach steers by the ball (``on_ball``)
 LOOK_SETTLE_S = 0.4  # each held ``dead_after_s`` and this (the pan's slew, a first sighting)
 
 
@@ -68,6 +69,15 @@ class Fetch:
         if self.target is not None and self._known(self.target):
             return True
         return self._choose() is not None
+
+    def on_ball(self) -> bool:
+        """In the last ``ON_BALL_M`` of an approach to the target, or confirming its pickup."""
+        if self.arrived_s is not None:
+            return True
+        pose, target = self.boy.pose(), self.target
+        if pose is None or target is None or not self.boy.leg_is("fetch"):
+            return False
+        return float(np.hypot(*(pose[:2] - target.position_m))) < ON_BALL_M
 
     def step(self) -> Status:
         """Look round after a pickup; else approach the target, confirm, retry or give up."""

@@ -117,6 +117,21 @@ def test_a_lost_fix_stops_the_car_where_it_is():
     assert driver.last_command.speed_mps == 0.0
 
 
+def test_a_fix_lost_in_the_last_metre_of_a_fetch_holds_only_once_the_ball_is_taken():
+    """That approach steers by the ball; a hold there would start the try over and over."""
+    ball = np.array([-3.0, 1.0])
+    driver, robot, balls, _ = ball_boy([ScriptedBall(position=ball.copy())])
+    clean = run(driver, robot, balls, until_s=40.0)
+    near_s = next(t for t, pose in clean.poses if np.hypot(*(pose[:2] - ball)) < 0.9)
+    driver, robot, balls, truth = ball_boy([ScriptedBall(position=ball.copy())])
+    truth.lost_from_s, truth.lost_for_s = near_s - 3.8, 60.0  # "lost" 0.2 s into that metre
+    match = run(driver, robot, balls, until_s=near_s + 12.0)
+    assert balls.balls[0].taken and driver.mission().carrying == 1
+    assert driver.branch == "safety"  # then it holds, the ball aboard
+    later = [pose for t, pose in match.poses if t >= near_s + 8.0]
+    assert np.ptp(np.array(later)[:, :2], axis=0).max() < 0.02
+
+
 @pytest.mark.parametrize("quiet", [(6.0, 9.0)])
 def test_a_quiet_link_stops_the_car(quiet):
     driver, robot, balls, _ = ball_boy(
