@@ -3,9 +3,10 @@
 # make test: ruff (lint and format) and the test suite.
 # make firmware: the C firmware (firmware/build/ballbot.hex) and its simavr harness.
 # make bookworm-check: the robot-side tests in .venv-bookworm, pinned to Debian bookworm's
-# numpy 1.24 and OpenCV 4.6 (deploy/bookworm-constraints.txt); ~10 min, not part of make test.
+# numpy 1.24 and OpenCV 4.6 (deploy/bookworm-constraints.txt); not part of make test, .ci/run
+# runs it after make test, on two workers.
 # make armhf-check: the robot runtime on Debian bookworm armhf under qemu-arm-static (a cached
-# root, the tests, a replay, robot check); slow (tens of minutes), run by hand.
+# root, the tests, two replays, robot check); slow (tens of minutes), run by hand.
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin

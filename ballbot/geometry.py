@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 
 
@@ -40,7 +41,7 @@ class CourtLine:
         """Return the rectangle's four corners, shape (4, 2): x_m, y_m, counter-clockwise."""
         start = np.asarray(self.start_m, dtype=float)
         end = np.asarray(self.end_m, dtype=float)
-        along = (end - start) / np.linalg.norm(end - start)
+        along = (end - start) / pr.norm_rows(end - start)
         across = np.array([-along[1], along[0]]) * (self.width_m / 2.0)
         return np.array([start - across, end - across, end + across, start + across])
 
@@ -263,13 +264,13 @@ class Robot:
     @property
     def max_steering_rad(self) -> float:
         """Bicycle-model steering angle at full lock, from the minimum turning radius."""
-        return math.atan(self.wheelbase_m / self.min_turning_radius_m)
+        return tm.arctan(self.wheelbase_m / self.min_turning_radius_m)
 
     @property
     def focal_length_px(self) -> float:
         """Pinhole focal length giving the diagonal field of view on the image."""
         half_diagonal_px = math.hypot(self.image_width_px, self.image_height_px) / 2.0
-        return half_diagonal_px / math.tan(self.diagonal_fov_rad / 2.0)
+        return half_diagonal_px / tm.tan(self.diagonal_fov_rad / 2.0)
 
     def ackermann_wheel_angles_rad(self, steering_rad: np.ndarray | float) -> tuple:
         """Left and right front wheel angles for a bicycle-model steering angle.

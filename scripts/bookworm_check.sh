@@ -14,7 +14,7 @@ VENV=${BOOKWORM_VENV:-.venv-bookworm}
 CONSTRAINTS=deploy/bookworm-constraints.txt
 STAMP="$VENV/.installed"
 # What the robot imports (from Debian there) and the tests' tools, resolved under the pins.
-PINNED="numpy opencv-python-headless scipy pyserial tomli-w pydot lz4 pytest hypothesis"
+PINNED="numpy opencv-python-headless scipy pyserial tomli-w pydot lz4 pytest hypothesis pytest-xdist"
 # Pure Python, installed --no-deps as on the robot: filterpy would pull matplotlib, mcap
 # zstandard, neither of which the robot has.
 NO_DEPS="filterpy py-trees mcap"

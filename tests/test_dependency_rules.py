@@ -15,7 +15,14 @@ import pytest
 ROOT = Path(__file__).parent.parent
 TWIN = ("sim", "mujoco", "dm_control", "firmware_emulator")
 # Facts: modules that import nothing of the stack but each other.
-FACTS = ("ballbot.geometry", "ballbot.config", "ballbot.court_raster", "ballbot.transcendental")
+FACTS = (
+    "ballbot.geometry",
+    "ballbot.config",
+    "ballbot.court_raster",
+    "ballbot.transcendental",
+    "ballbot.products",
+    "ballbot.distance_map",
+)
 # What the twin may see of the stack: the HAL, the telemetry interface, the facts, the scenario
 # descriptions and the stack's seam (Driver, Brief, the loop); never its algorithms.
 SIM_MAY_IMPORT = (
@@ -159,29 +166,63 @@ def no_global_random_state(path: str, source: str) -> list[str]:
     ]
 
 
-# numpy's functions that numpy 1.24-1.26 (AVX-512) computes by one of two routines, chosen by
-# where the arrays lie (ballbot/transcendental.py): the stack calls them only through that module.
-LAYOUT_DEPENDENT = ("sin", "cos", "tan", "arctan", "arctan2", "exp", "log", "power")
+# What gives other bits on another machine (ballbot/transcendental.py, ballbot/products.py): the
+# C library's and numpy's transcendental functions (glibc's x86-64 FMA variants, numpy's SIMD
+# ones), and BLAS/LAPACK products (OpenBLAS on a PC, the reference BLAS on the robot). The
+# stack calls these only through those two modules.
+MACHINE_DEPENDENT = {
+    "np": ("sin", "cos", "tan", "arctan", "arctan2", "exp", "log", "power", "hypot", "dot",
+           "matmul", "einsum", "inner", "vdot", "tensordot"),
+    "math": ("sin", "cos", "tan", "atan", "atan2", "exp", "log", "pow"),
+    "linalg": ("norm", "solve", "inv", "det", "eigvalsh", "eigh", "eig", "svd", "lstsq"),
+}  # fmt: skip
+# Off the robot's per-frame path: calibration-time fits, the kinematic fake's camera, the CLI's
+# plots and the rerun scene (viewed on a PC).
+MACHINE_DEPENDENT_ALLOWED = (
+    "ballbot/transcendental.py",
+    "ballbot/products.py",
+    "ballbot/hal/stereo_calibration.py",
+    "ballbot/hal/flat_court_camera.py",
+    "ballbot/telemetry/rerun_scene.py",
+    "ballbot/cli/",
+)
 
 
-def transcendentals_only_through_their_module(path: str, source: str) -> list[str]:
-    """``np.sin(x)`` of a strided ``x`` may give other bits run to run: ``tm.sin(x)`` does not."""
-    if path == "ballbot/transcendental.py":
+def _machine_dependent_call(node: ast.AST) -> str | None:
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.MatMult):
+        return "the @ operator"
+    if not isinstance(node, ast.Attribute):
+        return None
+    owner = node.value
+    if isinstance(owner, ast.Name):
+        name = {"numpy": "np"}.get(owner.id, owner.id)
+        if node.attr in MACHINE_DEPENDENT.get(name, ()):
+            return f"{owner.id}.{node.attr}"
+    linalg = isinstance(owner, ast.Attribute) and owner.attr == "linalg"
+    if linalg and node.attr in MACHINE_DEPENDENT["linalg"]:
+        return f"linalg.{node.attr}"
+    return None
+
+
+def machine_dependent_math_only_through_its_modules(path: str, source: str) -> list[str]:
+    """``math.sin``, ``np.sin``, ``a @ b``, ``np.linalg.solve`` differ in the last bits by machine.
+
+    ``tm.sin`` and ``pr.matmul`` do not: a twin run recorded on a PC replays on the robot to the
+    bit (``scripts/armhf_check.sh``).
+    """
+    if path.startswith(MACHINE_DEPENDENT_ALLOWED):
         return []
     broken = []
     for node in ast.walk(ast.parse(source)):
-        if (
-            isinstance(node, ast.Attribute)
-            and isinstance(node.value, ast.Name)
-            and node.value.id in ("np", "numpy")
-            and node.attr in LAYOUT_DEPENDENT
-        ):
-            broken.append(f"{path}:{node.lineno} uses {node.value.id}.{node.attr}")
-        elif isinstance(node, ast.ImportFrom) and node.module == "numpy":
+        found = _machine_dependent_call(node)
+        if found is not None:
+            broken.append(f"{path}:{node.lineno} uses {found}")
+        elif isinstance(node, ast.ImportFrom) and node.module in ("numpy", "math"):
+            names = MACHINE_DEPENDENT["np" if node.module == "numpy" else "math"]
             broken += [
-                f"{path}:{node.lineno} imports numpy.{alias.name}"
+                f"{path}:{node.lineno} imports {node.module}.{alias.name}"
                 for alias in node.names
-                if alias.name in LAYOUT_DEPENDENT
+                if alias.name in names
             ]
     return broken
 
@@ -200,8 +241,8 @@ RULES: dict[str, tuple[Rule, tuple[str, ...]]] = {
     "only_the_composition_reads_scenarios": (only_the_composition_reads_scenarios, ("ballbot",)),
     "rerun_stays_an_extra": (rerun_stays_an_extra, ("ballbot",)),
     "no_global_random_state": (no_global_random_state, ("ballbot", "sim", "firmware_emulator")),
-    "transcendentals_only_through_their_module": (
-        transcendentals_only_through_their_module,
+    "machine_dependent_math_only_through_its_modules": (
+        machine_dependent_math_only_through_its_modules,
         ("ballbot",),
     ),
 }
@@ -275,9 +316,24 @@ BROKEN = [
         "from ballbot.telemetry.rerun_scene import POSE_RGB\n",
     ),
     ("no_global_random_state", "sim/x.py", "x = np.random.normal(0, 1)\n"),
-    ("transcendentals_only_through_their_module", "ballbot/x.py", "c = np.cos(p[:, 2])\n"),
-    ("transcendentals_only_through_their_module", "ballbot/x.py", "f = numpy.arctan2\n"),
-    ("transcendentals_only_through_their_module", "ballbot/x.py", "from numpy import exp\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "c = np.cos(p[:, 2])\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "f = numpy.arctan2\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "from numpy import exp\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "c = math.cos(heading)\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "from math import atan2\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "d = np.hypot(x, y)\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "q = (p - t) @ r\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/x.py", "n = np.linalg.norm(v)\n"),
+    (
+        "machine_dependent_math_only_through_its_modules",
+        "ballbot/x.py",
+        "x = numpy.linalg.solve(a, b)\n",
+    ),
+    (
+        "machine_dependent_math_only_through_its_modules",
+        "ballbot/x.py",
+        "d = np.einsum('ij,ij->i', a, b)\n",
+    ),
 ]
 
 
@@ -299,8 +355,18 @@ ALLOWED = [
         "sim/x.py",
         "from ballbot.mission.driver import run_driver\n",
     ),
-    ("transcendentals_only_through_their_module", "ballbot/x.py", "c = tm.cos(np.hypot(x, y))\n"),
-    ("transcendentals_only_through_their_module", "ballbot/transcendental.py", "np.sin(x)\n"),
+    (
+        "machine_dependent_math_only_through_its_modules",
+        "ballbot/x.py",
+        "c = tm.cos(tm.hypot(x, y))\n",
+    ),
+    (
+        "machine_dependent_math_only_through_its_modules",
+        "ballbot/x.py",
+        "q = pr.matmul(p - t, r) + math.sqrt(2.0)\n",
+    ),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/transcendental.py", "np.sin(x)\n"),
+    ("machine_dependent_math_only_through_its_modules", "ballbot/products.py", "a @ b\n"),
 ]
 
 

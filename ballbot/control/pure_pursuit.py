@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.control.reference import Reference, Segment
 from ballbot.control.steering import Steer
 
@@ -80,12 +81,12 @@ class PurePursuit:
         )
         target = self._point(ref, segment, projection.s_m + lookahead)
         dx, dy = target[0] - x, target[1] - y
-        lateral = -math.sin(theta) * dx + math.cos(theta) * dy
+        lateral = -tm.sin(theta) * dx + tm.cos(theta) * dy
         curvature = 2.0 * lateral / max(dx * dx + dy * dy, 1e-9)
         radius = 1.0 / max(abs(curvature), 1e-9)
         cap = p.cruise_mps * min(1.0, radius / p.regulated_radius_m)
         return Steer(
-            steering_rad=math.atan(ref.wheelbase_m * curvature),
+            steering_rad=tm.arctan(ref.wheelbase_m * curvature),
             projection=projection,
             cross_track_m=projection.lateral_m,
             target_xy=target,
@@ -104,4 +105,4 @@ class PurePursuit:
             return np.array([np.interp(s_m, s, xy[:, 0]), np.interp(s_m, s, xy[:, 1])])
         heading = ref.poses[segment.end, 2] + (math.pi if segment.reverse else 0.0)
         beyond = s_m - s[-1]
-        return xy[-1] + beyond * np.array([math.cos(heading), math.sin(heading)])
+        return xy[-1] + beyond * np.array([tm.cos(heading), tm.sin(heading)])

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.planning.results import Path
 
@@ -143,15 +144,15 @@ class Reference:
         hi = min(segment.end, max(around, segment.start) + window)
         a, b = xy[lo:hi], xy[lo + 1 : hi + 1]
         d = b - a
-        length2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
-        t = np.clip(np.einsum("ij,ij->i", point - a, d) / length2, 0.0, 1.0)
+        length2 = np.maximum(pr.dot_rows(d, d), 1e-12)
+        t = np.clip(pr.dot_rows(point - a, d) / length2, 0.0, 1.0)
         foot = a + t[:, None] * d
-        gap = np.hypot(*(point - foot).T)
+        gap = tm.hypot(*(point - foot).T)
         best = int(np.argmin(gap))
         index, fraction = lo + best, float(t[best])
         direction = heading[index] + fraction * wrap(heading[index + 1] - heading[index])
         offset = point - foot[best]
-        lateral = -math.sin(direction) * offset[0] + math.cos(direction) * offset[1]
+        lateral = -tm.sin(direction) * offset[0] + tm.cos(direction) * offset[1]
         s = self.s_m[index] + fraction * (self.s_m[index + 1] - self.s_m[index])
         return Projection(
             index=index,
@@ -201,7 +202,7 @@ def reference_path(
     if goal_pose is not None:
         goal = np.asarray(goal_pose, dtype=float)
         turn = float(wrap(goal[2] - poses[-1, 2]))
-        span = bend_span_m(float(np.hypot(*(goal[:2] - poses[-1, :2]))), turn, blend_m)
+        span = bend_span_m(float(tm.hypot(*(goal[:2] - poses[-1, :2]))), turn, blend_m)
         poses = _bent(poses, reverse, goal[:2], span, turn)
     if start_pose is not None:
         start = np.asarray(start_pose, dtype=float)[:2]
@@ -216,12 +217,10 @@ def straight_reference(pose: np.ndarray, to_xy: np.ndarray, wheelbase_m: float) 
     point beside the line is reached only to within that offset).
     """
     x, y, theta = (float(v) for v in pose)
-    ahead = (to_xy[0] - x) * math.cos(theta) + (to_xy[1] - y) * math.sin(theta)
+    ahead = (to_xy[0] - x) * tm.cos(theta) + (to_xy[1] - y) * tm.sin(theta)
     n = max(1, math.ceil(abs(ahead) / SAMPLE_M))
     s = np.linspace(0.0, ahead, n + 1)
-    poses = np.column_stack(
-        [x + s * math.cos(theta), y + s * math.sin(theta), np.full(n + 1, theta)]
-    )
+    poses = np.column_stack([x + s * tm.cos(theta), y + s * tm.sin(theta), np.full(n + 1, theta)])
     return _reference(poses, np.full(n + 1, ahead < 0.0), wheelbase_m)
 
 
@@ -230,7 +229,7 @@ def _with_run_in(poses: np.ndarray, reverse: np.ndarray, run_in_m: float) -> tup
     n = max(1, math.ceil(run_in_m / SAMPLE_M))
     steps = np.linspace(run_in_m / n, run_in_m, n)
     extra = np.column_stack(
-        [end[0] + steps * math.cos(end[2]), end[1] + steps * math.sin(end[2]), np.full(n, end[2])]
+        [end[0] + steps * tm.cos(end[2]), end[1] + steps * tm.sin(end[2]), np.full(n, end[2])]
     )
     reverse = reverse.copy()
     reverse[-1] = False  # the step from the old end is the run-in's: forwards
@@ -239,7 +238,7 @@ def _with_run_in(poses: np.ndarray, reverse: np.ndarray, run_in_m: float) -> tup
 
 def _without_repeats(poses: np.ndarray, reverse: np.ndarray) -> tuple:
     """Drop samples that repeat the previous position (primitives meet end to end)."""
-    step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    step = tm.hypot(*np.diff(poses[:, :2], axis=0).T)
     keep = np.append(True, step > 1e-6)
     keep_reverse = reverse.copy()
     # a dropped sample's outgoing direction passes to the kept one before it
@@ -258,7 +257,7 @@ def bend_span_m(shift_m: float, turn_rad: float, least_m: float) -> float:
     enough that it stays within ``BEND_CURVATURE`` (the positive root of k L^2 - 4 tan L -
     6 shift), and at least ``least_m``.
     """
-    k, t = BEND_CURVATURE, math.tan(min(abs(turn_rad), 1.2))
+    k, t = BEND_CURVATURE, tm.tan(min(abs(turn_rad), 1.2))
     needed = (4.0 * t + math.sqrt(16.0 * t * t + 24.0 * k * shift_m)) / (2.0 * k)
     return max(least_m, needed)
 
@@ -277,7 +276,7 @@ def _bent(
     of travel, L tan(turn) (u^3 - u^2), whose slope at the end turns the path by ``turn_rad``.
     Each heading turns by as much as its step's direction did.
     """
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
+    s = np.concatenate([[0.0], np.cumsum(tm.hypot(*np.diff(poses[:, :2], axis=0).T))])
     flips = np.nonzero(reverse[1:-1] != reverse[:-2])[0] + 1
     first = int(flips[-1]) if flips.size else 0
     start_s = max(s[first], s[-1] - blend_m)
@@ -290,8 +289,8 @@ def _bent(
     bent[:, :2] += weight[:, None] * (goal_xy - poses[-1, :2])
     if turn_rad != 0.0:
         travel = poses[-1, 2] + (math.pi if reverse[-1] else 0.0)
-        normal = np.array([-math.sin(travel), math.cos(travel)])
-        bent[:, :2] += (span * math.tan(turn_rad) * (u**3 - u**2))[:, None] * normal
+        normal = np.array([-tm.sin(travel), tm.cos(travel)])
+        bent[:, :2] += (span * tm.tan(turn_rad) * (u**3 - u**2))[:, None] * normal
     turn = wrap(_travel(bent) - _travel(poses))
     bent[:-1, 2] += turn
     bent[-1, 2] += turn_rad  # the smoothstep is flat at the end: only the turn turns it
@@ -306,7 +305,7 @@ def _travel(poses: np.ndarray) -> np.ndarray:
 def _reference(poses: np.ndarray, reverse: np.ndarray, wheelbase_m: float) -> Reference:
     """Curvature and the front axle's trace from the poses."""
     theta = np.unwrap(poses[:, 2])
-    step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    step = tm.hypot(*np.diff(poses[:, :2], axis=0).T)
     signed_ds = np.where(reverse[:-1], -1.0, 1.0) * np.maximum(step, 1e-9)
     per_step = np.diff(theta) / signed_ds
     curvature = np.append(per_step, per_step[-1])

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.control.reference import Reference, Segment, wrap
 from ballbot.control.steering import Steer
 
@@ -77,16 +78,14 @@ class Stanley:
             point = np.array([x, y])
             projection = ref.project(point, segment, around)
             psi = float(wrap(projection.heading_rad - (theta + math.pi)))
-            correction = math.atan2(p.reverse_gain * projection.lateral_m, p.softening_mps + u)
-            feedforward = math.atan(ref.wheelbase_m * ref.curvature_at(projection))
+            correction = tm.arctan2(p.reverse_gain * projection.lateral_m, p.softening_mps + u)
+            feedforward = tm.arctan(ref.wheelbase_m * ref.curvature_at(projection))
             steering = feedforward - psi + correction
         else:
-            point = np.array([x, y]) + ref.wheelbase_m * np.array(
-                [math.cos(theta), math.sin(theta)]
-            )
+            point = np.array([x, y]) + ref.wheelbase_m * np.array([tm.cos(theta), tm.sin(theta)])
             projection = ref.project(point, segment, around)
             psi = float(wrap(projection.heading_rad - theta))
-            correction = math.atan2(p.gain * projection.lateral_m, p.softening_mps + u)
+            correction = tm.arctan2(p.gain * projection.lateral_m, p.softening_mps + u)
             steering = psi - correction
             if p.yaw_rate_gain > 0.0:
                 path_rate = speed_mps * ref.curvature_at(projection)

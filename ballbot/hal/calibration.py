@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 from ballbot.geometry import Robot as RobotGeometry
 
 # Optical frame (x right, y down, z forward) of a camera looking along its parent's +x
@@ -42,7 +43,8 @@ def _frozen_array(value: np.ndarray, shape: tuple[int, ...], name: str) -> np.nd
 
 def _is_rotation(r: np.ndarray) -> bool:
     """Orthonormal with determinant +1 (a reflection is not a rotation)."""
-    return bool(np.allclose(r @ r.T, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0.0)
+    det = pr.dot_rows(r[0], np.cross(r[1], r[2]))
+    return bool(np.allclose(pr.matmul(r, r.T), np.eye(3), atol=1e-6) and det > 0.0)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -162,14 +164,14 @@ class RigCalibration:
     @property
     def baseline_m(self) -> float:
         """Distance between the two optical centres."""
-        return float(np.linalg.norm(self.stereo_T_m))
+        return pr.norm_rows(self.stereo_T_m)
 
     def T_tilt_from_right(self) -> np.ndarray:
         """Right optical frame in the tilt frame, (4, 4), from the left one and stereo R, T."""
-        T_right_from_left = np.eye(4)
-        T_right_from_left[:3, :3] = self.stereo_R
-        T_right_from_left[:3, 3] = self.stereo_T_m
-        return self.T_tilt_from_left @ np.linalg.inv(T_right_from_left)
+        T_left_from_right = np.eye(4)  # the rigid inverse: R^T, -R^T T
+        T_left_from_right[:3, :3] = self.stereo_R.T
+        T_left_from_right[:3, 3] = -pr.matmul(self.stereo_R.T, self.stereo_T_m)
+        return pr.matmul(self.T_tilt_from_left, T_left_from_right)
 
 
 def ideal_rig_calibration(robot: RobotGeometry) -> RigCalibration:

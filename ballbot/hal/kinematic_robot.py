@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Robot as RobotGeometry
 from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.hal.calibration import RigCalibration, ideal_rig_calibration
@@ -191,7 +192,7 @@ class KinematicRobot:
         target_speed = self._command.speed_mps if alive else 0.0
         target_steer = self._command.steering_rad if alive else self._steering_rad
         self._speed_mps += (target_speed - self._speed_mps) * (
-            1.0 - math.exp(-dt / cfg.speed_time_constant_s)
+            1.0 - tm.exp(-dt / cfg.speed_time_constant_s)
         )
         self._steering_rad = _slew(self._steering_rad, target_steer, cfg.steering_rate_radps * dt)
         for axis in (0, 1):
@@ -205,17 +206,15 @@ class KinematicRobot:
         """Exact bicycle-model arc for a tick of constant speed and steering."""
         x, y, theta = self._pose
         distance = speed_mps * dt
-        yaw_rate = speed_mps * math.tan(steering_rad) / self.config.robot.wheelbase_m
+        yaw_rate = speed_mps * tm.tan(steering_rad) / self.config.robot.wheelbase_m
         dtheta = yaw_rate * dt
         if abs(dtheta) < 1e-9:
-            x += distance * math.cos(theta)
-            y += distance * math.sin(theta)
+            x += distance * tm.cos(theta)
+            y += distance * tm.sin(theta)
         else:
             radius = distance / dtheta
-            x += radius * (math.sin(theta + dtheta) - math.sin(theta))
-            y -= radius * (math.cos(theta + dtheta) - math.cos(theta))
-        self._pose = np.array(
-            [x, y, math.atan2(math.sin(theta + dtheta), math.cos(theta + dtheta))]
-        )
+            x += radius * (tm.sin(theta + dtheta) - tm.sin(theta))
+            y -= radius * (tm.cos(theta + dtheta) - tm.cos(theta))
+        self._pose = np.array([x, y, tm.arctan2(tm.sin(theta + dtheta), tm.cos(theta + dtheta))])
         self._distance_m += distance
         self._yaw_rate_radps = yaw_rate

@@ -12,6 +12,7 @@ import enum
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.hal.calibration import RigCalibration
 
@@ -56,11 +57,13 @@ def T_robot_from_camera(
     t_robot_from_pan = transform(rotation_z(pan_rad), rig.pan_joint_in_robot_m)
     t_pan_from_tilt = transform(rotation_y(tilt_rad), rig.tilt_joint_in_pan_m)
     t_tilt_from_cam = rig.T_tilt_from_left if side is Side.LEFT else rig.T_tilt_from_right()
-    return t_robot_from_pan @ t_pan_from_tilt @ t_tilt_from_cam
+    return pr.matmul(pr.matmul(t_robot_from_pan, t_pan_from_tilt), t_tilt_from_cam)
 
 
 def T_court_from_camera(
     pose_court: np.ndarray, rig: RigCalibration, pan_rad: float, tilt_rad: float, side: Side
 ) -> np.ndarray:
     """Optical frame of one camera in the court frame, (4, 4)."""
-    return T_court_from_robot(pose_court) @ T_robot_from_camera(rig, pan_rad, tilt_rad, side)
+    return pr.matmul(
+        T_court_from_robot(pose_court), T_robot_from_camera(rig, pan_rad, tilt_rad, side)
+    )

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import ballbot.transcendental as tm
 from ballbot.localization.observation import Consistency
 
 
@@ -87,7 +88,7 @@ class Confidence:
             self.quality = score
         else:
             dt = max(0.0, t_s - self._last_s)
-            alpha = 1.0 - math.exp(-dt / self.params.time_constant_s)
+            alpha = 1.0 - tm.exp(-dt / self.params.time_constant_s)
             self.quality += alpha * (score - self.quality)
         self._last_s = t_s
 

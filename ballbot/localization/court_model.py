@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 from ballbot.geometry import Court, itf_doubles_court
 
 
@@ -37,7 +38,7 @@ class CourtModel:
     def directions(self) -> np.ndarray:
         """(L, 2) unit vectors along each line."""
         d = self.segments_m[:, 1] - self.segments_m[:, 0]
-        return d / np.linalg.norm(d, axis=1, keepdims=True)
+        return d / pr.norm_rows(d, keepdims=True)
 
 
 def court_model(court: Court | None = None) -> CourtModel:

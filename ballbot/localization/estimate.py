@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.localization.court_model import wrap_angle
 
@@ -37,7 +38,7 @@ class Mode:
     @property
     def position_std_m(self) -> float:
         """Square root of the larger eigenvalue of the position covariance."""
-        return float(math.sqrt(max(np.linalg.eigvalsh(self.covariance[:2, :2]).max(), 0.0)))
+        return math.sqrt(max(pr.largest_eigenvalue_2x2(self.covariance[:2, :2]), 0.0))
 
     @property
     def heading_std_rad(self) -> float:
@@ -89,7 +90,7 @@ def find_modes(
     centres = _suppress_close(centres, smooth[tuple(seeds.T)], scale, params.join_cells)
     delta = particles[:, None, :] - centres[None, :, :]
     delta[..., 2] = wrap_angle(delta[..., 2])
-    distance = np.linalg.norm(delta / scale, axis=-1)  # (N, S) in cells
+    distance = pr.norm_rows(delta / scale)  # (N, S) in cells
     nearest = np.argmin(distance, axis=1)
     joined = distance[np.arange(len(particles)), nearest] <= params.join_cells
     modes = []
@@ -106,7 +107,7 @@ def _suppress_close(
 ) -> np.ndarray:
     """Seeds, strongest first, without those within ``cells`` of a stronger one (plateaus)."""
     kept: list[np.ndarray] = []
-    for index in np.argsort(-strength):
+    for index in np.argsort(-strength, kind="stable"):
         centre = centres[index]
         if all(_cell_distance(centre, other, scale) > cells for other in kept):
             kept.append(centre)
@@ -116,7 +117,7 @@ def _suppress_close(
 def _cell_distance(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> float:
     delta = a - b
     delta[2] = float(wrap_angle(delta[2]))
-    return float(np.linalg.norm(delta / scale))
+    return pr.norm_rows(delta / scale)
 
 
 def mode_of(particles: np.ndarray, weights: np.ndarray) -> Mode | None:
@@ -125,11 +126,13 @@ def mode_of(particles: np.ndarray, weights: np.ndarray) -> Mode | None:
     if total <= 0.0:
         return None
     w = weights / total
-    heading = math.atan2(float(w @ tm.sin(particles[:, 2])), float(w @ tm.cos(particles[:, 2])))
-    mean = np.array([float(w @ particles[:, 0]), float(w @ particles[:, 1]), heading])
+    heading = tm.arctan2(
+        pr.dot_rows(w, tm.sin(particles[:, 2])), pr.dot_rows(w, tm.cos(particles[:, 2]))
+    )
+    mean = np.array([pr.dot_rows(w, particles[:, 0]), pr.dot_rows(w, particles[:, 1]), heading])
     delta = particles - mean
     delta[:, 2] = wrap_angle(delta[:, 2])
-    covariance = (delta * w[:, None]).T @ delta
+    covariance = pr.matmul((delta * w[:, None]).T, delta)
     return Mode(pose=mean, covariance=covariance, weight=total)
 
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import ballbot.products as pr
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.confidence import Confidence
 from ballbot.localization.court_model import CourtModel, half_turn, wrap_angle
@@ -166,7 +167,7 @@ class MonteCarloLocalization(RivalChecks, ModeFollowing):
         likelihood, explained = line_likelihood_terms(
             self.particles, detected, self.model, *view.camera, p.observation, occluders
         )
-        explains = float(self.weights @ likelihood)  # how well the particles explain this image
+        explains = pr.dot_rows(self.weights, likelihood)  # how well the particles explain it
         injection = 0.0
         if len(detected):
             # Over the best the lines allow (w1's 2^J with short lines counting less, w2's 1).
@@ -207,7 +208,8 @@ class MonteCarloLocalization(RivalChecks, ModeFollowing):
         """
         p = self.params
         whole = reliability(detected, p.observation) >= 1.0
-        unexplained = bool(np.any((self.weights @ explained < p.unexplained_below) & whole))
+        shares = pr.matmul(self.weights, explained)  # of each detected line
+        unexplained = bool(np.any((shares < p.unexplained_below) & whole))
         self._unexplained_updates = self._unexplained_updates + 1 if unexplained else 0
 
     def estimate(self) -> Estimate:
@@ -319,7 +321,7 @@ class MonteCarloLocalization(RivalChecks, ModeFollowing):
         """Put poses where the lightest particles were, with these weights (then normalized)."""
         if not len(poses):
             return
-        lightest = np.argpartition(self.weights, len(poses) - 1)[: len(poses)]
+        lightest = _lightest(self.weights, len(poses))
         self.particles[lightest] = poses
         self.weights[lightest] = weights
         self.weights /= self.weights.sum()
@@ -479,3 +481,15 @@ class MonteCarloLocalization(RivalChecks, ModeFollowing):
         if trusted and best is not None and explained:
             self.last_confident = best.pose.copy()
             self._driven_m = 0.0
+
+
+def _lightest(weights: np.ndarray, count: int) -> np.ndarray:
+    """The indices of the ``count`` lightest weights, the same on every machine.
+
+    Not ``np.argpartition``: which of equal weights it picks (a resampled particle's copies
+    weigh the same) differs between numpy builds (x86-simd-sort on AVX-512 in numpy 2). Ties
+    go by a fixed scrambling of the indices (Knuth's multiplicative hash), so the poses put in
+    replace copies spread over the set, as a selection would, not one block of them.
+    """
+    spread = (np.arange(len(weights), dtype=np.uint64) * np.uint64(2654435761)) % np.uint64(2**32)
+    return np.lexsort((spread, weights))[:count]

@@ -8,8 +8,6 @@ answer does not clearly lead with it), so the filter's own images decide between
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 import ballbot.transcendental as tm
@@ -30,7 +28,7 @@ class RivalChecks:
         return self._rivals.judge(
             answer,
             candidates,
-            np.argsort(-score),
+            np.argsort(-score, kind="stable"),
             lambda poses, seen: self._fit(poses, seen, by_chance=True) * self._net(poses, seen),
             twin_is_answer=self.params.keep_symmetry,
             log_prior=lambda poses: tm.log(self._prior_weight(poses)),
@@ -61,8 +59,8 @@ class RivalChecks:
         near = ~far_from(self.particles, self._reported, c.same_distance_m, c.same_turn_rad)
         answer_weight = max(float(self.weights[near].sum()), 1.0 / self.n)
         count = max(1, int(round(p.max_injection * self.n / 2)))
-        for k in [k for k in np.argsort(-gain) if verdict.lead[k] < r.margin][:2]:
+        for k in [k for k in np.argsort(-gain, kind="stable") if verdict.lead[k] < r.margin][:2]:
             drawn = self._symmetric(self._draw(count, verdict.rivals[k][None], np.ones(1)))
-            share = answer_weight * math.exp(min(gain[k], r.max_ratio_log))
+            share = answer_weight * tm.exp(min(gain[k], r.max_ratio_log))
             self._place(drawn, np.full(len(drawn), share / len(drawn)))
         self._modes = None

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.geometry import Court, itf_doubles_court
 from ballbot.hal.calibration import CameraIntrinsics
@@ -144,13 +145,13 @@ def expected_band(
     camera = T_robot_from_cam[:3, 3]
     ends = _clip_to_range(ends, camera, params.max_range_m)
     r = T_robot_from_cam[:3, :3]
-    a_cam = (ends[:, :, 0].reshape(-1, 3) - camera) @ r
-    b_cam = (ends[:, :, 1].reshape(-1, 3) - camera) @ r
+    a_cam = pr.matmul(ends[:, :, 0].reshape(-1, 3) - camera, r)
+    b_cam = pr.matmul(ends[:, :, 1].reshape(-1, 3) - camera, r)
     ok = np.isfinite(a_cam).all(axis=1)
     a_cam, b_cam = np.nan_to_num(a_cam), np.nan_to_num(b_cam)
     pixels, visible = project_camera_segments(a_cam, b_cam, intrinsics)
     pixels = pixels.reshape(-1, 4)
-    length = np.hypot(pixels[:, 2] - pixels[:, 0], pixels[:, 3] - pixels[:, 1])
+    length = tm.hypot(pixels[:, 2] - pixels[:, 0], pixels[:, 3] - pixels[:, 1])
     visible &= ok & (np.nan_to_num(length) >= params.min_length_px)
     index = np.flatnonzero(visible)
     return ExpectedLines(
@@ -165,9 +166,9 @@ def _clip_to_range(ends: np.ndarray, camera: np.ndarray, range_m: float) -> np.n
     """
     a, b = ends[..., 0, :], ends[..., 1, :]
     d, f = b[..., :2] - a[..., :2], a[..., :2] - camera[:2]
-    qa = np.maximum(np.einsum("...i,...i->...", d, d), 1e-12)
-    qb = 2.0 * np.einsum("...i,...i->...", f, d)
-    qc = np.einsum("...i,...i->...", f, f) - range_m**2
+    qa = np.maximum(pr.dot_rows(d, d), 1e-12)
+    qb = 2.0 * pr.dot_rows(f, d)
+    qc = pr.dot_rows(f, f) - range_m * range_m
     disc = qb * qb - 4.0 * qa * qc
     root = np.sqrt(np.maximum(disc, 0.0))
     t0 = np.maximum(0.0, (-qb - root) / (2.0 * qa))

@@ -103,7 +103,7 @@ def net_counts(
     judged, bare = np.zeros(n), np.zeros(n)
     # Only a particle whose camera may be within range of the net has a pair to judge: most of
     # the court is farther, and costs one comparison.
-    reach = params.max_range_m + float(np.hypot(*T_robot_from_cam[:2, 3]))
+    reach = params.max_range_m + float(tm.hypot(*T_robot_from_cam[:2, 3]))
     close = np.flatnonzero(np.abs(particles[:, 0]) <= reach)
     if len(close) == 0:
         return judged, bare
@@ -118,7 +118,7 @@ def net_counts(
     x = cos[:, None] * rel[..., 0] + sin[:, None] * rel[..., 1]
     y = -sin[:, None] * rel[..., 0] + cos[:, None] * rel[..., 1]
     camera = T_robot_from_cam[:2, 3]
-    near = np.hypot(x - camera[0], y - camera[1]) <= params.max_range_m
+    near = tm.hypot(x - camera[0], y - camera[1]) <= params.max_range_m
     if not near.any():
         return judged, bare
     particle, point = np.nonzero(near)

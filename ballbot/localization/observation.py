@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel
@@ -92,9 +93,9 @@ def _clip_to_disc(
     """Segments a-b (..., 2) clipped to a disc; returns (a', b', non-empty)."""
     d = b - a
     f = a - centre
-    qa = np.einsum("...i,...i->...", d, d)
-    qb = 2.0 * np.einsum("...i,...i->...", f, d)
-    qc = np.einsum("...i,...i->...", f, f) - radius * radius
+    qa = pr.dot_rows(d, d)
+    qb = 2.0 * pr.dot_rows(f, d)
+    qc = pr.dot_rows(f, f) - radius * radius
     disc = qb * qb - 4.0 * qa * qc
     root = np.sqrt(np.maximum(disc, 0.0))
     t0 = np.maximum(0.0, (-qb - root) / (2.0 * qa))
@@ -171,12 +172,12 @@ def expected_lines(
     a, b = a[particle, line], b[particle, line]
     r, t = T_robot_from_cam[:3, :3], T_robot_from_cam[:3, 3]
     zeros = np.zeros((len(a), 1))
-    a_cam = (np.hstack([a, zeros]) - t) @ r
-    b_cam = (np.hstack([b, zeros]) - t) @ r
+    a_cam = pr.matmul(np.hstack([a, zeros]) - t, r)
+    b_cam = pr.matmul(np.hstack([b, zeros]) - t, r)
     top = search_top_row(T_robot_from_cam, intrinsics, params)
     pixels, visible = project_camera_segments(a_cam, b_cam, intrinsics, top_px=top)
     pixels = pixels.reshape(-1, 4)
-    length = np.hypot(pixels[:, 2] - pixels[:, 0], pixels[:, 3] - pixels[:, 1])
+    length = tm.hypot(pixels[:, 2] - pixels[:, 0], pixels[:, 3] - pixels[:, 1])
     visible &= np.nan_to_num(length) >= params.min_length_px
     widths = model.widths_m[line]
     thickness = _thickness_px(a_cam, b_cam, T_robot_from_cam, widths, intrinsics, pixels)
@@ -211,16 +212,16 @@ def _thickness_px(
     fx, fy = intrinsics.fx_px, intrinsics.fy_px
     cx, cy = intrinsics.camera_matrix[0, 2], intrinsics.camera_matrix[1, 2]
     ray = np.column_stack([(lower[:, 0] - cx) / fx, (lower[:, 1] - cy) / fy, np.ones(len(lower))])
-    down = ray @ up
+    down = pr.matmul(ray, up)
     scale = np.where(down < -1e-9, -t[2] / np.where(down < -1e-9, down, -1.0), np.nan)
     near = ray * scale[:, None]
     n = np.cross(np.broadcast_to(up, a_cam.shape), b_cam - a_cam)
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    n /= np.maximum(pr.norm_rows(n, keepdims=True), 1e-12)
     z = near[:, 2]
     du = fx * (n[:, 0] - near[:, 0] * n[:, 2] / z) / z
     dv = fy * (n[:, 1] - near[:, 1] * n[:, 2] / z) / z
     seg = pixels[:, 2:] - pixels[:, :2]
-    seg = seg / np.maximum(np.linalg.norm(np.nan_to_num(seg), axis=1, keepdims=True), 1e-12)
+    seg = seg / np.maximum(pr.norm_rows(np.nan_to_num(seg), keepdims=True), 1e-12)
     across = np.abs(seg[:, 0] * dv - seg[:, 1] * du)
     return np.nan_to_num(width_m * across, nan=0.0, posinf=0.0)
 
@@ -238,7 +239,7 @@ def match_probabilities(
     if len(detected) == 0 or len(expected) == 0:
         return np.zeros((len(expected), len(detected)))
     e0, e1 = expected[:, None, :2], expected[:, None, 2:]  # (V, 1, 2)
-    length = np.maximum(np.linalg.norm(e1 - e0, axis=-1), 1e-9)  # (V, 1)
+    length = np.maximum(pr.norm_rows(e1 - e0), 1e-9)  # (V, 1)
     along = (e1 - e0) / length[..., None]
     d0, d1 = detected[None, :, :2], detected[None, :, 2:]  # (1, J, 2)
     rel_mid = 0.5 * (d0 + d1) - e0  # (V, J, 2)
@@ -259,7 +260,7 @@ def match_probabilities(
 
 def reliability(detected: np.ndarray, params: ObservationParams) -> np.ndarray:
     """(J,) how much each detected segment's match counts: its length over full_length_px."""
-    length = np.hypot(detected[:, 2] - detected[:, 0], detected[:, 3] - detected[:, 1])
+    length = tm.hypot(detected[:, 2] - detected[:, 0], detected[:, 3] - detected[:, 1])
     return np.clip(length / params.full_length_px, 0.0, 1.0)
 
 
@@ -425,7 +426,9 @@ class Consistency:
         """
         if self.evidence <= 0.0:
             return math.nan
-        agree = (self.explained > MATCHED) @ self.reliable + (self.seen > MATCHED) @ self.visible
+        agree = pr.matmul(self.explained > MATCHED, self.reliable) + pr.matmul(
+            self.seen > MATCHED, self.visible
+        )
         return float(agree / self.evidence)
 
 

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.localization.court_model import CourtModel, wrap_angle
@@ -40,19 +41,19 @@ def line_candidates(
     ground = ground[:, :2].reshape(-1, 2, 2)
     hit = hit.reshape(-1, 2).all(axis=1)
     camera = T_robot_from_cam[:2, 3]
-    lengths = np.linalg.norm(ground[:, 1] - ground[:, 0], axis=1)
-    near = np.linalg.norm(ground.mean(axis=1) - camera, axis=1) <= max_range_m
+    lengths = pr.norm_rows(ground[:, 1] - ground[:, 0])
+    near = pr.norm_rows(ground.mean(axis=1) - camera) <= max_range_m
     usable = np.nonzero(hit & near & (np.nan_to_num(lengths) > min_length_m))[0]
     if not len(usable):
         return np.zeros((0, 3))
-    usable = usable[np.argsort(-lengths[usable])][:seeds]
+    usable = usable[np.argsort(-lengths[usable], kind="stable")][:seeds]
     places, court_angle = _places_along_lines(model, step_m)
     out = []
     for j in usable:
         seen = ground[j, 1] - ground[j, 0]
         mid = ground[j].mean(axis=0)
         for flip in (0.0, math.pi):
-            heading = court_angle + flip - math.atan2(seen[1], seen[0])
+            heading = court_angle + flip - tm.arctan2(seen[1], seen[0])
             cos, sin = tm.cos(heading), tm.sin(heading)
             position = places - np.column_stack(
                 [cos * mid[0] - sin * mid[1], sin * mid[0] + cos * mid[1]]
@@ -65,7 +66,7 @@ def _places_along_lines(model: CourtModel, step_m: float) -> tuple[np.ndarray, n
     """Points every ``step_m`` along every court line (P, 2), and the line's angle there (P,)."""
     places, directions = [], []
     for (a, b), direction in zip(model.segments_m, model.directions, strict=True):
-        n = max(1, int(np.linalg.norm(b - a) / step_m))
+        n = max(1, int(pr.norm_rows(b - a) / step_m))
         u = (np.arange(n) + 0.5) / n
         places.append(a + u[:, None] * (b - a))
         directions.append(np.repeat(direction[None], n, axis=0))
@@ -107,7 +108,7 @@ def near_modes(poses: np.ndarray, modes: list, radius_m: float, turn_rad: float)
 
 def far_from(poses: np.ndarray, pose: np.ndarray, distance_m: float, turn_rad: float) -> np.ndarray:
     """(C,) bool: poses more than ``distance_m`` or ``turn_rad`` from ``pose`` (3,)."""
-    apart = np.hypot(poses[:, 0] - pose[0], poses[:, 1] - pose[1]) > distance_m
+    apart = tm.hypot(poses[:, 0] - pose[0], poses[:, 1] - pose[1]) > distance_m
     return apart | (np.abs(wrap_angle(poses[:, 2] - pose[2])) > turn_rad)
 
 

@@ -78,7 +78,7 @@ class RivalParams:
     apart_rad: float = math.radians(30.0)
     refine_m: float = 0.1
     refine_rad: float = math.radians(2.0)
-    max_ratio_log: float = -math.log(2.0)
+    max_ratio_log: float = -tm.log(2.0)
 
     def __post_init__(self) -> None:
         counts = (self.max_views, self.count, self.screen, self.screen_views)
@@ -138,7 +138,7 @@ def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The relative motion from pose a (3,) to pose b (..., 3), in a's frame."""
     d = np.asarray(b, float)[..., :2] - a[:2]
-    cos, sin = math.cos(a[2]), math.sin(a[2])
+    cos, sin = tm.cos(a[2]), tm.sin(a[2])
     out = np.empty(np.shape(b))
     out[..., 0] = cos * d[..., 0] + sin * d[..., 1]
     out[..., 1] = -sin * d[..., 0] + cos * d[..., 1]
@@ -208,7 +208,7 @@ class Rivals:
         screen = [views[k] for k in np.unique(spread)]
         if len(rivals) > p.count:  # screened on a few views: the window, not this one image
             fit = self._window_log_likelihood(rivals, screen, score)
-            rivals = rivals[np.argsort(-fit.sum(axis=1))[: p.count]]
+            rivals = rivals[np.argsort(-fit.sum(axis=1), kind="stable")[: p.count]]
         hypotheses = self._refine(np.vstack([answer, rivals]), screen, score)
         log = self._window_log_likelihood(hypotheses, views, score)  # (K + 1, W)
         if log_prior is not None:

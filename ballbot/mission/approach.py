@@ -62,7 +62,7 @@ def approach_reference(
     heading = float(path.poses[-1, 2])
     ahead = robot.intake_x_m
     bx, by = ball
-    end = np.array([bx - ahead * math.cos(heading), by - ahead * math.sin(heading), heading])
+    end = np.array([bx - ahead * tm.cos(heading), by - ahead * tm.sin(heading), heading])
     return reference_path(
         path, robot.wheelbase_m, goal_pose=end, start_pose=pose, run_in_m=RUN_IN_M
     )
@@ -82,12 +82,12 @@ def settle(
     A creep: the goal lies on the car's line (within half the tolerance) and its heading is
     within the tolerance, so driving straight, forwards or backwards, reaches it.
     """
-    distance = float(np.hypot(*(pose[:2] - goal[:2])))
+    distance = float(tm.hypot(*(pose[:2] - goal[:2])))
     heading = abs(math.remainder(float(pose[2] - goal[2]), 2.0 * math.pi))
     if distance <= tolerance_m and heading <= tolerance_rad:
         return "arrive", "arrived"
     d = goal[:2] - pose[:2]
-    aside = abs(-math.sin(pose[2]) * d[0] + math.cos(pose[2]) * d[1])
+    aside = abs(-tm.sin(pose[2]) * d[0] + tm.cos(pose[2]) * d[1])
     why = (
         f"stopped {distance:.3f} m and {math.degrees(heading):.1f} deg from the goal, inside "
         "the planner's goal region: no plan gets nearer"
@@ -111,7 +111,7 @@ def ball_taken(pose: np.ndarray, ball: np.ndarray | None, robot: Robot) -> bool:
     """
     if ball is None:
         return False
-    c, s = math.cos(pose[2]), math.sin(pose[2])
+    c, s = tm.cos(pose[2]), tm.sin(pose[2])
     dx, dy = ball[0] - pose[0], ball[1] - pose[1]
     along, across = c * dx + s * dy, -s * dx + c * dy
     inside = robot.roller_opening_m / 2.0 - BALL_RADIUS_M

@@ -53,7 +53,7 @@ class BallWatch:
         if pose is None:
             self.tracker.update(frame.t_s, [])
             return None
-        c, s = math.cos(pose[2]), math.sin(pose[2])
+        c, s = tm.cos(pose[2]), tm.sin(pose[2])
         positions = []
         for seen in self.sighter.sight(frame, rig):
             x, y = seen.position_robot_m
@@ -74,15 +74,15 @@ class BallWatch:
 def _shown(camera: np.ndarray, rig: RigCalibration) -> Callable[[np.ndarray], np.ndarray]:
     """The court places a camera at ``camera`` (court from camera) shows well."""
     axis = camera[:2, 2]
-    heading = math.atan2(axis[1], axis[0])
-    half = math.atan2(rig.left.cx_px, rig.left.fx_px) - VIEW_MARGIN_RAD
+    heading = tm.arctan2(axis[1], axis[0])
+    half = tm.arctan2(rig.left.cx_px, rig.left.fx_px) - VIEW_MARGIN_RAD
     origin = camera[:2, 3].copy()
 
     def shown(places: np.ndarray) -> np.ndarray:
         d = np.asarray(places, dtype=float).reshape(-1, 2) - origin
         bearing = np.abs(np.remainder(tm.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi))
         bearing = np.abs(bearing - np.pi)
-        distance = np.hypot(d[:, 0], d[:, 1])
+        distance = tm.hypot(d[:, 0], d[:, 1])
         return (bearing <= half) & (distance >= SHOWN_RANGE_M[0]) & (distance <= SHOWN_RANGE_M[1])
 
     return shown

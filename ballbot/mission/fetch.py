@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from py_trees.common import Status
 
+import ballbot.transcendental as tm
 from ballbot.mission import approach
 from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.match_phase import KnownBall
@@ -77,7 +78,7 @@ class Fetch:
         pose, target = self.boy.pose(), self.target
         if pose is None or target is None or not self.boy.leg_is("fetch"):
             return False
-        return float(np.hypot(*(pose[:2] - target.position_m))) < ON_BALL_M
+        return float(tm.hypot(*(pose[:2] - target.position_m))) < ON_BALL_M
 
     def step(self) -> Status:
         """Look round after a pickup; else approach the target, confirm, retry or give up."""
@@ -130,7 +131,7 @@ class Fetch:
         self.seen_close = self.seen_close or seen is not None
         if seen is not None and self._out_of_reach(seen):
             return self._out_of_reach_give_up(ball, seen)
-        moved = seen is not None and float(np.hypot(*(seen - ball.position_m))) > RETARGET_M
+        moved = seen is not None and float(tm.hypot(*(seen - ball.position_m))) > RETARGET_M
         if moved and self.retargets < MAX_RETARGETS:  # seen from near, elsewhere: plan again
             self.retargets += 1
             boy.match.move(ball, seen)
@@ -142,19 +143,19 @@ class Fetch:
     def _seen_close(self, ball: KnownBall) -> np.ndarray | None:
         """A track at the target (within ``MISSED_WITHIN_M``), the car within ``CLOSE_M`` of it."""
         pose = self.boy.pose()
-        if pose is None or float(np.hypot(*(pose[:2] - ball.position_m))) > CLOSE_M:
+        if pose is None or float(tm.hypot(*(pose[:2] - ball.position_m))) > CLOSE_M:
             return None
         near = [
             t.position_m
             for t in self.boy.balls.tracker.targets(self.boy.now_s)
-            if float(np.hypot(*(t.position_m - ball.position_m))) < MISSED_WITHIN_M
+            if float(tm.hypot(*(t.position_m - ball.position_m))) < MISSED_WITHIN_M
         ]
-        return min(near, key=lambda xy: float(np.hypot(*(xy - ball.position_m)))) if near else None
+        return min(near, key=lambda xy: float(tm.hypot(*(xy - ball.position_m)))) if near else None
 
     def _out_of_reach(self, seen: np.ndarray) -> bool:
         """Seen from within ``JUDGE_M`` where no ball is fetched (against the net, the fence)."""
         pose = self.boy.pose()
-        near = pose is not None and float(np.hypot(*(pose[:2] - seen))) < JUDGE_M
+        near = pose is not None and float(tm.hypot(*(pose[:2] - seen))) < JUDGE_M
         return near and not bool(self.boy.match.fetchable(seen[None])[0])
 
     def _out_of_reach_give_up(self, ball: KnownBall, seen: np.ndarray) -> Status:
@@ -215,7 +216,7 @@ class Fetch:
         pose = boy.pose()
         for track in boy.balls.tracker.targets(boy.now_s):
             xy = track.position_m
-            near = float(np.hypot(*(xy - ball.position_m))) < MISSED_WITHIN_M
+            near = float(tm.hypot(*(xy - ball.position_m))) < MISSED_WITHIN_M
             if near and not (pose is not None and approach.ball_taken(pose, xy, boy.parts.robot)):
                 return xy
         return None

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.control.clearance import footprint_clearance_m, footprint_free
 from ballbot.control.follower import FollowCommand, FollowerParams, FollowStatus, PathFollower
 from ballbot.control.reference import Reference, straight_reference
@@ -44,13 +45,7 @@ from ballbot.hal.messages import (
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
 from ballbot.mission import approach
-from ballbot.mission.approach import (
-    RUN_IN_M,
-    approach_reference,
-    contact_s_m,
-    planning_goal,
-    settle,
-)
+from ballbot.mission.approach import RUN_IN_M, approach_reference, contact_s_m
 from ballbot.mission.driver import Tracking
 from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.obstacle_watch import Action, Avoidance, AvoidParams, ObstacleWatch
@@ -415,7 +410,7 @@ class GotoDriver:
             return
         if not SIGHT_WITHIN_M[0] < remaining <= SIGHT_WITHIN_M[1]:
             return
-        c, s = math.cos(pose[2]), math.sin(pose[2])
+        c, s = tm.cos(pose[2]), tm.sin(pose[2])
         d = self._ball - pose[:2]
         expected = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
         seen = nearest_to(sighter.sight(frame, robot.calibration()), expected, SIGHT_GATE_M)
@@ -424,7 +419,7 @@ class GotoDriver:
         x, y = seen.position_robot_m
         self._seen.append(pose[:2] + np.array([c * x - s * y, s * x + c * y]))
         measured = np.median(np.array(self._seen[-SIGHTINGS:]), axis=0)
-        if float(np.hypot(*(measured - self._ball))) >= SIGHT_MOVE_M:
+        if float(tm.hypot(*(measured - self._ball))) >= SIGHT_MOVE_M:
             self._ball = measured
             assert self._path is not None and self._plan_start is not None
             self._ref = self._reference(self._path, self._plan_start)
@@ -441,7 +436,7 @@ class GotoDriver:
             self._fail(t_s, "a ball approach with nothing to drive")
             return
         goal = np.array(self.task.goal, dtype=float)
-        choice, why = settle(goal, pose, self.task.tolerance_m, self.task.tolerance_rad)
+        choice, why = approach.settle(goal, pose, self.task.tolerance_m, self.task.tolerance_rad)
         if choice == "arrive":
             self._arrive(t_s)
         elif choice == "creep" and not self._crept:
@@ -451,7 +446,7 @@ class GotoDriver:
             self._fail(t_s, why)
 
     def _planning_goal(self) -> Goal:
-        return planning_goal(
+        return approach.planning_goal(
             self.task.goal, self._ball, self.parts.planner.lattice.headings_rad, self.parts.robot
         )
 

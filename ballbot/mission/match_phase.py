@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.perception.ball_tracker import Track, TrackerParams
 
@@ -202,7 +203,7 @@ class MatchModel:
         p = self.params
         known = [b.position_m for b in self.known]  # a known ball "moving": its ranging, nearer
         fast = [t for t in tracks if self._moving(t) and not self._near(t.position_m, known, 1.5)]
-        speeds = np.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
+        speeds = tm.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
         running = np.flatnonzero(speeds > p.live_player_mps)
         if fast:
             xy, speed = fast[0].position_m.round(1).tolist(), fast[0].speed_mps
@@ -232,7 +233,7 @@ class MatchModel:
 
     @staticmethod
     def _near(xy: np.ndarray, places: list[np.ndarray], within_m: float) -> bool:
-        return any(float(np.hypot(*(xy - place))) < within_m for place in places)
+        return any(float(tm.hypot(*(xy - place))) < within_m for place in places)
 
     def _moving(self, track: Track) -> bool:
         """Fast now, and gone ``MOVED_M`` across its recent window (not one jumpy sighting).
@@ -242,14 +243,14 @@ class MatchModel:
         if track.speed_mps <= self.params.live_ball_mps or len(track.recent) < 2:
             return False
         points = np.array([xy for _, xy in track.recent])
-        spread = float(np.hypot(*(points.max(axis=0) - points.min(axis=0))))
+        spread = float(tm.hypot(*(points.max(axis=0) - points.min(axis=0))))
         return spread >= MOVED_M + NOISE_SIGMAS * getattr(track, "noise_m", 0.0)
 
     def player_near(self, ball: KnownBall, players: Players) -> bool:
         """Whether a player stands within ``player_clear_m`` of ``ball``."""
         if len(players.centres_m) == 0:
             return False
-        gaps = np.hypot(*(players.centres_m - ball.position_m).T)
+        gaps = tm.hypot(*(players.centres_m - ball.position_m).T)
         return bool(np.min(gaps) < self.params.player_clear_m)
 
     def remove(self, ball: KnownBall) -> None:
@@ -258,7 +259,7 @@ class MatchModel:
 
     def forget_near(self, xy_m: np.ndarray, within_m: float) -> None:
         """Forget the known balls within ``within_m`` of ``xy_m``."""
-        self.known = [b for b in self.known if float(np.hypot(*(b.position_m - xy_m))) >= within_m]
+        self.known = [b for b in self.known if float(tm.hypot(*(b.position_m - xy_m))) >= within_m]
 
     def give_up(self, ball: KnownBall) -> None:
         """Forget ``ball`` and never take a ball at rest where it lies for one again."""
@@ -271,7 +272,7 @@ class MatchModel:
         self.known = [
             b
             for b in self.known
-            if b is ball or float(np.hypot(*(b.position_m - ball.position_m))) >= SAME_BALL_M
+            if b is ball or float(tm.hypot(*(b.position_m - ball.position_m))) >= SAME_BALL_M
         ]
 
     def nearest(self, xy_m: np.ndarray, players: Players) -> KnownBall | None:
@@ -279,7 +280,7 @@ class MatchModel:
         free = [b for b in self.known if not self.player_near(b, players)]
         if not free:
             return None
-        return min(free, key=lambda b: float(np.hypot(*(b.position_m - xy_m))))
+        return min(free, key=lambda b: float(tm.hypot(*(b.position_m - xy_m))))
 
     def _note_dead(self, stationary: list[Track], players: Players) -> list[KnownBall]:
         new = []
@@ -287,7 +288,7 @@ class MatchModel:
             xy = track.position_m
             if not bool(self.fetchable(xy[None])[0]) or self._given_up_at(xy):
                 continue
-            same = [b for b in self.known if np.hypot(*(b.position_m - xy)) < SAME_BALL_M]
+            same = [b for b in self.known if tm.hypot(*(b.position_m - xy)) < SAME_BALL_M]
             if same:
                 same[0].position_m, same[0].missed_s = xy, 0.0
                 continue
@@ -299,7 +300,7 @@ class MatchModel:
         return new
 
     def _given_up_at(self, xy: np.ndarray) -> bool:
-        return any(float(np.hypot(*(xy - place))) < SAME_BALL_M for place in self.given_up)
+        return any(float(tm.hypot(*(xy - place))) < SAME_BALL_M for place in self.given_up)
 
     def _forget(self, dt: float, tracks: list[Track], shown: Places | None) -> None:
         if shown is None or not self.known:
@@ -308,7 +309,7 @@ class MatchModel:
         in_view = shown(places)
         seen = np.array([t.position_m for t in tracks]).reshape(-1, 2)
         for ball, showing in zip(list(self.known), in_view, strict=True):
-            near = len(seen) and float(np.min(np.hypot(*(seen - ball.position_m).T))) < SAME_BALL_M
+            near = len(seen) and float(np.min(tm.hypot(*(seen - ball.position_m).T))) < SAME_BALL_M
             if near:
                 ball.missed_s = 0.0
             elif showing:

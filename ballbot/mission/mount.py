@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.hal.messages import MountCommand
 from ballbot.hal.robot import RobotCommands
 
@@ -77,7 +78,7 @@ class Mount:
         if self.look is not None:
             place, since = self.look
             if pose is not None:
-                bearing = math.atan2(place[1] - pose[1], place[0] - pose[0]) - pose[2]
+                bearing = tm.arctan2(place[1] - pose[1], place[0] - pose[0]) - pose[2]
                 self.point(math.remainder(bearing, math.tau))
             if now_s - since < DWELL_S:
                 return

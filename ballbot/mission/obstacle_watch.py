@@ -127,15 +127,15 @@ class ObstacleWatch:
         ``VIEW_RANGE_M``.
         """
         axis = camera[:2, 2]
-        heading = math.atan2(axis[1], axis[0])
-        half = math.atan2(rig.left.cx_px, rig.left.fx_px) - VIEW_MARGIN_RAD
+        heading = tm.arctan2(axis[1], axis[0])
+        half = tm.arctan2(rig.left.cx_px, rig.left.fx_px) - VIEW_MARGIN_RAD
 
         def in_view(places: np.ndarray) -> np.ndarray:
             d = np.asarray(places, dtype=float).reshape(-1, 2) - camera[:2, 3]
             bearing = np.abs(
                 np.remainder(tm.arctan2(d[:, 1], d[:, 0]) - heading + np.pi, 2 * np.pi) - np.pi
             )
-            distance = np.hypot(d[:, 0], d[:, 1])
+            distance = tm.hypot(d[:, 0], d[:, 1])
             return (bearing <= half) & (distance >= VIEW_RANGE_M[0]) & (distance <= VIEW_RANGE_M[1])
 
         return in_view

@@ -61,7 +61,7 @@ def seen(
     """
     xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
     w, h = robot.image_width_px, robot.image_height_px
-    half_fov = math.atan(math.tan(robot.diagonal_fov_rad / 2.0) * w / math.hypot(w, h))
+    half_fov = tm.arctan(tm.tan(robot.diagonal_fov_rad / 2.0) * w / math.hypot(w, h))
     d = xy - np.asarray(pose[:2], dtype=float)
     bearing = tm.arctan2(d[:, 1], d[:, 0]) - float(pose[2])
     off = np.full(len(xy), math.inf)
@@ -74,7 +74,7 @@ def seen(
     behind_net = across & (
         np.abs(float(pose[1]) + t * (xy[:, 1] - float(pose[1]))) < court.post_y_m
     )
-    return (off <= half_fov) & (np.hypot(*d.T) < VIEW_RANGE_M) & ~behind_net
+    return (off <= half_fov) & (tm.hypot(*d.T) < VIEW_RANGE_M) & ~behind_net
 
 
 def _crosses(a: np.ndarray, b: np.ndarray, box: tuple[float, float, float, float]) -> bool:
@@ -115,7 +115,7 @@ def travel_m(court: Court, a, b) -> float:
         if dist > best[i]:
             continue
         for j, q in enumerate(points):
-            step = float(np.hypot(*(q - points[i])))
+            step = float(tm.hypot(*(q - points[i])))
             shorter = j != i and dist + step < best[j]
             if shorter and not any(_crosses(points[i], q, box) for box in boxes):
                 best[j] = dist + step
@@ -139,7 +139,7 @@ def candidates(court: Court, park: tuple[float, float, float]) -> list[View]:
     ]
     cx, cy = hx + CORNER_OFF_M, hy + CORNER_OFF_M
     corners = [(sx * cx, sy * cy) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
-    views += [View((x, y, math.atan2(-y, -x)), FACING_PANS_DEG) for x, y in corners]
+    views += [View((x, y, tm.arctan2(-y, -x)), FACING_PANS_DEG) for x, y in corners]
     away = math.copysign(1.0, -park[0] or 1.0)
     right = side * away < 0.0  # the other half on the car's right (facing the court)
     pans = tuple(-p for p in ACROSS_PANS_DEG) if right else ACROSS_PANS_DEG

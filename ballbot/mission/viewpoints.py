@@ -11,6 +11,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+import ballbot.products as pr
+import ballbot.transcendental as tm
 from ballbot.geometry import Court, Robot
 from ballbot.planning.costmap import Circle, Polygon
 
@@ -49,8 +51,8 @@ def footprint_corners(robot: Robot, pose: np.ndarray) -> np.ndarray:
     """(4, 2) the footprint's corners at ``pose`` (court frame)."""
     rear, front, half = robot.footprint_m
     local = np.array([[rear, -half], [front, -half], [front, half], [rear, half]])
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return pose[:2] + local @ np.array([[c, s], [-s, c]])
+    c, s = tm.cos(pose[2]), tm.sin(pose[2])
+    return pose[:2] + pr.matmul(local, np.array([[c, s], [-s, c]]))
 
 
 def footprint_on_court(court: Court, robot: Robot, pose: np.ndarray, margin_m: float = 0.0) -> bool:
@@ -67,9 +69,9 @@ def footprint_on_court(court: Court, robot: Robot, pose: np.ndarray, margin_m: f
     if corners[:, 1].min() > hy or corners[:, 1].max() < -hy:
         return False
     court_corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
-    c, s = math.cos(pose[2]), math.sin(pose[2])
+    c, s = tm.cos(pose[2]), tm.sin(pose[2])
     for axis in (np.array([c, s]), np.array([-s, c])):
-        a, b = corners @ axis, court_corners @ axis
+        a, b = pr.matmul(corners, axis), pr.matmul(court_corners, axis)
         if a.min() > b.max() or a.max() < b.min():
             return False
     return True
@@ -121,15 +123,15 @@ def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarra
     ax, ay = court.area_half_extent_m
     inside = (np.abs(xy[:, 0]) < ax - FENCE_MARGIN_M) & (np.abs(xy[:, 1]) < ay - FENCE_MARGIN_M)
     at_net = (np.abs(xy[:, 0]) < NET_MARGIN_M) & (np.abs(xy[:, 1]) <= court.post_y_m + 0.1)
-    heading = np.array([math.cos(deliver[2]), math.sin(deliver[2])])
+    heading = np.array([tm.cos(deliver[2]), tm.sin(deliver[2])])
     front = np.array(deliver[:2]) + EJECTED_AHEAD_M * heading
-    delivered = np.hypot(*(xy - front).T) < DELIVERED_M
+    delivered = tm.hypot(*(xy - front).T) < DELIVERED_M
     return inside & ~at_net & ~delivered
 
 
 def delivered_zone(deliver: tuple[float, float, float]) -> Circle:
     """Where an eject at the delivery pose puts the balls (an obstacle to drive off round)."""
-    heading = np.array([math.cos(deliver[2]), math.sin(deliver[2])])
+    heading = np.array([tm.cos(deliver[2]), tm.sin(deliver[2])])
     centre = np.array(deliver[:2]) + (EJECTED_AHEAD_M - 0.1) * heading
     return Circle((float(centre[0]), float(centre[1])), EJECTED_RADIUS_M)
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 
 SHIPPED = Path(__file__).with_name("ball_check.npz")
@@ -102,7 +103,9 @@ class BoostedTrees:
         for _ in range(int(nodes + 1).bit_length() - 1):  # the depth
             right = x[rows, self.feature[tree, node]] > self.split[tree, node]
             node = 2 * node + 1 + right
-        return self.bias + self.leaf[tree, node - nodes].sum(axis=1)
+        # Summed in order, bias first, as the fit adds the trees: the same bits on every machine.
+        terms = np.column_stack([np.full(len(x), self.bias), self.leaf[tree, node - nodes]])
+        return np.add.accumulate(terms, axis=1)[:, -1]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -140,8 +143,8 @@ class BallCheck:
 
     def probability(self, features: np.ndarray) -> np.ndarray:
         """(N,) probability that each row of ``features`` (N, F) is a ball."""
-        z = expanded((np.atleast_2d(features) - self.mean) / self.scale) @ self.weights + self.bias
-        p = _sigmoid(z)
+        q = expanded((np.atleast_2d(features) - self.mean) / self.scale)
+        p = _sigmoid(pr.matmul(q, self.weights) + self.bias)
         return p if self.trees is None else 0.5 * (p + _sigmoid(self.trees.margin(features)))
 
     def save(self, path: Path) -> None:
@@ -231,11 +234,12 @@ def blob_features(
         is_spot: the blob is a spot (ball_spots.py), not a mean-shift blob.
     """
     (contrast, dog), area, ring = maps, int(blob.sum()), _ring(blob)
-    hsv = cv2.cvtColor(posterized, cv2.COLOR_BGR2HSV).astype(np.float32)
-    hsv_crop = cv2.cvtColor(crop_bgr, cv2.COLOR_BGR2HSV).astype(np.float32)
-    rgb = crop_bgr[:, :, ::-1].astype(np.float32) + 1.0
+    # float64: numpy's float32 sums and sqrt differ by machine (1.24's NEON sqrt: an estimate)
+    hsv = cv2.cvtColor(posterized, cv2.COLOR_BGR2HSV).astype(np.float64)
+    hsv_crop = cv2.cvtColor(crop_bgr, cv2.COLOR_BGR2HSV).astype(np.float64)
+    rgb = crop_bgr[:, :, ::-1].astype(np.float64) + 1.0
     chroma = (rgb / rgb.sum(axis=2, keepdims=True))[blob].mean(axis=0)
-    rb = crop_bgr[:, :, 2].astype(np.float32) - crop_bgr[:, :, 0].astype(np.float32)
+    rb = crop_bgr[:, :, 2].astype(np.float64) - crop_bgr[:, :, 0].astype(np.float64)
     inside = hsv[blob].mean(axis=0)
     inside_crop, around = hsv_crop[blob].mean(axis=0), np.median(hsv_crop[ring], axis=0)
     width, height = (int(np.ptp(ix)) + 1 for ix in np.nonzero(blob)[::-1])
@@ -249,14 +253,14 @@ def blob_features(
             float(inside_crop[1] - around[1]),
             rho,
             delta,
-            math.log(math.sqrt(area / math.pi)),
+            tm.log(math.sqrt(area / math.pi)),
             area / (width * height),
             float(rb[blob].std()),
             float(is_part),
             float(inside_crop[0] - around[0]),
             float(chroma[0]),
             float(chroma[1]),
-            float(contrast[blob].mean()),
+            float(contrast[blob].mean(dtype=np.float64)),
             float(contrast[blob].max()),
             float(rb[ring].std()),
             float(hsv_crop[blob][:, 2].std()),
@@ -278,7 +282,7 @@ def _yellowness_terms(
     crop_bgr: np.ndarray, dog: np.ndarray, blob: np.ndarray, ring: np.ndarray, is_spot: bool
 ) -> tuple[float, float, float]:
     """The blob's peak yellowness DoG, ``is_spot``, its yellowness R + G - 2B against the ring."""
-    channels = crop_bgr.astype(np.float32)
+    channels = crop_bgr.astype(np.float64)
     yellow = channels[:, :, 2] + channels[:, :, 1] - 2.0 * channels[:, :, 0]
     contrast = float(yellow[blob].mean() - np.median(yellow[ring]))
     return float(dog[blob].max()), float(is_spot), contrast

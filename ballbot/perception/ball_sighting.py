@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.geometry import Robot, ballbot_robot, regulation_ball
 from ballbot.hal.calibration import RigCalibration
 from ballbot.hal.messages import StereoFrame
@@ -93,7 +94,7 @@ def nearest_to(
     """The sighting nearest where the ball is expected (robot frame), if within ``within_m``."""
     best, best_gap = None, math.inf
     for sighting in sightings:
-        gap = float(np.hypot(*(sighting.position_robot_m - expected_robot_m)))
+        gap = float(tm.hypot(*(sighting.position_robot_m - expected_robot_m)))
         if gap < best_gap:
             best, best_gap = sighting, gap
     return best if best_gap <= within_m else None

@@ -13,6 +13,7 @@ from typing import Protocol
 
 import numpy as np
 
+import ballbot.products as pr
 from ballbot.hal.calibration import CameraIntrinsics
 from ballbot.perception.camera import backproject_to_plane
 
@@ -58,7 +59,7 @@ class CameraSizeModel:
         rows = np.arange(intrinsics.height_px, dtype=float)
         pixels = np.column_stack([np.full_like(rows, intrinsics.cx_px), rows])
         centres, hit = backproject_to_plane(pixels, T_court_from_cam, intrinsics, ball_radius_m)
-        distance = np.linalg.norm(centres - T_court_from_cam[:3, 3], axis=1)
+        distance = pr.norm_rows(centres - T_court_from_cam[:3, 3])
         expected = np.where(hit, intrinsics.fx_px * ball_radius_m / distance, 0.0)
         self._low = np.maximum(expected * low - slack_px, 0.5)
         self._high = np.where(hit, expected * high + slack_px, 0.0)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ballbot.distance_map import exact_gaussian_blur
 from ballbot.perception.ball_check import blob_features
 from ballbot.perception.ball_detection import BallDetection
 from ballbot.perception.ball_size import BallSizeModel
@@ -68,8 +69,9 @@ def yellowness(image_bgr: np.ndarray) -> np.ndarray:
 
 def yellowness_dog(yellow: np.ndarray, params: SpotParams) -> np.ndarray:
     """(H, W) float32 difference of Gaussians of the ``yellowness``."""
-    narrow = cv2.GaussianBlur(yellow, (0, 0), params.inner_sigma_px)
-    wide = cv2.GaussianBlur(yellow, (0, 0), params.outer_sigma_px)
+    # Exact blurs (distance_map.py): OpenCV's float32 blur rounds differently by machine.
+    narrow = exact_gaussian_blur(yellow, params.inner_sigma_px)
+    wide = exact_gaussian_blur(yellow, params.outer_sigma_px)
     return narrow - wide
 
 

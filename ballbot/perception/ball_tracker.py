@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import collections
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
-from ballbot.perception.cv_kalman import cv_filter, cv_predict
+import ballbot.products as pr
+import ballbot.transcendental as tm
+from ballbot.perception.cv_kalman import KalmanFilter, cv_filter, cv_predict
 from ballbot.perception.stereo import BallPosition
 
 CHI2_2DOF_99 = 9.21
@@ -89,7 +91,7 @@ class Track:
     @property
     def speed_mps(self) -> float:
         """Estimated speed."""
-        return float(np.hypot(*self.velocity_mps))
+        return float(tm.hypot(*self.velocity_mps))
 
     def is_stationary(self, now_s: float, params: TrackerParams) -> bool:
         """Confirmed, seen lately over the whole window, and moved less than slow x window."""
@@ -100,7 +102,7 @@ class Track:
         if self.recent[-1][0] - self.recent[0][0] < 0.9 * params.stationary_after_s:
             return False
         points = np.array([p for _, p in self.recent])
-        spread = 2.0 * float(np.max(np.linalg.norm(points - points.mean(axis=0), axis=1)))
+        spread = 2.0 * float(np.max(pr.norm_rows(points - points.mean(axis=0))))
         allowance = params.noise_sigmas * self.noise_m
         return spread <= params.stationary_speed_mps * params.stationary_after_s + allowance
 
@@ -151,7 +153,7 @@ class BallTracker:
             for j, track in enumerate(self.tracks):
                 innovation = m.position_m[:2] - track.position_m
                 s = track.kf.P[:2, :2] + m.covariance_m2
-                d2 = float(innovation @ np.linalg.solve(s, innovation))
+                d2 = pr.dot_rows(innovation, pr.solve_2x2(s, innovation))
                 if d2 <= self.params.gate:
                     costs.append((d2, i, j))
         used_m, used_t = set(), set()
@@ -202,4 +204,4 @@ class BallTracker:
 
 def _sigma_m(measurement: BallPosition) -> float:
     """A measurement's largest standard deviation (m)."""
-    return float(np.sqrt(np.max(np.linalg.eigvalsh(measurement.covariance_m2))))
+    return math.sqrt(max(pr.largest_eigenvalue_2x2(measurement.covariance_m2), 0.0))

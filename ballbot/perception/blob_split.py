@@ -2,16 +2,20 @@
 
 Two balls that touch (or one partly in front of another) posterize into one yellow blob that is
 neither round nor ball-sized. Each ball is a hump of the blob's distance transform (the distance
-of every blob pixel to the nearest background pixel: Borgefors 1986, ``cv2.distanceTransform``)
-and the neck between them a saddle: the pixels within a fraction of the highest hump's height
-form one core per ball, and every blob pixel goes to the nearest core
-(``cv2.distanceTransformWithLabels``), as a marker-based watershed would cut it.
+of every blob pixel to the nearest background pixel: Borgefors 1986's 3x3 chamfer, as OpenCV
+4.6's ``cv2.distanceTransform`` gives it, distance_map.py) and the neck between them a saddle:
+the pixels within a fraction of the highest hump's height form one core per ball, and every
+blob pixel goes to the nearest core (Euclidean), as a marker-based watershed would cut it.
+(OpenCV's chamfer transforms and their labels differ between its versions: the robot's 4.6
+sums fixed-point weights, OpenCV 5 float ones; distance_map.py's are 4.6's, on any machine.)
 """
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
+
+from ballbot.distance_map import chamfer_distance_to_zero_px
 
 
 def split_blob(
@@ -29,20 +33,32 @@ def split_blob(
         (h, w) bool masks, disjoint, covering the blob; largest first.
     """
     padded = np.pad(blob, 1).astype(np.uint8)  # the crop's edge is background too
-    distance = cv2.distanceTransform(padded, cv2.DIST_L2, 3)[1:-1, 1:-1]
+    distance = chamfer_distance_to_zero_px(padded)[1:-1, 1:-1]
     peak = float(distance.max())
     if peak < min_core_px:
         return [blob]
     cores = (distance >= core_fraction * peak).astype(np.uint8)
-    count, _ = cv2.connectedComponents(cores, connectivity=8)
+    count, labels = cv2.connectedComponents(cores, connectivity=8)
     if count <= 2:  # the background and one core
         return [blob]
-    # Label every pixel with its nearest core: the zero pixels of the input are the cores.
-    _, nearest = cv2.distanceTransformWithLabels(
-        1 - cores, cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_CCOMP
-    )
-    parts = [blob & (nearest == label) for label in np.unique(nearest[cores > 0])]
+    nearest = _nearest_core(blob, labels)
+    parts = [blob & (nearest == label) for label in range(1, count)]
     return sorted(parts, key=lambda part: -int(part.sum()))
+
+
+def _nearest_core(blob: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """(h, w) the label of the core pixel nearest to each blob pixel (0 off the blob).
+
+    By whole squared distances, ties to the lower label (then the earlier core pixel).
+    """
+    core_rows, core_cols = np.nonzero(labels)
+    rows, cols = np.nonzero(blob)
+    d2 = (rows[:, None] - core_rows[None, :]) ** 2 + (cols[:, None] - core_cols[None, :]) ** 2
+    core_labels = labels[core_rows, core_cols]
+    order = np.argsort(core_labels, kind="stable")  # the lower label first among equals
+    nearest = np.zeros(blob.shape, dtype=labels.dtype)
+    nearest[rows, cols] = core_labels[order][np.argmin(d2[:, order], axis=1)]
+    return nearest
 
 
 def inscribed_part(
@@ -66,7 +82,7 @@ def inscribed_part(
         a ball too (a bar, a stripe, balls the split could not separate): no one ball there.
     """
     padded = np.pad(blob, 1).astype(np.uint8)
-    distance = cv2.distanceTransform(padded, cv2.DIST_L2, 3)[1:-1, 1:-1]
+    distance = chamfer_distance_to_zero_px(padded)[1:-1, 1:-1]
     row, col = np.unravel_index(int(np.argmax(distance)), distance.shape)
     rows, cols = np.ogrid[: blob.shape[0], : blob.shape[1]]
     peak = float(distance[row, col])

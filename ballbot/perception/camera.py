@@ -12,6 +12,7 @@ import math
 import cv2
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.hal.calibration import CameraIntrinsics
 
@@ -47,7 +48,7 @@ def project_points(
     points = np.asarray(points_court, dtype=float).reshape(-1, 3)
     r = T_court_from_cam[:3, :3]
     t = T_court_from_cam[:3, 3]
-    points_cam = (points - t) @ r  # r.T @ (p - t) for each row
+    points_cam = pr.matmul(points - t, r)  # r.T @ (p - t) for each row
     in_front = points_cam[:, 2] > 0.01
     z = np.where(in_front, points_cam[:, 2], np.nan)
     normalized = points_cam[:, :2] / z[:, None]
@@ -79,8 +80,8 @@ def pixel_rays_court(
     """Unit ray directions (N, 3) in the court frame through pixels (N, 2)."""
     normalized = undistort_pixels(pixels, intrinsics)
     rays_cam = np.column_stack([normalized, np.ones(len(normalized))])
-    rays = rays_cam @ T_court_from_cam[:3, :3].T
-    return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+    rays = pr.matmul(rays_cam, T_court_from_cam[:3, :3].T)
+    return rays / pr.norm_rows(rays, keepdims=True)
 
 
 def backproject_to_plane(
@@ -108,7 +109,7 @@ def backproject_to_plane(
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (height_m - origin[2]) / rays[:, 2]
     points = origin + s[:, None] * rays
-    hit = (s > 0) & np.isfinite(s) & (np.hypot(*(points[:, :2] - origin[:2]).T) <= max_range_m)
+    hit = (s > 0) & np.isfinite(s) & (tm.hypot(*(points[:, :2] - origin[:2]).T) <= max_range_m)
     points[~hit] = np.nan
     return points, hit
 
@@ -212,7 +213,7 @@ def project_segments(
     segments = np.asarray(segments_court, dtype=float).reshape(-1, 2, 3)
     r, t = T_court_from_cam[:3, :3], T_court_from_cam[:3, 3]
     return project_camera_segments(
-        (segments[:, 0] - t) @ r, (segments[:, 1] - t) @ r, intrinsics, near_m
+        pr.matmul(segments[:, 0] - t, r), pr.matmul(segments[:, 1] - t, r), intrinsics, near_m
     )
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 
 BORDER_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
@@ -174,7 +175,7 @@ def stripe_widths_px(mask: np.ndarray, segments: np.ndarray, reach_px: int = 30)
     mid = (segments[:, :2] + segments[:, 2:]) / 2
     direction = segments[:, 2:] - segments[:, :2]
     normal = np.column_stack([-direction[:, 1], direction[:, 0]])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
+    normal /= np.maximum(pr.norm_rows(normal, keepdims=True), 1e-9)
     steps = np.arange(-reach_px, reach_px + 1)
     points = mid[:, None, :] + steps[None, :, None] * normal[:, None, :]
     cols = np.clip(np.round(points[..., 0]).astype(int), 0, width - 1)
@@ -206,19 +207,20 @@ def merge_segments(
     """
     if len(segments) == 0:
         return np.zeros((0, 4))
-    order = np.argsort(-np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]))
+    lengths = tm.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1])
+    order = np.argsort(-lengths, kind="stable")  # ties in order: numpy's SIMD sorts differ
     segments = segments[order]
     widths = None if widths_px is None else np.asarray(widths_px)[order]
     starts, ends = segments[:, :2], segments[:, 2:]
-    lengths = np.maximum(np.linalg.norm(ends - starts, axis=1), 1e-9)
+    lengths = np.maximum(pr.norm_rows(ends - starts), 1e-9)
     directions = (ends - starts) / lengths[:, None]
     normals = np.column_stack([-directions[:, 1], directions[:, 0]])
     angles = segment_angles(segments)
     diff = np.abs(angles[:, None] - angles[None, :])
     close = np.minimum(diff, math.pi - diff) <= math.radians(angle_deg)
     # offsets[i, j]: how far segment i's end points lie from segment j's line.
-    offset_a = np.abs(np.einsum("ijk,jk->ij", starts[:, None, :] - starts[None, :, :], normals))
-    offset_b = np.abs(np.einsum("ijk,jk->ij", ends[:, None, :] - starts[None, :, :], normals))
+    offset_a = np.abs(pr.dot_rows(starts[:, None, :] - starts[None, :, :], normals[None]))
+    offset_b = np.abs(pr.dot_rows(ends[:, None, :] - starts[None, :, :], normals[None]))
     reach = distance_px if widths is None else np.maximum(distance_px, widths)[None, :]
     fits = close & (offset_a <= reach) & (offset_b <= reach)
     group_of = np.full(len(segments), -1)
@@ -235,7 +237,7 @@ def merge_segments(
         members = group_of == seed
         points = np.vstack([starts[members], ends[members]])
         origin, direction, normal = starts[seed], directions[seed], normals[seed]
-        t = (points - origin) @ direction
-        base = origin + float(np.mean((points - origin) @ normal)) * normal
+        t = pr.matmul(points - origin, direction)
+        base = origin + float(np.mean(pr.matmul(points - origin, normal))) * normal
         merged.append(np.concatenate([base + t.min() * direction, base + t.max() * direction]))
     return np.array(merged)

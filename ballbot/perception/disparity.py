@@ -28,7 +28,14 @@ INVALID = 0.0  # where no disparity was found
 
 
 class SgbmMode(enum.Enum):
-    """StereoSGBM's aggregation: the 3-way variant (fastest), one pass of 5 paths, or 8 (HH)."""
+    """StereoSGBM's aggregation: the 3-way variant, one pass of 5 paths, or 8 (HH).
+
+    One pass of 5 paths is the default: OpenCV 4.6 (the robot's, Debian bookworm's) and
+    OpenCV 5 (a PC's) give the same disparities for it and for HH, pixel for pixel, not for
+    the 3-way variant (a few dozen pixels a frame differ), and a twin run must replay on the
+    robot to the bit (``scripts/armhf_check.sh``). It costs ~4% more than the 3-way variant, and
+    smooths a slope less at the same penalties (``MatcherParams.p1``).
+    """
 
     THREE_WAY = "3way"
     SGBM = "sgbm"
@@ -64,7 +71,10 @@ class MatcherParams:
 
     num_disparities: int = 64
     block_size: int = 5
-    p1: int = 8
+    # 16, not OpenCV's suggested 8: one pass of 5 paths then measures the receding court as the
+    # 3-way variant did with 8 (median error 0.52 px against 0.54; 8 gives 0.76, and the twin's
+    # ball boy lost its fix touring the far court: tests/sim/test_obstacle_renders.py).
+    p1: int = 16
     p2: int = 32
     uniqueness_ratio: int = 10
     speckle_window: int = 50
@@ -73,7 +83,7 @@ class MatcherParams:
     min_texture: float = 3.0
     texture_blur_px: float = 1.0
     pad_left: bool = True
-    mode: SgbmMode = SgbmMode.THREE_WAY
+    mode: SgbmMode = SgbmMode.SGBM
 
     def __post_init__(self) -> None:
         if self.num_disparities <= 0 or self.num_disparities % 16:

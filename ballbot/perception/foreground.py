@@ -279,7 +279,7 @@ def gate_lines(
     """(N,) bool: the segments (N, 4) to keep as evidence about the court."""
     segments = np.asarray(segments, float).reshape(-1, 4)
     du, dv = segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]
-    length = np.hypot(du, dv)
+    length = tm.hypot(du, dv)
     from_vertical = np.degrees(tm.arctan2(np.abs(du), np.abs(dv)))
     keep = ~((length < gate.short_px) & (from_vertical < gate.vertical_deg))
     if occluders is not None and occluders.any():

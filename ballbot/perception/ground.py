@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.perception.disparity import Rectified
 
 
@@ -49,7 +50,7 @@ class GroundPlane:
 
     def tilt_rad(self, rect: Rectified) -> float:
         """The optical axis' angle below the horizontal that this line implies."""
-        return math.atan2(self.at_cy, self.slope_v * rect.focal_px)
+        return tm.arctan2(self.at_cy, self.slope_v * rect.focal_px)
 
     def horizon_row_px(self, rect: Rectified) -> float:
         """The row where the ground's disparity reaches zero (its horizon)."""
@@ -181,8 +182,8 @@ def _judged(
         )
     slope, intercept = fitted
     at_cy = slope * rect.cy_px + intercept
-    tilt = math.atan2(at_cy, slope * rect.focal_px)
-    height = rect.baseline_m * math.cos(tilt) / slope
+    tilt = tm.arctan2(at_cy, slope * rect.focal_px)
+    height = rect.baseline_m * tm.cos(tilt) / slope
     plane = GroundPlane(
         slope_u=expected.slope_u * expected.height_m / height,
         slope_v=slope,

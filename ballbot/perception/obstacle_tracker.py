@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import collections
 import itertools
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
-from ballbot.perception.cv_kalman import cv_filter, cv_predict
+import ballbot.transcendental as tm
+from ballbot.perception.cv_kalman import KalmanFilter, cv_filter, cv_predict
 
 # (N, 2) court places -> (N,) whether the frame shows each
 InView = Callable[[np.ndarray], np.ndarray]
@@ -110,7 +109,7 @@ class ObstacleTrack:
     @property
     def speed_mps(self) -> float:
         """Estimated speed."""
-        return float(np.hypot(*self.velocity_mps))
+        return float(tm.hypot(*self.velocity_mps))
 
     @property
     def width_m(self) -> float:
@@ -147,7 +146,7 @@ class ObstacleTracker:
         centres = [self._centre(s) for s in sightings]
         free = set(range(len(sightings)))
         pairs = sorted(
-            (float(np.hypot(*(c - t.centre_m))), i, k)
+            (float(tm.hypot(*(c - t.centre_m))), i, k)
             for i, c in enumerate(centres)
             for k, t in enumerate(self.tracks)
         )
@@ -188,8 +187,8 @@ class ObstacleTracker:
         p = self.params
         velocity = track.kf.x[2:, 0]
         if t_s - track.last_seen_s > p.stop_after_s:
-            velocity *= math.exp(-dt / p.stop_after_s)
-        speed = float(np.hypot(*velocity))
+            velocity *= tm.exp(-dt / p.stop_after_s)
+        speed = float(tm.hypot(*velocity))
         if speed > p.max_speed_mps:
             velocity *= p.max_speed_mps / speed
 
@@ -197,7 +196,7 @@ class ObstacleTracker:
         """The obstacle's centre: half its width behind its seen surface."""
         centre = np.asarray(sighting.centre_m, dtype=float)
         sight = centre - np.asarray(sighting.camera_m, dtype=float)
-        distance = float(np.hypot(*sight))
+        distance = float(tm.hypot(*sight))
         if distance < 1e-6:
             return centre
         half = 0.5 * max(sighting.width_m, self.params.min_width_m)

@@ -22,13 +22,13 @@ before the blobs are formed, so the net is not an obstacle twice.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.geometry import Robot, ballbot_robot
 from ballbot.hal.calibration import RigCalibration
@@ -152,7 +152,7 @@ class ObstacleDetector:
     def T_robot_from_rect(self, pan_rad: float, tilt_rad: float) -> np.ndarray:
         """The rectified left camera's frame in the robot frame."""
         t = T_robot_from_camera(self.rig, pan_rad, tilt_rad, Side.LEFT).copy()
-        t[:3, :3] = t[:3, :3] @ self.rectified.R_rect_from_left.T
+        t[:3, :3] = pr.matmul(t[:3, :3], self.rectified.R_rect_from_left.T)
         return t
 
     def _mask(self, pan_rad: float, tilt_rad: float) -> np.ndarray:
@@ -201,13 +201,13 @@ class ObstacleDetector:
         v_idx, u_idx = np.nonzero(standing)
         d = disparity[v_idx, u_idx]
         rays = rect.rays(u_idx, v_idx) * rect.depth_m(d)[:, None]
-        points = rays @ t_robot[:3, :3].T + t_robot[:3, 3]
+        points = pr.matmul(rays, t_robot[:3, :3].T) + t_robot[:3, 3]
         court = None
         if pose_court is not None:
             t_court = T_court_from_robot(np.asarray(pose_court, dtype=float))
-            court = points[:, :2] @ t_court[:2, :2].T + t_court[:2, 3]
+            court = pr.matmul(points[:, :2], t_court[:2, :2].T) + t_court[:2, 3]
             if known is not None and len(court):
-                camera = t_court[:2, :2] @ t_robot[:2, 3] + t_court[:2, 3]
+                camera = pr.matmul(t_court[:2, :2], t_robot[:2, 3]) + t_court[:2, 3]
                 fresh = ~self._on_or_behind_known(court, camera, d, known)
                 standing[v_idx[~fresh], u_idx[~fresh]] = False
                 v_idx, u_idx, d, points, court = (
@@ -234,7 +234,7 @@ class ObstacleDetector:
         """
         p = self.params
         sight = court - camera
-        ranges = np.hypot(sight[:, 0], sight[:, 1])
+        ranges = tm.hypot(sight[:, 0], sight[:, 1])
         bearings = tm.arctan2(sight[:, 1], sight[:, 0])
         low = float(bearings.min())
         bins = ((bearings - low) / p.bearing_bin_rad).astype(np.int64)
@@ -287,7 +287,7 @@ class ObstacleDetector:
         for i, a in enumerate(centres):
             for j in range(i + 1, len(groups)):
                 b = centres[j]
-                if a is not None and b is not None and np.hypot(*(a - b)) < self.params.merge_m:
+                if a is not None and b is not None and tm.hypot(*(a - b)) < self.params.merge_m:
                     parent[root(j)] = root(i)
         joined: dict[int, list[_Pixels]] = {}
         for i, g in enumerate(groups):
@@ -300,15 +300,15 @@ class ObstacleDetector:
         camera = t_robot[:2, 3]
         centre = np.median(px.points[:, :2], axis=0)
         sight = centre - camera
-        range_m = float(np.hypot(*sight))
+        range_m = float(tm.hypot(*sight))
         if range_m <= 1e-6:
             return None
         across = np.array([-sight[1], sight[0]]) / range_m
-        low, high = np.percentile((px.points[:, :2] - centre) @ across, [2.0, 98.0])
+        low, high = np.percentile(pr.matmul(px.points[:, :2] - centre, across), [2.0, 98.0])
         return Obstacle(
             centre_m=centre,
             range_m=range_m,
-            bearing_rad=math.atan2(sight[1], sight[0]),
+            bearing_rad=tm.arctan2(sight[1], sight[0]),
             width_m=float(high - low),
             top_m=float(np.percentile(px.height, 98.0)),
             pixels=len(px.u),

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+import ballbot.products as pr
 from ballbot.hal.calibration import CameraIntrinsics, RigCalibration
 from ballbot.hal.rig_frames import Side, T_court_from_camera
 from ballbot.perception.ball_detector import BallDetection
@@ -55,7 +56,7 @@ def _covariance(estimate, pixels: np.ndarray, sigma_px: float) -> np.ndarray:
         nudged = flat.copy()
         nudged[i] += 0.5
         jacobian[:, i] = (estimate(nudged.reshape(pixels.shape))[:2] - base) / 0.5
-    return jacobian @ jacobian.T * sigma_px**2
+    return pr.matmul(jacobian, jacobian.T) * (sigma_px * sigma_px)
 
 
 def monocular_position(
@@ -83,14 +84,14 @@ def monocular_position(
         position_m=point,
         covariance_m2=covariance,
         method=Method.MONO,
-        range_m=float(np.linalg.norm(point - T_court_from_cam[:3, 3])),
+        range_m=pr.norm_rows(point - T_court_from_cam[:3, 3]),
     )
 
 
 def _projection(T_court_from_cam: np.ndarray) -> np.ndarray:
     """(3, 4) [R | t] from the court frame to the camera's normalized image plane."""
     r = T_court_from_cam[:3, :3].T
-    return np.hstack([r, (-r @ T_court_from_cam[:3, 3])[:, None]])
+    return np.hstack([r, pr.matmul(-r, T_court_from_cam[:3, 3])[:, None]])
 
 
 def triangulate(
@@ -127,14 +128,14 @@ def stereo_position(
 
     pixels = np.array([left.centre_px, right.centre_px], dtype=float)
     point = estimate(pixels)
-    in_front = (point - t_left[:3, 3]) @ t_left[:3, 2] > 0.1
+    in_front = pr.dot_rows(point - t_left[:3, 3], t_left[:3, 2]) > 0.1
     if not (np.all(np.isfinite(point)) and in_front):
         return None
     return BallPosition(
         position_m=point,
         covariance_m2=_covariance(estimate, pixels, sigma_px),
         method=Method.STEREO,
-        range_m=float(np.linalg.norm(point - t_left[:3, 3])),
+        range_m=pr.norm_rows(point - t_left[:3, 3]),
     )
 
 
@@ -183,9 +184,11 @@ def match_stereo(
 
 def fuse(a: BallPosition, b: BallPosition) -> BallPosition:
     """Information-weighted mean of two estimates of one ball (ground plane)."""
-    info_a, info_b = np.linalg.inv(a.covariance_m2), np.linalg.inv(b.covariance_m2)
-    covariance = np.linalg.inv(info_a + info_b)
-    xy = covariance @ (info_a @ a.position_m[:2] + info_b @ b.position_m[:2])
+    info_a, info_b = pr.inverse_2x2(a.covariance_m2), pr.inverse_2x2(b.covariance_m2)
+    covariance = pr.inverse_2x2(info_a + info_b)
+    xy = pr.matmul(
+        covariance, pr.matmul(info_a, a.position_m[:2]) + pr.matmul(info_b, b.position_m[:2])
+    )
     position = np.array([xy[0], xy[1], a.position_m[2]])
     method = Method.STEREO if Method.STEREO in (a.method, b.method) else Method.MONO
     return BallPosition(
@@ -232,5 +235,5 @@ def _disparity_px(
     point_court: np.ndarray, T_court_from_left: np.ndarray, rig: RigCalibration
 ) -> float:
     """The disparity a point at this position would show (parallel cameras: f b / depth)."""
-    depth = float((point_court - T_court_from_left[:3, 3]) @ T_court_from_left[:3, 2])
+    depth = pr.dot_rows(point_court - T_court_from_left[:3, 3], T_court_from_left[:3, 2])
     return rig.left.fx_px * rig.baseline_m / max(depth, 1e-3)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ballbot.distance_map import distance_to_zero_px
 from ballbot.geometry import Court, itf_doubles_court
 
 # No shape reaches beyond this from the court's centre: far past any fence, and small enough
@@ -261,8 +262,7 @@ class CostMap:
         """
         if self._static_distance is None:
             free = (~self._static).astype(np.uint8)
-            distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-            self._static_distance = distance.astype(float) * self.resolution_m
+            self._static_distance = distance_to_zero_px(free) * self.resolution_m
         cells = self.to_cell(xy_m)
         inside = self.inside(xy_m)
         out = np.zeros(cells.shape[:-1])
@@ -314,12 +314,11 @@ class CostMap:
             occupied |= self._shape_cells(shape, window)
         if self.margin_m > 0:
             free = (~occupied).astype(np.uint8)
-            occupied = (
-                cv2.distanceTransform(free, cv2.DIST_L2, 5) * self.resolution_m <= self.margin_m
-            )
+            occupied = distance_to_zero_px(free) * self.resolution_m <= self.margin_m
         free = (~occupied).astype(np.uint8)
-        distance = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        return occupied, np.minimum(distance.astype(float) * self.resolution_m, DISTANCE_CAP_M)
+        cap_px = DISTANCE_CAP_M / self.resolution_m + 1.0
+        distance = distance_to_zero_px(free, cap_px)
+        return occupied, np.minimum(distance * self.resolution_m, DISTANCE_CAP_M)
 
     def _rasterize(self, shape: Shape) -> np.ndarray:
         """Cells whose centre lies in the shape, over the whole grid."""
@@ -357,5 +356,6 @@ class CostMap:
         for line in self.court.lines:
             a, b = (self.to_cell(np.array(p)) for p in (line.start_m, line.end_m))
             cv2.line(lines, tuple(int(v) for v in a), tuple(int(v) for v in b), 0, 1)
-        distance = cv2.distanceTransform(lines, cv2.DIST_L2, 5).T * self.resolution_m
+        cap_px = falloff_m / self.resolution_m + 1.0
+        distance = distance_to_zero_px(lines, cap_px).T * self.resolution_m
         return np.clip(distance / falloff_m, 0.0, 1.0)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import cv2
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.planning.costmap import Circle, CostMap, Polygon
 from ballbot.planning.goals import Goal
 from ballbot.planning.results import Path
@@ -78,5 +77,5 @@ def _path(image: np.ndarray, px, path: Path) -> None:
 
 
 def _arrow(image: np.ndarray, px, pose: np.ndarray, colour: tuple[int, int, int]) -> None:
-    tip = (pose[0] + 0.5 * math.cos(pose[2]), pose[1] + 0.5 * math.sin(pose[2]))
+    tip = (pose[0] + 0.5 * tm.cos(pose[2]), pose[1] + 0.5 * tm.sin(pose[2]))
     cv2.arrowedLine(image, px(pose[:2]), px(tip), colour, 2, cv2.LINE_AA, tipLength=0.35)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import ballbot.products as pr
 import ballbot.transcendental as tm
 from ballbot.config import SettingError
 from ballbot.geometry import Robot
@@ -68,7 +69,7 @@ def swept_poses(poses: np.ndarray, step_m: float, radius_m: float) -> np.ndarray
     cells between them unchecked.
     """
     turns = np.array([wrap(b - a) for a, b in zip(poses[:-1, 2], poses[1:, 2], strict=True)])
-    moved = np.hypot(*np.diff(poses[:, :2], axis=0).T) + np.abs(turns) * radius_m
+    moved = tm.hypot(*np.diff(poses[:, :2], axis=0).T) + np.abs(turns) * radius_m
     counts = np.maximum(1, np.ceil(moved / step_m - 1e-9).astype(np.int64))
     if (counts == 1).all():
         return poses  # close enough already (the built-in primitives)
@@ -87,14 +88,14 @@ def make_edge(
     # sliver at the corners as it turns (r (1 - cos(turn / 2))): under a millimetre when no
     # point moves more than two cells. The built-in primitives' poses, 2 cm apart, need no
     # more; a file's far-apart poses get them.
-    radius = float(np.hypot(*footprint.T).max())
+    radius = float(tm.hypot(*footprint.T).max())
     swept = swept_poses(prim.poses, 2.0 * res, radius)
     points = []
     for x, y, theta in swept:
-        c, s = math.cos(theta), math.sin(theta)
-        points.append(footprint @ np.array([[c, s], [-s, c]]) + (x, y))
+        c, s = tm.cos(theta), tm.sin(theta)
+        points.append(pr.matmul(footprint, np.array([[c, s], [-s, c]])) + (x, y))
     cells = np.unique(np.rint(np.vstack(points) / res).astype(np.int64), axis=0)
-    reach = float(np.hypot(*cells.T).max() * res + res)
+    reach = float(tm.hypot(*cells.T).max() * res + res)
     cost = prim.length_m * prim.cost_mult
     if prim.turns:
         cost *= params.turn_mult

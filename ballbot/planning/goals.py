@@ -59,7 +59,7 @@ class Goal:
         """
         pose = np.asarray(pose, dtype=float)
         turns = np.array([wrap(pose[2] - theta) for theta in self.poses[:, 2]])
-        distances = np.hypot(*(self.poses[:, :2] - pose[:2]).T)
+        distances = tm.hypot(*(self.poses[:, :2] - pose[:2]).T)
         within = np.abs(turns) <= self.tolerance_rad + 1e-9
         best = int(np.argmin(np.where(within, distances, np.inf) if within.any() else distances))
         return float(distances[best]), float(turns[best])

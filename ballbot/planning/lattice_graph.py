@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+import ballbot.products as pr
+import ballbot.transcendental as tm
 from ballbot.config import SettingError
 from ballbot.geometry import Robot, ballbot_robot
 from ballbot.planning.costmap import CostMap
@@ -320,9 +322,9 @@ class LatticeGraph:
     def state_free(self, state: State) -> bool:
         """Whether the car's footprint at a lattice state is clear."""
         pose = self.pose_of(state)
-        c, s = math.cos(pose[2]), math.sin(pose[2])
+        c, s = tm.cos(pose[2]), tm.sin(pose[2])
         points = footprint_points(self.robot, self.costmap.resolution_m)
-        world = points @ np.array([[c, s], [-s, c]]) + pose[:2]
+        world = pr.matmul(points, np.array([[c, s], [-s, c]])) + pose[:2]
         return not self.costmap.occupied_at(world).any()
 
     def state_of(self, pose: np.ndarray) -> State:
@@ -395,7 +397,7 @@ class LatticeGraph:
         if not poses:  # already in the goal
             poses = [self.pose_of(end)[None]]
         poses = np.vstack(poses)
-        steps = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+        steps = tm.hypot(*np.diff(poses[:, :2], axis=0).T)
         return Path(
             poses=poses,
             reverse=np.array(reverse, dtype=bool),

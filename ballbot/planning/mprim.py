@@ -90,7 +90,7 @@ def derived_motion(poses: np.ndarray) -> tuple[bool, np.ndarray]:
     heading = poses[:-1, 2]
     along = step[:, 0] * tm.cos(heading) + step[:, 1] * tm.sin(heading)
     reverse = bool(along.sum() < 0)
-    distance = np.hypot(step[:, 0], step[:, 1]) * (-1.0 if reverse else 1.0)
+    distance = tm.hypot(step[:, 0], step[:, 1]) * (-1.0 if reverse else 1.0)
     turn = np.array([wrap(b - a) for a, b in zip(poses[:-1, 2], poses[1:, 2], strict=True)])
     with np.errstate(divide="ignore", invalid="ignore"):
         curvature = np.where(np.abs(distance) > 1e-12, turn / distance, np.inf * np.sign(turn))

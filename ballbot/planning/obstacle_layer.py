@@ -165,9 +165,9 @@ class ObstacleLayer:
             return True
         limit = self.params.redraw_m
         return bool(
-            np.hypot(*(old.centre_m - new.centre_m)) > limit
+            tm.hypot(*(old.centre_m - new.centre_m)) > limit
             or abs(old.radius_m - new.radius_m) > limit
-            or np.hypot(*(old.centre_m + old.sweep_m - new.centre_m - new.sweep_m)) > limit
+            or tm.hypot(*(old.centre_m + old.sweep_m - new.centre_m - new.sweep_m)) > limit
         )
 
     def outlines(self, points: int = 24) -> list[np.ndarray]:
@@ -190,7 +190,7 @@ class ObstacleLayer:
         out = []
         for track_id, drawn in self.drawn.items():
             ends = np.array([drawn.centre_m, drawn.centre_m + drawn.sweep_m])
-            steps = max(2, int(np.hypot(*drawn.sweep_m) / 0.1) + 1)
+            steps = max(2, int(tm.hypot(*drawn.sweep_m) / 0.1) + 1)
             centres = ends[0] + np.linspace(0.0, 1.0, steps)[:, None] * (ends[1] - ends[0])
             if (footprint_distance_m(poses, centres, robot) < drawn.radius_m - shrink_m).any():
                 out.append(self.tracks[track_id])
@@ -227,10 +227,10 @@ class ObstacleLayer:
 
 def _shape(drawn: Drawn) -> Shape:
     """A disc, or the stadium a disc sweeps along ``sweep_m``."""
-    length = float(np.hypot(*drawn.sweep_m))
+    length = float(tm.hypot(*drawn.sweep_m))
     if length < 1e-3:
         return Circle((float(drawn.centre_m[0]), float(drawn.centre_m[1])), drawn.radius_m)
-    heading = math.atan2(drawn.sweep_m[1], drawn.sweep_m[0])
+    heading = tm.arctan2(drawn.sweep_m[1], drawn.sweep_m[0])
     arc = np.linspace(-math.pi / 2, math.pi / 2, ARC_POINTS)
     ahead = drawn.centre_m + drawn.sweep_m
     front = ahead + drawn.radius_m * np.column_stack([tm.cos(heading + arc), tm.sin(heading + arc)])
@@ -254,4 +254,4 @@ def footprint_distance_m(poses: np.ndarray, points: np.ndarray, robot: Robot) ->
     across = -s * d[..., 0] + c * d[..., 1]
     dx = np.maximum(np.maximum(rear - along, along - front), 0.0)
     dy = np.maximum(np.abs(across) - half, 0.0)
-    return np.hypot(dx, dy)
+    return tm.hypot(dx, dy)

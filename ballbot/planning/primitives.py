@@ -25,6 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import ballbot.products as pr
+import ballbot.transcendental as tm
+
 SAMPLE_STEP_M = 0.02
 
 
@@ -51,7 +54,7 @@ def grid_headings(num_angles: int) -> tuple[float, ...]:
             f"{num_angles} headings: grid-aligned sets have 8 or 16 (give headings_rad "
             "for another set)"
         )
-    quadrant = [math.atan2(dy, dx) for dx, dy in _GRID_STEPS[num_angles]]
+    quadrant = [tm.arctan2(dy, dx) for dx, dy in _GRID_STEPS[num_angles]]
     return tuple(wrap(q + k * math.pi / 2) for k in range(4) for q in quadrant)
 
 
@@ -105,7 +108,7 @@ class Lattice:
         best = None
         for dx in range(-4, 5):
             for dy in range(-4, 5):
-                along = (dx, dy) != (0, 0) and abs(wrap(math.atan2(dy, dx) - theta)) < 1e-9
+                along = (dx, dy) != (0, 0) and abs(wrap(tm.arctan2(dy, dx) - theta)) < 1e-9
                 if along and (best is None or math.hypot(dx, dy) < math.hypot(*best)):
                     best = (dx, dy)
         return best
@@ -144,7 +147,7 @@ class Primitive:
     @property
     def length_m(self) -> float:
         """Arc length of the path."""
-        return float(np.sum(np.hypot(*np.diff(self.poses[:, :2], axis=0).T)))
+        return float(np.sum(tm.hypot(*np.diff(self.poses[:, :2], axis=0).T)))
 
     @property
     def turns(self) -> bool:
@@ -154,19 +157,19 @@ class Primitive:
 
 def _sample_straight(p: np.ndarray, direction: float, length: float) -> list[tuple]:
     n = max(1, int(math.ceil(length / SAMPLE_STEP_M)))
-    u = np.array([math.cos(direction), math.sin(direction)])
+    u = np.array([tm.cos(direction), tm.sin(direction)])
     return [(*(p + u * length * k / n), direction, 0.0) for k in range(1, n + 1)]
 
 
 def _sample_arc(p: np.ndarray, heading: float, radius: float, turn: float) -> list[tuple]:
     """Points along an arc of ``radius`` turning by ``turn`` (signed), from p at heading."""
     side = math.copysign(1.0, turn)
-    centre = p + side * radius * np.array([-math.sin(heading), math.cos(heading)])
+    centre = p + side * radius * np.array([-tm.sin(heading), tm.cos(heading)])
     n = max(1, int(math.ceil(radius * abs(turn) / SAMPLE_STEP_M)))
     out = []
     for k in range(1, n + 1):
         h = heading + turn * k / n
-        point = centre + side * radius * np.array([math.sin(h), -math.cos(h)])
+        point = centre + side * radius * np.array([tm.sin(h), -tm.cos(h)])
         out.append((point[0], point[1], h, side / radius))
     return out
 
@@ -181,23 +184,23 @@ def curve_to(
     or None if no such curve with radius >= ``min_radius_m`` exists.
     """
     turn = wrap(end_heading - start_heading)
-    u0 = np.array([math.cos(start_heading), math.sin(start_heading)])
-    u1 = np.array([math.cos(end_heading), math.sin(end_heading)])
+    u0 = np.array([tm.cos(start_heading), tm.sin(start_heading)])
+    u1 = np.array([tm.cos(end_heading), tm.sin(end_heading)])
     start = np.zeros(2)
     if abs(turn) < 1e-9:
-        along = float(end_m @ u0)
+        along = pr.dot_rows(end_m, u0)
         if along <= 0 or abs(u0[0] * end_m[1] - u0[1] * end_m[0]) > 1e-9:
             return None
         samples = _sample_straight(start, start_heading, along)
     else:
         # start + s u0 = end - t u1
         matrix = np.column_stack([u0, u1])
-        if abs(np.linalg.det(matrix)) < 1e-12:
+        if abs(matrix[0, 0] * matrix[1, 1] - matrix[0, 1] * matrix[1, 0]) < 1e-12:
             return None
-        s, t = np.linalg.solve(matrix, end_m - start)
+        s, t = pr.solve_2x2(matrix, end_m - start)
         if s <= 0 or t <= 0:
             return None
-        tangent = math.tan(abs(turn) / 2.0)
+        tangent = tm.tan(abs(turn) / 2.0)
         radius = min(s, t) / tangent
         if radius < min_radius_m - 1e-9:
             return None
@@ -249,7 +252,7 @@ def _turn_end(
             curve = curve_to(end_m, lattice.angle(start), lattice.angle(end), spec.min_radius_m)
             if curve is None:
                 continue
-            length = float(np.sum(np.hypot(*np.diff(curve[0][:, :2], axis=0).T)))
+            length = float(np.sum(tm.hypot(*np.diff(curve[0][:, :2], axis=0).T)))
             if best is None or length < best[0] - 1e-9:
                 best = (length, (dx, dy), curve)
     return None if best is None else (best[1], best[2])

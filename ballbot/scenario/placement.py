@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+import ballbot.products as pr
+import ballbot.transcendental as tm
 from ballbot.geometry import Court, Robot, ballbot_robot, itf_doubles_court, regulation_ball
 
 # What scenario files are checked against (loader, the task readers).
@@ -32,8 +34,8 @@ def footprint_corners(robot: Robot, pose: tuple[float, float, float]) -> np.ndar
     """(4, 2) corners of the robot's footprint at ``pose`` (x, y, heading), court frame."""
     rear, front, half = robot.footprint_m
     local = np.array([[rear, -half], [front, -half], [front, half], [rear, half]])
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(pose[:2])
+    c, s = tm.cos(pose[2]), tm.sin(pose[2])
+    return pr.matmul(local, np.array([[c, s], [-s, c]])) + np.asarray(pose[:2])
 
 
 def _net_box(court: Court) -> np.ndarray:
@@ -51,7 +53,7 @@ def _polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
     for poly in (a, b):
         edges = np.roll(poly, -1, axis=0) - poly
         normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
-        pa, pb = a @ normals.T, b @ normals.T
+        pa, pb = pr.matmul(a, normals.T), pr.matmul(b, normals.T)
         if np.any((pa.max(axis=0) < pb.min(axis=0)) | (pb.max(axis=0) < pa.min(axis=0))):
             return False
     return True
@@ -66,7 +68,7 @@ def _disc_in_polygon(centre: np.ndarray, radius: float, poly: np.ndarray) -> boo
         return True
     t = np.clip(np.sum(to_centre * edges, axis=1) / np.sum(edges * edges, axis=1), 0.0, 1.0)
     nearest = poly + t[:, None] * edges
-    return bool(np.min(np.linalg.norm(nearest - centre, axis=1)) < radius)
+    return bool(np.min(pr.norm_rows(nearest - centre)) < radius)
 
 
 def outside_area_problem(court: Court, xy: tuple[float, ...]) -> str | None:
@@ -122,7 +124,7 @@ def ball_placement_problem(court: Court, radius_m: float, xy: tuple[float, float
     """What is wrong with a ball resting at ``xy``, or None."""
     centre = np.asarray(xy, dtype=float)
     posts = _posts(court)
-    if np.min(np.linalg.norm(posts - centre, axis=1)) < radius_m + court.post_diameter_m / 2.0:
+    if np.min(pr.norm_rows(posts - centre)) < radius_m + court.post_diameter_m / 2.0:
         return "the ball would be inside a net post"
     if _disc_in_polygon(centre, radius_m, _net_box(court)):
         return "the ball would be inside the net"

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+import ballbot.transcendental as tm
 from ballbot.config import Table
 from ballbot.scenario import placement
 from ballbot.scenario.schema import Kit, PlayerConfig
@@ -122,7 +123,7 @@ def player_pose(player: PlayerConfig, t_s: float) -> tuple[float, float, float]:
     if player.loop:
         points = np.vstack([points, points[:1]])
     legs = np.diff(points, axis=0)
-    lengths = np.hypot(legs[:, 0], legs[:, 1])
+    lengths = tm.hypot(legs[:, 0], legs[:, 1])
     total = float(lengths.sum())
     travelled = max(0.0, t_s - player.start_s) * player.speed_mps
     if player.loop and total > 0.0:
@@ -133,7 +134,7 @@ def player_pose(player: PlayerConfig, t_s: float) -> tuple[float, float, float]:
     into = travelled - (ends[leg] - lengths[leg])
     fraction = into / lengths[leg] if lengths[leg] > 0 else 0.0
     x_m, y_m = points[leg] + fraction * legs[leg]
-    return float(x_m), float(y_m), float(math.atan2(legs[leg][1], legs[leg][0]))
+    return float(x_m), float(y_m), float(tm.arctan2(legs[leg][1], legs[leg][0]))
 
 
 def _scheduled_pose(player: PlayerConfig, t_s: float) -> tuple[float, float, float]:
@@ -157,6 +158,6 @@ def _scheduled_pose(player: PlayerConfig, t_s: float) -> tuple[float, float, flo
     for index in range(min(leg, len(points) - 2), -1, -1):  # the latest leg that moves
         dx, dy = points[index + 1] - points[index]
         if dx != 0.0 or dy != 0.0:
-            heading = math.atan2(dy, dx)
+            heading = tm.arctan2(dy, dx)
             break
     return float(x_m), float(y_m), float(heading)

@@ -11,9 +11,10 @@ fields the messages' own, SI units in the names. Times are the HAL clock's: each
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
+
+import ballbot.transcendental as tm
 
 FORMAT_VERSION = 1  # the recording's layout; a replay refuses another
 
@@ -268,6 +269,6 @@ def pose_in_frame(t_s: float, pose: tuple[float, float, float]) -> dict[str, Any
         "frame_id": "court",
         "pose": {
             "position": {"x": x, "y": y, "z": 0.0},
-            "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(theta / 2), "w": math.cos(theta / 2)},
+            "orientation": {"x": 0.0, "y": 0.0, "z": tm.sin(theta / 2), "w": tm.cos(theta / 2)},
         },
     }

@@ -30,7 +30,8 @@ def test_each_mode_finds_the_shift_of_a_textured_pair(mode):
     assert np.median(found[found > 0]) == pytest.approx(SHIFT_PX, abs=0.25)
 
 
-def test_the_mode_defaults_to_three_way_and_refuses_what_is_not_a_mode():
-    assert MatcherParams().mode is SgbmMode.THREE_WAY
+def test_the_mode_defaults_to_one_pass_of_five_paths_and_refuses_what_is_not_a_mode():
+    # SGBM_3WAY's disparities differ between OpenCV 4.6 (the robot's) and 5: see SgbmMode.
+    assert MatcherParams().mode is SgbmMode.SGBM
     with pytest.raises(ValueError, match="SgbmMode"):
         MatcherParams(mode="3way")
