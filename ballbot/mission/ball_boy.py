@@ -95,7 +95,7 @@ class BallBoyDriver:
         self.localizer: Localizer = parts.goto.localizer
         params = PhaseParams.of(task)
         self.balls = parts.balls or BallWatch(params.tracker())
-        self.match = MatchModel(params, start_s, self._fetchable)
+        self.match = MatchModel(params, start_s, self._fetchable, self._delivered)
         self.tree = build_tree(self)
         self.legs = Legs(parts.goto, parts.court, self.telemetry)
         self.last_command, self._sent_s, self.now_s = STOP, -math.inf, start_s
@@ -194,6 +194,10 @@ class BallBoyDriver:
     def _fetchable(self, xy_m: np.ndarray) -> np.ndarray:
         """Where a dead ball may lie to be fetched: in the fence, off the net, not delivered."""
         return viewpoints.fetchable(self.parts.court, self.task.deliver, xy_m)
+
+    def _delivered(self, xy_m: np.ndarray) -> np.ndarray:
+        """Where the delivered balls lie: never play, however their sightings jump."""
+        return viewpoints.delivered(self.task.deliver, xy_m)
 
     # --- the tree's conditions and actions (``ball_boy_tree.Mission``) -------------------------
 

@@ -156,11 +156,21 @@ class MatchModel:
         start_s: when watching began (the point counts as live for ``quiet_s`` after it).
         fetchable: which court points a dead ball may lie on to be fetched (inside the fence,
             off the net, outside the delivery zone).
+        delivered: where the delivered balls lie (None: nowhere). Their tracks are never play:
+            seen from the parking spot 12 m off, a delivered ball's sightings jump by its
+            ranging, and it is neither known nor fetchable, so nothing else discounts them.
     """
 
-    def __init__(self, params: PhaseParams, start_s: float, fetchable: Places) -> None:
+    def __init__(
+        self,
+        params: PhaseParams,
+        start_s: float,
+        fetchable: Places,
+        delivered: Places | None = None,
+    ) -> None:
         self.params = params
         self.fetchable = fetchable
+        self.delivered = delivered
         self.last_live_s = start_s
         self.seen_live = False
         self.cue = ""  # what last said play is live, in words
@@ -202,7 +212,13 @@ class MatchModel:
         dt, self._last_s = max(0.0, t_s - self._last_s), t_s
         p = self.params
         known = [b.position_m for b in self.known]  # a known ball "moving": its ranging, nearer
-        fast = [t for t in tracks if self._moving(t) and not self._near(t.position_m, known, 1.5)]
+        fast = [
+            t
+            for t in tracks
+            if self._moving(t)
+            and not self._near(t.position_m, known, 1.5)
+            and not (self.delivered is not None and bool(self.delivered(t.position_m[None])[0]))
+        ]
         speeds = tm.hypot(players.velocities_mps[:, 0], players.velocities_mps[:, 1])
         running = np.flatnonzero(speeds > p.live_player_mps)
         if fast:

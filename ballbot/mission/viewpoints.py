@@ -38,7 +38,13 @@ PLAY_MARGIN_M = (1.5, 4.0)  # players play this far past the sidelines and the b
 # 2 sigma; at 1.0 m the car once went back for a ball it had just delivered) ...
 DELIVERED_M = 1.5
 EJECTED_AHEAD_M = 1.0  # ... this far ahead of the delivery pose's rear axle (measured: 0.8 m)
-EJECTED_RADIUS_M = 0.3  # the ejected balls' zone, as an obstacle (clear of the car's nose)
+# The ejected balls' zone, as an obstacle: a disc round the point EJECTED_AHEAD_M ahead, its near
+# edge 0.6 m ahead, clear of the car's nose (0.38 m) and the cost map's inflation. Its radius:
+# the balls land 0.8-1.0 m ahead and up to 0.25 m aside, plus a ball's radius and the
+# follower's few centimetres off its path (a disc of 0.3 m round 0.9 m ahead once let the leg
+# away sweep a ball 0.25 m aside into the tray and carry it to the parking spot:
+# ball_boy_three; one of 0.4 m round 0.9 m covered the nose: the leg away never started).
+EJECTED_RADIUS_M = 0.4
 
 
 def keep_out(court: Court) -> Polygon:
@@ -123,16 +129,24 @@ def fetchable(court: Court, deliver: tuple[float, float, float], xy_m: np.ndarra
     ax, ay = court.area_half_extent_m
     inside = (np.abs(xy[:, 0]) < ax - FENCE_MARGIN_M) & (np.abs(xy[:, 1]) < ay - FENCE_MARGIN_M)
     at_net = (np.abs(xy[:, 0]) < NET_MARGIN_M) & (np.abs(xy[:, 1]) <= court.post_y_m + 0.1)
+    return inside & ~at_net & ~delivered(deliver, xy)
+
+
+def delivered(deliver: tuple[float, float, float], xy_m: np.ndarray) -> np.ndarray:
+    """(N,) whether each court point is among the delivered balls.
+
+    Within ``DELIVERED_M`` of where an eject at the delivery pose puts them.
+    """
+    xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
     heading = np.array([tm.cos(deliver[2]), tm.sin(deliver[2])])
     front = np.array(deliver[:2]) + EJECTED_AHEAD_M * heading
-    delivered = tm.hypot(*(xy - front).T) < DELIVERED_M
-    return inside & ~at_net & ~delivered
+    return tm.hypot(*(xy - front).T) < DELIVERED_M
 
 
 def delivered_zone(deliver: tuple[float, float, float]) -> Circle:
     """Where an eject at the delivery pose puts the balls (an obstacle to drive off round)."""
     heading = np.array([tm.cos(deliver[2]), tm.sin(deliver[2])])
-    centre = np.array(deliver[:2]) + (EJECTED_AHEAD_M - 0.1) * heading
+    centre = np.array(deliver[:2]) + EJECTED_AHEAD_M * heading
     return Circle((float(centre[0]), float(centre[1])), EJECTED_RADIUS_M)
 
 

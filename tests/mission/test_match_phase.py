@@ -11,7 +11,13 @@ from ballbot.geometry import ballbot_robot, itf_doubles_court
 from ballbot.mission import tour
 from ballbot.mission.match_phase import MatchModel, MatchPhase, PhaseParams, PlayerMotion, Players
 from ballbot.mission.mount import SCAN_PANS_DEG
-from ballbot.mission.viewpoints import fetchable, footprint_on_court, in_play, nearest_exit
+from ballbot.mission.viewpoints import (
+    delivered,
+    fetchable,
+    footprint_on_court,
+    in_play,
+    nearest_exit,
+)
 from tests.mission.ball_boy_world import DELIVER, FakeTrack
 
 COURT, ROBOT = itf_doubles_court(), ballbot_robot()
@@ -53,6 +59,21 @@ def test_a_fast_ball_or_a_running_player_makes_play_live_for_quiet_s():
         feed(m, 5.0, 6.0, tracks, [], who)
         assert m.phase(6.0) is MatchPhase.LIVE
         assert m.phase(6.0 + PARAMS.quiet_s) is MatchPhase.DEAD
+
+
+def test_a_delivered_ball_whose_sightings_jump_is_not_play():
+    # Seen from the parking spot 12 m off, a delivered ball's ranging makes its track "move"
+    # 2.5 m/s (ball_boy_player: the car, re-parking, took it for a point and stopped short).
+    ejected = np.array([DELIVER[0] + 0.5 * math.cos(DELIVER[2]), DELIVER[1]])
+    jumpy = [FakeTrack(position_m=ejected, speed_mps=2.5)]
+    m = MatchModel(
+        PARAMS, 0.0, lambda xy: fetchable(COURT, DELIVER, xy), lambda xy: delivered(DELIVER, xy)
+    )
+    feed(m, 5.0, 6.0, jumpy, [])
+    assert m.phase(6.0) is MatchPhase.DEAD
+    elsewhere = [FakeTrack(position_m=ejected + [0.0, 3.0], speed_mps=2.5)]
+    feed(m, 6.0, 7.0, elsewhere, [])
+    assert m.phase(7.0) is MatchPhase.LIVE  # 3 m from the delivered balls: play
 
 
 def test_a_walking_player_is_not_live_play():
