@@ -15,9 +15,9 @@ fuses ``a * b + c``, nor does CPython), in the order written: the same bits ever
 are fdlibm's algorithms (Sun's freely distributable libm, as musl and FreeBSD carry it):
 Cody-Waite reduction by pi/2 with a three-part pi/2 and a correction term, then its minimax
 polynomials; errors within an ulp or two of the true value (``tests/test_transcendental.py``
-checks against numpy's and pins bits). The argument range where the sines are accurate is
-|x| < 2**19 pi (the reduction's products are exact there); beyond it they stay deterministic,
-only less accurate. A float32 array is computed in float64 and rounded back.
+checks against the C library's and pins bits). The sines are accurate for |x| < 2**19 pi
+(the reduction's products are exact there); beyond it they stay deterministic, only less
+accurate. A float32 array is computed in float64 and rounded back.
 
 Each function takes a scalar (Python or numpy float: a Python ``float`` back, by a pure-Python
 path, as fast as it gets for one number) or an array (an array of its shape back; float64

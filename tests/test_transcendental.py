@@ -83,14 +83,21 @@ def test_the_bits_are_pinned_on_every_machine(name):
     assert digest(results(name)) == PINNED[name]
 
 
+# The reference is the C library's scalar routine (glibc's: under an ulp), not numpy's: numpy
+# 1.24 on an AVX-512 PC computes float64 sin, cos, tan and exp with SVML, up to 3 ulps off.
+C_LIBRARY = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "arctan": math.atan}
+C_LIBRARY |= {"exp": math.exp, "log": math.log}
+
+
 @pytest.mark.parametrize("name", UNARY)
-def test_within_an_ulp_or_two_of_numpy(name):
+def test_within_an_ulp_or_two_of_the_c_library(name):
     rng = np.random.default_rng(1)
     ranges = {"tan": (-1.5, 1.5), "exp": (-700, 700), "log": (1e-300, 1e300)}
     low, high = ranges.get(name, (-1e3, 1e3))
     x = rng.uniform(low, high, 20000) if name != "log" else np.exp(rng.uniform(-690, 690, 20000))
     x = np.concatenate([x, rng.uniform(-1.0, 1.0, 5000) if name != "log" else x[:10]])
-    assert ulps(getattr(tm, name)(x), getattr(np, name)(x)).max() <= MAX_ULPS[name]
+    reference = np.array([C_LIBRARY[name](v) for v in x.tolist()])
+    assert ulps(getattr(tm, name)(x), reference).max() <= MAX_ULPS[name]
 
 
 @pytest.mark.parametrize("name", ["arctan2", "hypot"])
