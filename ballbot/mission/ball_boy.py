@@ -325,7 +325,7 @@ class BallBoyDriver:
 
     def scan_step(self) -> Status:
         """Parked: look where a ball was last seen, else sweep the court (always RUNNING)."""
-        self.mount.parked_sweep(self.now_s, self.pose(), self.match.candidates)
+        self.mount.parked_sweep(self.now_s, self.pose(), self.match.candidates, self.task.park[2])
         return Status.RUNNING
 
     def swept(self) -> bool:

@@ -55,6 +55,7 @@ class Fetch:
         self.gave_up = 0  # balls given up on
         self.seen_close = False  # the target seen from near on this approach
         self.retargets = 0  # approaches planned again on this try (the ball seen elsewhere)
+        self.planned_m: np.ndarray | None = None  # where the approach's leg was planned to
 
     def reset(self) -> None:
         """The branch was preempted: start over from the approach when it runs again."""
@@ -112,8 +113,7 @@ class Fetch:
             self.seen_close, self.retargets = False, 0
             ball.attempts += 1
             boy.say(f"fetching #{ball.ball_id} (try {ball.attempts})")
-            task = GotoTask(ball=tuple(ball.position_m), cruise_mps=boy.task.cruise_mps)
-            boy.start_leg("fetch", task, keep_out=False)
+            self._plan_into(ball)
             return Status.RUNNING
         status = boy.leg_status()
         if status is Status.FAILURE:
@@ -131,14 +131,22 @@ class Fetch:
         self.seen_close = self.seen_close or seen is not None
         if seen is not None and self._out_of_reach(seen):
             return self._out_of_reach_give_up(ball, seen)
-        moved = seen is not None and float(tm.hypot(*(seen - ball.position_m))) > RETARGET_M
-        if moved and self.retargets < MAX_RETARGETS:  # seen from near, elsewhere: plan again
+        # against where the leg goes, not the known ball (which follows its sightings); the
+        # last ``ON_BALL_M`` is the servo's
+        assert self.planned_m is not None
+        moved = seen is not None and float(tm.hypot(*(seen - self.planned_m))) > RETARGET_M
+        if moved and self.retargets < MAX_RETARGETS and not self.on_ball():
             self.retargets += 1
             boy.match.move(ball, seen)
             boy.say(f"#{ball.ball_id} is at {np.round(seen, 2).tolist()}, seen from near")
-            task = GotoTask(ball=tuple(ball.position_m), cruise_mps=boy.task.cruise_mps)
-            boy.start_leg("fetch", task, keep_out=False)
+            self._plan_into(ball)
         return status
+
+    def _plan_into(self, ball: KnownBall) -> None:
+        """Start the fetch leg into ``ball`` where it is now thought to lie."""
+        self.planned_m = ball.position_m.copy()
+        task = GotoTask(ball=tuple(self.planned_m), cruise_mps=self.boy.task.cruise_mps)
+        self.boy.start_leg("fetch", task, keep_out=False)
 
     def _seen_close(self, ball: KnownBall) -> np.ndarray | None:
         """A track at the target (within ``MISSED_WITHIN_M``), the car within ``CLOSE_M`` of it."""

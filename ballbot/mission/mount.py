@@ -36,6 +36,7 @@ class Mount:
         self.scan_s: float | None = None  # parked: when the sweep began (None: not parked)
         self.look: tuple[np.ndarray, float] | None = None  # a candidate looked at, since when
         self.looked = False  # a whole sweep seen from the parking spot since the start
+        self.sweep_off_deg: float | None = None  # parked: the car's heading short of the spot's
 
     def point(self, pan_rad: float) -> None:
         """Pan to ``pan_rad`` (clipped to the mount's range), if not there already."""
@@ -66,10 +67,15 @@ class Mount:
         self.point(math.radians(pans_deg[i]))
         return False
 
-    def parked_sweep(self, now_s: float, pose: np.ndarray | None, candidates: list) -> None:
+    def parked_sweep(
+        self, now_s: float, pose: np.ndarray | None, candidates: list, facing_rad: float
+    ) -> None:
         """Parked: look at the first candidate place for a dwell, else sweep round and round.
 
-        A candidate looked at is taken off ``candidates`` (a list of (2,) court points).
+        A candidate looked at is taken off ``candidates`` (a list of (2,) court points). The
+        sweep's pans are for a car facing ``facing_rad`` (the parking spot's heading): a car
+        parked some degrees off it (``PARKED_NEAR`` allows 25) pans that much the other way, so
+        the sweep covers the same court (clipped to the mount's range).
         """
         if self.scan_s is None:
             self.scan_s = now_s
@@ -87,7 +93,11 @@ class Mount:
                 if other is place:
                     del candidates[i]
                     break
-        self.sweep(now_s, self.scan_s, SCAN_PANS_DEG, cycle=True)
+        if self.sweep_off_deg is None and pose is not None:
+            # fixed for the stay: the estimate's heading jitters, the pans should not
+            self.sweep_off_deg = math.degrees(math.remainder(facing_rad - pose[2], math.tau))
+        pans = tuple(p + (self.sweep_off_deg or 0.0) for p in SCAN_PANS_DEG)
+        self.sweep(now_s, self.scan_s, pans, cycle=True)
         self.swept_since(now_s, self.scan_s)
 
     def swept_since(self, now_s: float, since_s: float) -> bool:
@@ -103,5 +113,5 @@ class Mount:
 
     def left_park(self) -> None:
         """The car drives off: the parked sweep starts again when it is back; pan ahead."""
-        self.scan_s, self.look = None, None
+        self.scan_s, self.look, self.sweep_off_deg = None, None, None
         self.point(0.0)

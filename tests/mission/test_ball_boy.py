@@ -143,3 +143,21 @@ def test_a_quiet_link_stops_the_car(quiet):
     moving = [t for t, pose in match.poses if t > quiet[0] + 1.5]
     speeds = np.diff(np.array([p[:2] for t, p in match.poses if t > quiet[0] + 1.5]), axis=0)
     assert moving and np.abs(speeds).max() < 1e-3
+
+
+def test_a_ball_seen_from_near_off_where_the_leg_goes_is_planned_into_again():
+    """It creeps 0.36 m aside just after the leg is planned (too slow for play) and lies still.
+
+    The known ball follows its sightings there; the leg does not, until it is seen from near:
+    then the approach is planned again, and the ball taken on the first try (planned to where
+    it was, the car passed it by: the twin's far corner, ball_boy_far).
+    """
+    creeping = ScriptedBall(
+        position=np.array([-3.0, -2.0]), roll_s=12.4, velocity=(0.36, 0.0), roll_for_s=1.0
+    )
+    driver, robot, balls, _ = ball_boy([creeping])
+    run(driver, robot, balls, until_s=40.0)
+    status = driver.mission()
+    assert creeping.taken
+    assert (status.attempts, status.gave_up) == (1, 0)
+    assert driver.fetch.retargets >= 1
