@@ -8,7 +8,11 @@ robot's path has a velocity to predict with. A new track counts only once seen i
 is forgotten once it has gone unseen for ``lifetime_s`` of frames in which it should have been
 seen (where it is in view: the caller says which places are), so a player who walks out of the
 way stops blocking then; one that is merely out of view (the robot turned away from it) is kept
-for ``memory_s``, or the robot would drive back into a player it has just driven round.
+for ``memory_s``, or the robot would drive back into a player it has just driven round. One that
+has stood (every sighting's centre within ``standing_m`` of its first, over ``standing_after_s``
+or more: a bench, a player waiting) is kept out of view for ``standing_memory_s``: forgotten
+after 5 s, a bench driven round was planned through again and again, each time the car turned
+back and saw it (issue 17: 20 plans round it in 55 s beside the net post, sweep run 13).
 
 Its width is the widest seen over the last ``width_window_s`` (legs open and close as a player
 walks), and its centre is put behind the seen surface by its half-width (the blob's points lie
@@ -68,6 +72,9 @@ class TrackerParams:
         stop_after_s: a track unseen this long is taken to have stopped (its velocity decays
             with this time constant): a player out of view is not walked on for seconds on a
             velocity the noise gave a standing one.
+        standing_m: a track whose sightings all lie this near its first has stood ...
+        standing_after_s: ... once seen over this long; then it is kept out of view for
+        standing_memory_s: (unseen where it is in view, it goes after ``lifetime_s`` still).
     """
 
     match_m: float = 0.7
@@ -81,6 +88,9 @@ class TrackerParams:
     width_window_s: float = 1.0
     max_speed_mps: float = 4.0
     stop_after_s: float = 0.3
+    standing_m: float = 0.4
+    standing_after_s: float = 2.0
+    standing_memory_s: float = 30.0
 
 
 @dataclass(slots=True)
@@ -95,6 +105,8 @@ class ObstacleTrack:
     confirmed: bool = False
     missed_s: float = 0.0  # unseen while in view, since last seen
     widths: collections.deque = field(default_factory=collections.deque)  # (t_s, width_m)
+    first_m: np.ndarray | None = None  # its first sighting's centre
+    wander_m: float = 0.0  # the farthest a sighting's centre has been from it
 
     @property
     def centre_m(self) -> np.ndarray:
@@ -178,9 +190,16 @@ class ObstacleTracker:
             t
             for t in self.tracks
             if t.missed_s <= p.lifetime_s
-            and t_s - t.last_seen_s <= p.memory_s
+            and t_s - t.last_seen_s <= (p.standing_memory_s if self.stood(t) else p.memory_s)
             and (t.confirmed or t_s - t.born_s <= p.confirm_s)
         ]
+
+    def stood(self, track: ObstacleTrack) -> bool:
+        """Whether ``track`` has stood: seen over ``standing_after_s``, within ``standing_m``."""
+        p = self.params
+        return track.last_seen_s - track.born_s >= p.standing_after_s and (
+            track.wander_m <= p.standing_m
+        )
 
     def _bound_velocity(self, track: ObstacleTrack, t_s: float, dt: float) -> None:
         """Hold the velocity to ``max_speed_mps``; let it decay while the track is unseen."""
@@ -210,11 +229,15 @@ class ObstacleTracker:
         if not seen.cut:
             track.kf.update(centre.reshape(2, 1))
             self._note_width(track, t_s, seen.width_m)
+            assert track.first_m is not None
+            track.wander_m = max(track.wander_m, float(tm.hypot(*(centre - track.first_m))))
 
     def _new(self, t_s: float, centre: np.ndarray, width_m: float) -> ObstacleTrack:
         p = self.params
         kf = cv_filter(centre, np.eye(2) * p.measurement_std_m**2, 1.5)  # a walk, any way
-        track = ObstacleTrack(track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s)
+        track = ObstacleTrack(
+            track_id=next(self._ids), kf=kf, born_s=t_s, last_seen_s=t_s, first_m=centre.copy()
+        )
         track.confirmed = p.confirm_hits <= 1
         self._note_width(track, t_s, width_m)
         return track

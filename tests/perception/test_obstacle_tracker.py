@@ -127,3 +127,46 @@ def test_the_width_is_the_widest_seen_lately():
     for k in range(4, 12):
         tracker.update(0.2 * k, [seen((0.0, 0.0), width_m=0.4)])
     assert tracker.tracks[0].width_m == pytest.approx(0.4)  # the wide one is over a second old
+
+
+def _out_of_view(places):
+    return np.zeros(len(places), bool)
+
+
+def _followed(path_m, t_end_s: float) -> ObstacleTracker:
+    """A tracker that saw ``path_m(t)`` at 15 Hz until ``t_end_s``."""
+    tracker = ObstacleTracker()
+    for t_s in np.arange(0.0, t_end_s, 1 / 15):
+        tracker.update(float(t_s), [seen(path_m(float(t_s)))])
+    return tracker
+
+
+def test_a_bench_out_of_view_is_kept_for_its_standing_memory():
+    """Seen standing 2.5 s (5 cm of wobble), then the car turns away: kept, not planned through."""
+    t_end = 2.5
+    tracker = _followed(lambda t: (0.05 * np.sin(3.0 * t), 0.0), t_end)
+    for t_s in np.arange(t_end, t_end + PARAMS.standing_memory_s - 0.1, 0.5):
+        tracker.update(float(t_s), [], _out_of_view)
+    assert len(tracker.confirmed()) == 1
+    assert PARAMS.standing_memory_s > 2 * PARAMS.memory_s
+    tracker.update(t_end + PARAMS.standing_memory_s + 0.1, [], _out_of_view)
+    assert tracker.tracks == []
+
+
+def test_a_walker_out_of_view_is_forgotten_after_memory_s():
+    """Walking 1 m/s: out of view it is kept only ``memory_s`` (it may be anywhere by then)."""
+    t_end = 2.5
+    tracker = _followed(lambda t: (1.0 * t, 0.0), t_end)
+    tracker.update(t_end + PARAMS.memory_s - 0.2, [], _out_of_view)
+    assert len(tracker.confirmed()) == 1
+    tracker.update(t_end + PARAMS.memory_s + 0.2, [], _out_of_view)
+    assert tracker.tracks == []
+
+
+def test_a_bench_in_view_and_not_seen_goes_after_its_lifetime():
+    """Standing is no reason to keep what a frame shows is not there."""
+    t_end = 2.5
+    tracker = _followed(lambda t: (0.0, 0.0), t_end)
+    for t_s in np.arange(t_end, t_end + PARAMS.lifetime_s + 0.2, 1 / 15):
+        tracker.update(float(t_s), [])  # in view (no in_view: all shown), unseen
+    assert tracker.tracks == []
