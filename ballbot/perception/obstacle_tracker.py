@@ -73,8 +73,9 @@ class TrackerParams:
             with this time constant): a player out of view is not walked on for seconds on a
             velocity the noise gave a standing one.
         standing_m: a track whose sightings all lie this near its first has stood ...
-        standing_after_s: ... once seen over this long; then it is kept out of view for
-        standing_memory_s: (unseen where it is in view, it goes after ``lifetime_s`` still).
+        standing_after_s: ... once seen over this long.
+        standing_memory_s: how long a track that has stood is kept unseen out of view (in
+            ``memory_s``'s place; unseen where it is in view, it goes after ``lifetime_s``).
     """
 
     match_m: float = 0.7
