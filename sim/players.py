@@ -3,7 +3,8 @@
 Where a player is at a time is ``player_pose``, defined once in ``ballbot.scenario.players``
 (the loader checks placements with it) and taken from here by the twin and the referee. Also
 what the referee knows of a player's body: a vertical cylinder about where they stand, as wide
-as the farthest any of their geoms reaches sideways (``body_radius_m``).
+as the farthest any of their geoms reaches sideways (``body_radius_m``). And how a player who
+gives way to the car (``give_way_m``) runs late for it (``PlayerClocks``).
 """
 
 from __future__ import annotations
@@ -14,10 +15,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ballbot.scenario import Kit
+from ballbot.scenario import Kit, PlayerConfig
 from ballbot.scenario.players import player_pose
+from sim.obstacle_metrics import footprint_gap_m
 
-__all__ = ["KITS", "KitColours", "body_radius_m", "player_pose"]
+__all__ = ["KITS", "KitColours", "PlayerClocks", "body_radius_m", "player_pose"]
 
 RGBA = tuple[float, float, float, float]
 
@@ -96,3 +98,43 @@ def _support_m(
         f"geom {model.geom(geom).name!r}: a player's body is measured for primitive geoms, "
         f"not {mujoco.mjtGeom(kind).name}"
     )
+
+
+class PlayerClocks:
+    """Where each player stands, on their own clock: the match's, less the time they gave way.
+
+    A player with ``give_way_m`` > 0 whose next place (their script's, on their clock) would
+    leave less than that between their body (a cylinder of ``radius_m``) and the car's
+    footprint, and less than it leaves now, does not take the step: they stand where they are
+    and their clock stops, so the rest of their script runs that much late. A person walking
+    back to the baseline stops short of a robot in the way and goes on once it has moved; a
+    player of ``give_way_m`` 0 walks through it (the scripted crossings the avoidance is
+    measured on). Nothing else stops them: giving way is to the car only.
+    """
+
+    def __init__(self, players: tuple[PlayerConfig, ...], radius_m: tuple[float, ...]) -> None:
+        self._players = players
+        self._radius_m = np.asarray(radius_m, dtype=float).reshape(-1)
+        self.late_s = np.zeros(len(players))
+        self._t_s: float | None = None
+        self._at: list[tuple[float, float, float]] = []
+
+    def poses(self, t_s: float, car_pose: np.ndarray) -> list[tuple[float, float, float]]:
+        """Each player's (x_m, y_m, heading_rad) at ``t_s``, the car's rear axle at ``car_pose``."""
+        dt_s = 0.0 if self._t_s is None else max(0.0, t_s - self._t_s)
+        self._t_s = t_s
+        pose = np.asarray(car_pose, dtype=float).reshape(1, 3)
+        poses = []
+        for index, player in enumerate(self._players):
+            step = player_pose(player, t_s - self.late_s[index])
+            if player.give_way_m > 0.0 and dt_s > 0.0 and self._at:
+                now, then = self._at[index][:2], step[:2]
+                gaps = footprint_gap_m(
+                    pose, np.array([[now, then]]).reshape(1, 2, 2), self._radius_m[[index] * 2]
+                )[0]
+                if gaps[1] < player.give_way_m and gaps[1] < gaps[0] - 1e-9:
+                    self.late_s[index] += dt_s
+                    step = self._at[index]
+            poses.append(step)
+        self._at = poses
+        return poses

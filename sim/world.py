@@ -17,7 +17,7 @@ from ballbot.scenario import Distractor, Scenario
 from sim import names
 from sim.ball_schedule import BallSchedule, ball_start
 from sim.contacts import ContactMonitor
-from sim.players import body_radius_m, player_pose
+from sim.players import PlayerClocks, body_radius_m, player_pose
 from sim.scene import CompiledScene, distractor_model
 
 # Where a ball counts as held by the pickup, in the robot frame, off the ground: between the
@@ -206,6 +206,7 @@ class World:
         self.balls_due = BallSchedule(scenario.balls)  # the balls still to come
         for index, ball in enumerate(scenario.balls):
             self.place_ball(index, *ball_start(ball, index, self.ball_radius_m))
+        self._player_clocks: PlayerClocks | None = None
         self.update_players()
         mujoco.mj_forward(self.model, self.data)
         self.tyres.update(self.model, self.data)
@@ -215,6 +216,8 @@ class World:
             body_radius_m(m, self.data, m.body(names.player_body(i)).id)
             for i in range(len(scenario.players))
         )
+        self._player_clocks = PlayerClocks(scenario.players, self.player_radius_m)
+        self.update_players()
 
     def _start_mount(self, scenario: Scenario) -> None:
         self.place_mount(scenario.robot.pan_rad, scenario.robot.tilt_rad)
@@ -438,9 +441,12 @@ class World:
     # --- players ----------------------------------------------------------------------------
 
     def update_players(self) -> None:
-        """Move every scripted player to where its path puts it now."""
-        for index, player in enumerate(self.scenario.players):
-            x_m, y_m, yaw_rad = player_pose(player, self.time_s)
+        """Move every scripted player to where its script puts it now (late if it gave way)."""
+        if self._player_clocks is None:
+            poses = [player_pose(player, self.time_s) for player in self.scenario.players]
+        else:
+            poses = self._player_clocks.poses(self.time_s, self.car_pose())
+        for index, (x_m, y_m, yaw_rad) in enumerate(poses):
             mocap = self._player_mocap[index]
             self.data.mocap_pos[mocap] = (x_m, y_m, 0.0)
             self.data.mocap_quat[mocap] = (np.cos(yaw_rad / 2), 0.0, 0.0, np.sin(yaw_rad / 2))

@@ -21,6 +21,7 @@ from ballbot.scenario.schema import Kit, PlayerConfig
 
 # A sprinting tennis player; nobody on a court runs faster (nor does a walker's ``speed_mps``).
 MAX_PLAYER_SPEED_MPS = 8.0
+MAX_GIVE_WAY_M = 3.0  # a player stopping farther short of the car than this is not walking
 
 
 def read_player(table: Table) -> PlayerConfig:
@@ -34,6 +35,7 @@ def read_player(table: Table) -> PlayerConfig:
         )
     kit = table.choice("kit", Kit, Kit.WHITE.value, what="kit")
     heading_rad = math.radians(table.number("heading_deg", 0.0, minimum=-360.0, maximum=360.0))
+    give_way_m = table.number("give_way_m", 0.0, minimum=0.0, maximum=MAX_GIVE_WAY_M)
     if table.has("schedule"):
         for name in ("speed_mps", "start_s", "loop"):
             if table.has(name):
@@ -47,6 +49,7 @@ def read_player(table: Table) -> PlayerConfig:
             kit=kit,
             heading_rad=heading_rad,
             schedule_s=times,
+            give_way_m=give_way_m,
         )
     points = table.points("path", min_count=1)
     loop = table.boolean("loop", False)
@@ -60,6 +63,7 @@ def read_player(table: Table) -> PlayerConfig:
         loop=loop,
         kit=kit,
         heading_rad=heading_rad,
+        give_way_m=give_way_m,
     )
 
 

@@ -195,6 +195,10 @@ class PlayerConfig:
     ``schedule_s`` (one time per point of ``path_m``) the player keeps a timetable instead:
     at the first point until its time, moving straight from point to point to be at each at
     its time, at the last from then on (``speed_mps``, ``start_s`` and ``loop`` unused).
+    With ``give_way_m`` > 0 the player stops short of the car as a person would: a step that
+    would bring their body nearer the car's footprint than that waits, and the rest of their
+    walk runs that much late (``sim.players.PlayerClocks``); at 0 they keep to their script
+    whatever stands in the way.
     """
 
     path_m: tuple[tuple[float, float], ...]
@@ -204,6 +208,7 @@ class PlayerConfig:
     kit: Kit = Kit.WHITE
     heading_rad: float = 0.0
     schedule_s: tuple[float, ...] = ()  # a timetable: when the player is at each point
+    give_way_m: float = 0.0  # stop this far short of the car (0: never give way)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
