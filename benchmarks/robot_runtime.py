@@ -18,7 +18,13 @@ the cameras), recorded here with ``ballbot sim run --record`` for ``--seconds`` 
   recording with each ``on_event`` and ``on_tick`` timed: median and 95th percentile per
   frame, per odometry event, and its share of a core at the recording's rates.
 - ``recorder``: ``RunRecorder`` writing the recording's events, ticks and commands again: its
-  cost per second of run, as % of a core, and per frame.
+  cost per second of run, as % of a core, in all (``core_pct``) and split between the loop's
+  thread (``loop_core_pct``: building the messages, copying the images) and the worker that
+  encodes and writes them behind it (``worker_core_pct``), and per stereo frame, the loop's
+  (``frame_ms``) and the worker's (``worker_frame_ms``, its whole time over the frames);
+  ``recorder_alone``: the recorder by itself over the recording's events, each call writing
+  before it returns (the baseline, ``in_place_*``) and behind the loop (``behind_*``), in the
+  same process, and the ratio of the loop's shares (``loop_ratio``).
 - ``pandaboard``: an estimate, each stage times ``SLOWDOWN`` (see ``pandaboard``).
 """
 
@@ -85,12 +91,13 @@ def median_ms(times_s: list[float]) -> float:
 def timed(fn: Callable[[], Any], times: list[float]) -> Any:
     """Call ``fn``, appending the CPU time it took (s) to ``times``; its result.
 
-    CPU time, not wall time: on a shared machine others' work would count otherwise; with one
-    BLAS and one OpenCV thread it is the cost on one core.
+    The calling thread's CPU time, not wall time: on a shared machine others' work would count
+    otherwise; with one BLAS and one OpenCV thread it is the cost on one core. Not the
+    process's either: the recorder's worker thread encodes beside the stack.
     """
-    t0 = time.process_time()
+    t0 = time.thread_time()
     out = fn()
-    times.append(time.process_time() - t0)
+    times.append(time.thread_time() - t0)
     return out
 
 
@@ -226,15 +233,15 @@ class _TimedDriver:
 class _TimedRecorder(RunRecorder):
     """A recorder whose every write is timed: per stereo frame, and in all."""
 
-    def __init__(self, path: Path, compression: str) -> None:
-        super().__init__(path, compression=compression)
+    def __init__(self, path: Path, compression: str, behind: bool = True) -> None:
+        super().__init__(path, compression=compression, behind=behind)
         self.frame_s: list[float] = []
         self.total_s = 0.0
 
     def _timed(self, call: Callable[[], None]) -> float:
-        t0 = time.process_time()
+        t0 = time.thread_time()
         call()
-        spent = time.process_time() - t0
+        spent = time.thread_time() - t0
         self.total_s += spent
         return spent
 
@@ -294,13 +301,41 @@ def replay_costs(log: RunLog, compression: str) -> tuple[dict[str, Any], dict[st
         "frame_core_pct": round(frame_s * CAMERA_HZ * 100, 1),
         "run_core_pct": round(sum(sum(v) for v in t.values()) / span_s * 100, 1),
     }
+    total_s = recorder.total_s + recorder.worker_cpu_s
     recorded = {
         "compression": compression,
-        "core_pct": round(recorder.total_s / span_s * 100, 2),
+        "core_pct": round(total_s / span_s * 100, 2),
+        "loop_core_pct": round(recorder.total_s / span_s * 100, 2),
+        "worker_core_pct": round(recorder.worker_cpu_s / span_s * 100, 2),
         "frame_ms": median_ms(recorder.frame_s),
+        "worker_frame_ms": round(recorder.worker_cpu_s / max(len(recorder.frame_s), 1) * 1e3, 3),
         "mb_per_s": round(size_mb / span_s, 2),
     }
     return stack, recorded
+
+
+def recorder_alone(log: RunLog, compression: str) -> dict[str, Any]:
+    """The recorder alone over the recording's events and ticks: in place, then behind.
+
+    The baseline in the same process: the loop's thread's CPU time per second of run when
+    each call writes before it returns (``behind=False``, all of it on the loop's core)
+    against when a worker writes behind it, and the worker's; medians per stereo frame.
+    """
+    span_s, out = _span_s(log), {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for behind in (False, True):
+            recorder = _TimedRecorder(Path(tmp) / f"{behind}.mcap", compression, behind)
+            for poll, item in enumerate(log.items):
+                if isinstance(item, Odometry | StereoFrame):
+                    recorder.event(item)
+                    recorder.tick(item.t_s, poll)
+            recorder.close()
+            key = "behind" if behind else "in_place"
+            out[f"{key}_loop_core_pct"] = round(recorder.total_s / span_s * 100, 2)
+            out[f"{key}_worker_core_pct"] = round(recorder.worker_cpu_s / span_s * 100, 2)
+            out[f"{key}_frame_ms"] = median_ms(recorder.frame_s)
+    out["loop_ratio"] = round(out["behind_loop_core_pct"] / out["in_place_loop_core_pct"], 3)
+    return out
 
 
 def pandaboard(stage: dict[str, float], emulated: dict[str, Any] | None) -> dict[str, Any]:
@@ -359,6 +394,7 @@ def main() -> int:
         "stage": stage,
         "stack": stack,
         "recorder": recorder,
+        "recorder_alone": recorder_alone(log, args.compression),
         "pandaboard": pandaboard(stage, emulated) if platform.machine() != "armv7l" else None,
     }
     print_table(results, TARGETS)

@@ -6,7 +6,8 @@ motion capture, stereo frames with PNG images: lossless, ``ballbot.telemetry.png
 of the loop's clock, each command sent with what was applied, and after each frame its
 estimates and the mission's status. ``read_run_log`` reads it back in that order into HAL messages.
 
-By default the file is unchunked, each message a record of its own flushed at every tick, so a
+By default the file is unchunked, each message a record of its own flushed at every tick (by the
+worker thread that writes behind the loop, once it has caught up: ``RunRecorder.drain``), so a
 file cut off at any byte (power lost on the robot) reads up to its last complete message;
 ``compression="lz4"`` groups messages in LZ4-compressed chunks (smaller; a cut file then reads
 up to its last complete chunk). No zstandard: the robot's Python has none. Channels and
@@ -16,9 +17,12 @@ schemas: ``ballbot.telemetry.mcap_schemas``.
 from __future__ import annotations
 
 import base64
+import contextlib
+import functools
 import io
 import json
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -47,6 +51,7 @@ from ballbot.hal.robot import CommandLimits
 from ballbot.telemetry import mcap_schemas as ch
 from ballbot.telemetry.png import encode_png
 from ballbot.telemetry.value_codec import decode, encode
+from ballbot.telemetry.write_behind import WriteBehind
 
 COMPRESSIONS = ("none", "lz4")
 LZ4_CHUNK_BYTES = 256 * 1024
@@ -94,17 +99,24 @@ def camera_calibration(t_s: float, side: str, intrinsics: CameraIntrinsics) -> d
 class RunRecorder:
     """Writes a run's recording to ``path`` (MCAP, JSON messages).
 
+    The writing is done behind the caller (``behind``): each call hands its message to a
+    worker thread (``WriteBehind``), which encodes the images and writes in the order given,
+    on the other core; the caller's share is building the small messages and copying the
+    images. The file is the same either way. A write that fails there (a full disk) raises
+    its error at the recorder's next call.
+
     Args:
         path: the ``.mcap`` file (replaced).
         compression: ``none`` (unchunked: a cut file loses at most its last message) or
             ``lz4`` (chunked).
+        behind: write on a worker thread (False: each call writes before it returns).
 
     Raises:
         ValueError: an unknown compression.
         OSError: the file cannot be written.
     """
 
-    def __init__(self, path: Path | str, *, compression: str = "none") -> None:
+    def __init__(self, path: Path | str, *, compression: str = "none", behind: bool = True) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"unknown compression {compression!r}: one of {COMPRESSIONS}")
         self.path = Path(path)
@@ -122,6 +134,14 @@ class RunRecorder:
             self._register(channel)
         self._last_mission: dict[str, Any] | None = None
         self.messages = 0
+        self._behind = WriteBehind(name="recorder") if behind else None
+
+    def _do(self, job: Callable[[], None]) -> None:
+        """Run ``job`` now, or behind the caller, after the jobs before it."""
+        if self._behind is None:
+            job()
+        else:
+            self._behind.submit(job)
 
     def _register(self, channel: ch.Channel) -> int:
         schema_id = self._writer.register_schema(
@@ -136,9 +156,17 @@ class RunRecorder:
         self._write_json(channel, t_s, _json(data))
 
     def _write_json(self, channel: ch.Channel, t_s: float, payload: bytes) -> None:
+        self._do(functools.partial(self._add, channel, t_s, lambda: payload))
+
+    def _write_image(self, channel: ch.Channel, t_s: float, image: np.ndarray, side: str) -> None:
+        """An image, copied now (its buffer may be the camera's next frame), encoded behind."""
+        copy = image.copy()
+        self._do(functools.partial(self._add, channel, t_s, lambda: _png_message(t_s, copy, side)))
+
+    def _add(self, channel: ch.Channel, t_s: float, payload: Callable[[], bytes]) -> None:
         channel_id = self._channels.get(channel.topic) or self._register(channel)
         ns = ch.nanoseconds(t_s)
-        self._writer.add_message(channel_id, log_time=ns, data=payload, publish_time=ns)
+        self._writer.add_message(channel_id, log_time=ns, data=payload(), publish_time=ns)
         self.messages += 1
 
     def run(self, *, source: str, start_s: float, brief: Any, rng_state: Any, stack: Any) -> None:
@@ -176,7 +204,7 @@ class RunRecorder:
                 (ch.LEFT_IMAGE, event.left, "left"),
                 (ch.RIGHT_IMAGE, event.right, "right"),
             ):
-                self._write_json(channel, event.t_s, _png_message(event.t_s, image, side))
+                self._write_image(channel, event.t_s, image, side)
             height, width = event.left.shape[:2]
             data = {
                 "t_s": event.t_s,
@@ -194,7 +222,7 @@ class RunRecorder:
     def tick(self, t_s: float, poll: int) -> None:
         """The loop's clock as handed to the stack after poll ``poll``; flushed to the file."""
         self._write(ch.TICK, t_s, {"t_s": t_s, "poll": poll})
-        self._file.flush()
+        self._do(self._file.flush)
 
     def drive(self, t_s: float, poll: int, sent: DriveCommand, applied: DriveCommand) -> None:
         """A drive command the stack sent during poll ``poll``, and what was applied."""
@@ -240,17 +268,54 @@ class RunRecorder:
             self._last_mission = data
             self._write(ch.MISSION, t_s, {"t_s": t_s, **data})
 
+    def drain(self) -> None:
+        """Wait until what was handed over is written (and, to the last tick, flushed).
+
+        Raises:
+            OSError: a write failed.
+        """
+        if self._behind is not None:
+            self._behind.drain()
+
     @property
     def bytes_written(self) -> int:
         """The file's length so far (everything handed to it, flushed or not)."""
+        self.drain()
         return self._file.tell()
 
+    @property
+    def worker_cpu_s(self) -> float:
+        """The CPU time the worker thread spent writing (0 without one), once closed."""
+        return 0.0 if self._behind is None else self._behind.worker_cpu_s
+
     def close(self) -> None:
-        """Finish the file (its summary) and close it; safe to call twice."""
+        """Write what is waiting, finish the file (its summary) and close it; safe twice.
+
+        After a failed write the file is closed unfinished: the messages after it were
+        dropped, and a reader takes it for what it is, a file cut off there.
+
+        Raises:
+            OSError: a write failed (the file is closed all the same).
+        """
         if self._file.closed:
             return
-        self._writer.finish()
-        self._file.close()
+        behind = self._behind
+        try:
+            if behind is not None:
+                behind.close()
+            if behind is None or not behind.failed:
+                self._writer.finish()
+        finally:
+            if behind is not None and behind.failed:
+                _close_quietly(self._file)
+            else:
+                self._file.close()
+
+
+def _close_quietly(file: BinaryIO) -> None:
+    """Close a file whose writing failed already (its error was raised): flushing may fail too."""
+    with contextlib.suppress(OSError):
+        file.close()
 
 
 def _png_message(t_s: float, image: np.ndarray, side: str) -> bytes:

@@ -126,14 +126,17 @@ def test_a_file_cut_at_any_byte_reads_up_to_its_last_complete_message(tmp_path):
     assert len(ends) >= 5
 
 
-def test_messages_are_on_disk_as_they_are_written(tmp_path):
+@pytest.mark.parametrize("behind", [True, False])
+def test_messages_are_on_disk_as_they_are_written(tmp_path, behind):
     path = tmp_path / "a.mcap"
-    rec = RunRecorder(path)
+    rec = RunRecorder(path, behind=behind)
     rec.run(source="test", start_s=0.0, brief=None, rng_state=None, stack={})
     rec.event(
         Odometry(t_s=0.02, encoder_count=0, distance_m=0.0, speed_mps=0.0, yaw_rate_radps=0.0)
     )
-    rec.tick(0.02, 0)  # flushed: a power cut now keeps both
+    rec.tick(0.02, 0)  # flushed (behind the loop: once written): a power cut now keeps both
+    if behind:
+        rec.drain()
     got, complete = read_messages(path)
     assert not complete and [t for t, _, _ in got] == [
         "/ballbot/run",
@@ -176,3 +179,42 @@ def test_the_codec_keeps_floats_arrays_and_refuses_foreign_classes():
         decode({"__dataclass__": "os:system", "fields": {}})
     with pytest.raises(TypeError):
         encode({1, 2})
+
+
+def test_written_behind_the_loop_or_not_the_file_is_the_same(tmp_path):
+    paths = []
+    for behind in (True, False):
+        path = tmp_path / f"{behind}.mcap"
+        rec = RunRecorder(path, behind=behind)
+        rec.run(source="test", start_s=0.0, brief=None, rng_state=None, stack={})
+        for k in range(40):
+            rec.event(small_frame(0.05 * k, k))
+            rec.tick(0.05 * k, k)
+        rec.close()
+        paths.append(path)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+def test_an_image_changed_after_it_was_handed_over_is_recorded_as_it_was(tmp_path):
+    """The camera may fill the same buffer with its next frame while the worker encodes."""
+    rec = RunRecorder(tmp_path / "a.mcap")
+    rec.run(source="test", start_s=0.0, brief=None, rng_state=None, stack={})
+    frame = small_frame(0.05, 1)
+    was = frame.left.copy()
+    rec.event(frame)
+    frame.left[:] = 0
+    rec.close()
+    (got,) = read_run_log(tmp_path / "a.mcap").items
+    assert np.array_equal(got.left, was)
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+def test_a_write_that_fails_behind_the_loop_raises_its_error_at_the_next_call():
+    rec = RunRecorder("/dev/full")  # every flush: ENOSPC, no space left on the device
+    rec.run(source="test", start_s=0.0, brief=None, rng_state=None, stack={})
+    rec.tick(0.0, 0)
+    with pytest.raises(OSError, match="No space left"):
+        rec.drain()
+    with pytest.raises(RuntimeError, match="failed earlier"):
+        rec.tick(0.1, 1)  # nothing more is written
+    rec.close()  # the file closed; the error was raised once
