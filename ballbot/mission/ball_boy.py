@@ -104,7 +104,6 @@ class BallBoyDriver:
         self.carrying = self.delivered = 0
         self.fetch = Fetch(self)
         self._eject_from_s: float | None = None  # at the delivery pose: the first EJECT
-        self._look_from_s: float | None = None  # delivered: the look round from there
         self._parked, self._park_retry_s = False, -math.inf
         self.mount = Mount(parts.tilt_rad)
         self.note, self.branch = "", ""
@@ -278,7 +277,6 @@ class BallBoyDriver:
         search = self.search
         search.touring = search.touring or (self.task.tour_after_delivery and not search.searched)
         self.carrying, self._eject_from_s = 0, None
-        self._look_from_s = now
         return Status.SUCCESS
 
     def can_fetch(self) -> bool:
@@ -301,17 +299,10 @@ class BallBoyDriver:
         """Back to the parking spot; SUCCESS once there.
 
         A re-park that fails (farther than ``PARKED_NEAR``) is tried again after
-        ``REPARK_RETRY_S``. Just delivered, the car first sweeps the court from the delivery
-        pose, the parked sweep's pans for its heading: the baseline's corner of the court that
-        the parking spot beside the net cannot see, where another ball of the point may lie
-        (a dead ball seen there is fetched first: the fetch branch preempts this one).
+        ``REPARK_RETRY_S``.
         """
         if self._parked:
             return Status.SUCCESS
-        if self._look_from_s is not None:
-            if not self.sweep_mount(self._look_from_s, SCAN_PANS_DEG):
-                return Status.RUNNING
-            self._look_from_s = None
         if self.leg_is("re-park"):
             status = self.leg_status()
             if status is Status.RUNNING:
@@ -371,7 +362,7 @@ class BallBoyDriver:
 
     def start_leg(self, name: str, task: GotoTask, *, keep_out: bool | None = None) -> None:
         """Start a drive, pan forward; off the court, it plans round it (``legs``)."""
-        self._parked, self._look_from_s = False, None
+        self._parked = False
         self.mount.left_park()
         if keep_out is None:  # the car near the court: its estimate may be on it (no keep-out)
             pose = self.pose()

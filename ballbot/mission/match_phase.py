@@ -112,9 +112,10 @@ class PlayerMotion:
 
     A tracker's filtered velocity flickers for a standing obstacle seen from a moving, panning
     car (a bench read at 1.7 m/s); the distance covered over a second and a half does not. What
-    is wider than a player (``max_width_m``: a bench seen whole) is no player, and while the car
-    moves no track is taken to move (seen from a few places in turn, through an estimate that
-    moves too, a standing player's centre wanders by metres): then only a fast ball is play.
+    is wider than a player (``max_width_m``: a bench seen whole), or was seen whole and lower
+    than one (the track's ``low``), is no player, and while the car moves no track is taken to
+    move (seen from a few places in turn, through an estimate that moves too, a standing
+    player's centre wanders by metres): then only a fast ball is play.
     """
 
     def __init__(self, window_s: float = 1.5, max_width_m: float = 1.2) -> None:
@@ -130,7 +131,7 @@ class PlayerMotion:
         """
         centres, velocities, seen = [], [], {}
         for track in tracks:
-            if track.width_m > self.max_width_m:
+            if track.width_m > self.max_width_m or getattr(track, "low", False):
                 continue
             history = [h for h in self._seen.get(track.track_id, []) if t_s - h[0] <= self.window_s]
             history.append((t_s, track.centre_m))

@@ -3,7 +3,9 @@
 ``ObstacleWatch`` runs the stereo obstacle detector on each frame, places what it finds on the
 court through the driver's pose estimate, tracks it (``ObstacleTracker``) and keeps the cost
 map's live layer equal to the confirmed tracks (``ObstacleLayer``). What the map holds for good
-(the fence and past it, the net, its posts) is not looked for again.
+(the fence and past it, the net, its posts) is not looked for again. Each sighting says whether
+the blob was seen whole and lower than a person (``seen_low``: its top below ``TALL_M`` where the
+view reaches higher): a track so seen, and never taller, is a thing, kept a smaller margin from.
 
 ``Avoidance`` is the driver's policy when the layer blocks its path, a pause or a detour,
 whichever is cheaper:
@@ -45,6 +47,10 @@ KNOWN_M = 0.3  # a point this near the fence, the net or a post is that
 VIEW_MARGIN_RAD = math.radians(5.0)
 VIEW_RANGE_M = (1.0, 5.5)
 EDGE_PX = 2  # a blob this near the image's side ran off it
+# A person stands taller than this (a bench's back is at 0.9 m); a blob whose top is lower,
+# where the view reaches this much above its top at its range, was seen whole: it is low.
+TALL_M = 1.2
+VIEW_ROOM_M = 0.25
 
 
 class ObstacleWatch:
@@ -113,6 +119,7 @@ class ObstacleWatch:
                 width_m=o.width_m,
                 camera_m=camera[:2, 3],
                 cut=o.columns[0] <= EDGE_PX or o.columns[1] >= width - 1 - EDGE_PX,
+                low=seen_low(o.top_m, view_top_m(camera, rig, o.range_m)),
             )
             for o in detection.obstacles
             if o.court_m is not None
@@ -154,6 +161,30 @@ class ObstacleWatch:
         if changed and not isinstance(self.telemetry, NullTelemetry):
             self.telemetry.outlines("obstacles", self.layer.outlines())
         return changed
+
+
+def view_top_m(camera: np.ndarray, rig: RigCalibration, range_m: float) -> float:
+    """How high the left image's top row reaches at ``range_m`` from the camera (court frame).
+
+    ``camera``: T_court_from_camera of the left camera. The top row's centre ray, (0, -cy/fy,
+    1) in the camera's frame (x right, y down, z ahead), met at that horizontal distance.
+    """
+    ray = camera[:3, :3] @ np.array([0.0, -rig.left.cy_px / rig.left.fy_px, 1.0])
+    return float(camera[2, 3] + range_m * ray[2] / max(float(tm.hypot(ray[0], ray[1])), 1e-9))
+
+
+def seen_low(top_m: float, view_m: float) -> bool | None:
+    """``Sighting.low`` of a blob whose highest points are ``top_m`` up.
+
+    ``view_m``: how high the view reaches at its range (``view_top_m``). Tall (False) from
+    ``TALL_M``; low (True) where the view reaches ``VIEW_ROOM_M`` above its top; else None
+    (the view may have cut it: a player at 2.4 m reads 0.8 m, the view's top there).
+    """
+    if top_m >= TALL_M:
+        return False
+    if view_m >= top_m + VIEW_ROOM_M:
+        return True
+    return None
 
 
 def _same_rig(a: RigCalibration, b: RigCalibration | None) -> bool:

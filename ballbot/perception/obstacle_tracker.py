@@ -16,7 +16,9 @@ back and saw it (issue 17: 20 plans round it in 55 s beside the net post, sweep 
 
 Its width is the widest seen over the last ``width_window_s`` (legs open and close as a player
 walks), and its centre is put behind the seen surface by its half-width (the blob's points lie
-on the side facing the camera).
+on the side facing the camera). A track is ``low`` once a sighting has shown it whole and lower
+than a person (``Sighting.low``: a bench, its top at 0.9 m) and none has shown it taller: no
+player stands there, and the cost map keeps a smaller margin round it.
 """
 
 from __future__ import annotations
@@ -45,12 +47,15 @@ class Sighting:
         camera_m: (2,) where the camera was (the line of sight runs from there).
         cut: the blob ran off the image's side: its centre and width are the part in view
             (a track it joins is kept alive by it, not moved; a new one may start from it).
+        low: seen whole and lower than a person (True: a bench, a bag); seen taller (False);
+            or the view's top cut it lower than that (None: cannot tell).
     """
 
     centre_m: np.ndarray
     width_m: float
     camera_m: np.ndarray
     cut: bool = False
+    low: bool | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -108,6 +113,13 @@ class ObstacleTrack:
     widths: collections.deque = field(default_factory=collections.deque)  # (t_s, width_m)
     first_m: np.ndarray | None = None  # its first sighting's centre
     wander_m: float = 0.0  # the farthest a sighting's centre has been from it
+    seen_low: bool = False  # a sighting showed it whole and lower than a person ...
+    seen_tall: bool = False  # ... and one showed it as tall as one
+
+    @property
+    def low(self) -> bool:
+        """Seen whole and lower than a person, and never taller: no player (a bench)."""
+        return self.seen_low and not self.seen_tall
 
     @property
     def centre_m(self) -> np.ndarray:
@@ -178,7 +190,9 @@ class ObstacleTracker:
             for track, shown in zip(missed, seen, strict=True):
                 track.missed_s += dt if shown else 0.0
         for i in sorted(free):
-            self.tracks.append(self._new(t_s, centres[i], sightings[i].width_m))
+            track = self._new(t_s, centres[i], sightings[i].width_m)
+            _note_height(track, sightings[i])
+            self.tracks.append(track)
         self.forget(t_s)
 
     def forget(self, t_s: float) -> None:
@@ -225,6 +239,7 @@ class ObstacleTracker:
     def _hit(self, track: ObstacleTrack, t_s: float, centre: np.ndarray, seen: Sighting) -> None:
         track.last_seen_s, track.missed_s = t_s, 0.0
         track.hits += 1
+        _note_height(track, seen)
         if t_s - track.born_s <= self.params.confirm_s and track.hits >= self.params.confirm_hits:
             track.confirmed = True
         if not seen.cut:
@@ -247,3 +262,11 @@ class ObstacleTracker:
         track.widths.append((t_s, max(width_m, self.params.min_width_m)))
         while track.widths[0][0] < t_s - self.params.width_window_s:
             track.widths.popleft()
+
+
+def _note_height(track: ObstacleTrack, seen: Sighting) -> None:
+    """What a sighting showed of a track's height (``Sighting.low``)."""
+    if seen.low is True:
+        track.seen_low = True
+    elif seen.low is False:
+        track.seen_tall = True

@@ -47,7 +47,12 @@ class LayerParams:
     """How tracked obstacles are drawn.
 
     Attributes:
-        safety_m: added to an obstacle's half-width.
+        safety_m: added to an obstacle's half-width ...
+        low_safety_m: ... or to a low one's (a track seen whole and lower than a person: a
+            bench, no player; ``low`` on the track): what the car keeps from a thing, not a
+            person. Beside the net post a bench's discs at the full margin left the car a
+            corridor to the court's lines as wide as it needs, opened and closed by each few
+            centimetres the estimates moved: 8 plans round it in 16 s (sweep run 0).
         predict_s: a walking obstacle also covers where it will be this much later ...
         behind_s: ... and where it was this much earlier (its estimate lags).
         moving_mps: slower than this is standing.
@@ -59,6 +64,7 @@ class LayerParams:
     """
 
     safety_m: float = 0.7
+    low_safety_m: float = 0.3
     predict_s: float = 0.8
     behind_s: float = 0.1
     moving_mps: float = 0.5
@@ -95,7 +101,8 @@ class ObstacleLayer:
 
     def radius_m(self, track: ObstacleTrack) -> float:
         """The drawn disc's radius."""
-        return 0.5 * track.width_m + self.params.safety_m
+        low = getattr(track, "low", False)
+        return 0.5 * track.width_m + (self.params.low_safety_m if low else self.params.safety_m)
 
     def moving(self, track: ObstacleTrack) -> bool:
         """Whether the track walks."""

@@ -8,10 +8,8 @@ import numpy as np
 import pytest
 
 from ballbot.geometry import ballbot_robot, itf_doubles_court
-from ballbot.hal.kinematic_robot import KinematicRobot
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.driver import run_driver
-from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG
 from ballbot.mission.viewpoints import footprint_on_court
 from tests.mission.ball_boy_world import (
     DELIVER,
@@ -163,36 +161,3 @@ def test_a_ball_seen_from_near_off_where_the_leg_goes_is_planned_into_again():
     assert creeping.taken
     assert (status.attempts, status.gave_up) == (1, 0)
     assert driver.fetch.retargets >= 1
-
-
-class MountLog(KinematicRobot):
-    """The kinematic car, keeping each mount setpoint sent and when."""
-
-    def __init__(self, config) -> None:
-        super().__init__(config)
-        self.pans: list[tuple[float, float]] = []
-
-    def send_mount(self, cmd):
-        self.pans.append((self.now_s(), cmd.pan_rad))
-        return super().send_mount(cmd)
-
-
-def test_after_a_delivery_it_sweeps_the_court_from_the_delivery_pose_then_reparks():
-    driver, robot, balls, _ = ball_boy(
-        [ScriptedBall(position=np.array([-3.0, -2.0]))], robot_type=MountLog
-    )
-    match = run(driver, robot, balls, until_s=75.0)
-    assert driver.mission().delivered == 1
-    last_eject_s = match.ejects[-1][0]
-    left_s = next(  # when the car drove off from the delivery pose
-        t for t, pose in match.poses if t > last_eject_s and _off(pose, DELIVER) > 0.1
-    )
-    there = [math.degrees(p) for t, p in robot.pans if last_eject_s < t < left_s]
-    assert np.allclose(sorted(set(np.round(there))), sorted(SCAN_PANS_DEG))
-    assert left_s - last_eject_s >= len(SCAN_PANS_DEG) * DWELL_S  # each pan held
-    end = robot.pose()  # and back to the parking spot afterwards
-    assert math.hypot(end[0] - PARK[0], end[1] - PARK[1]) < 0.15
-
-
-def _off(pose, goal) -> float:
-    return math.hypot(pose[0] - goal[0], pose[1] - goal[1])

@@ -221,8 +221,9 @@ def test_the_tour_finds_a_ball_sooner_than_going_round_the_court():
 class Obstacle:
     """What the player motion reads of an obstacle track."""
 
-    def __init__(self, track_id: int, centre, width_m: float = 0.5) -> None:
+    def __init__(self, track_id: int, centre, width_m: float = 0.5, low: bool = False) -> None:
         self.track_id, self.centre_m, self.width_m = track_id, np.array(centre), width_m
+        self.low = low
 
 
 def test_a_player_runs_when_it_covers_ground_not_when_its_centre_flickers():
@@ -233,10 +234,11 @@ def test_a_player_runs_when_it_covers_ground_not_when_its_centre_flickers():
             Obstacle(1, (3.0 + 3.0 * t, 1.0)),  # running at 3 m/s
             Obstacle(2, (-4.0, 2.0) + rng.normal(0.0, 0.15, 2)),  # standing, jittery
             Obstacle(3, (-2.0 + 3.0 * t, -3.0), width_m=1.8),  # a bench-wide blob
+            Obstacle(4, (-2.0 + 3.0 * t, 3.0), low=True),  # seen whole, lower than a person
         ]
         who = motion.update(t, tracks, car_m=np.array([1.0, -6.5]), moving=False)
     speeds = np.hypot(*who.velocities_mps.T)
-    assert len(speeds) == 2  # the bench-wide one is no player
+    assert len(speeds) == 2  # the bench-wide one and the low one are no players
     assert speeds[0] == pytest.approx(3.0, abs=0.05) and speeds[1] < 0.5
     moving = motion.update(t + 0.1, tracks[:1], car_m=np.array([1.0, -6.5]), moving=True)
     assert np.all(moving.velocities_mps == 0.0)  # while the car moves, nobody is seen to run

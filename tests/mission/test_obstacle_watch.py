@@ -11,7 +11,13 @@ from ballbot.control.reference import reference_path
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import ideal_rig_calibration
 from ballbot.hal.messages import StereoFrame
-from ballbot.mission.obstacle_watch import Action, Avoidance, ObstacleWatch
+from ballbot.mission.obstacle_watch import (
+    Action,
+    Avoidance,
+    ObstacleWatch,
+    seen_low,
+    view_top_m,
+)
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.results import FailureKind, PlanFailure, PlanResult, SearchStats
 from tests.control.kinematic import straight_path
@@ -121,3 +127,20 @@ def test_a_calibration_handed_out_anew_each_frame_does_not_rebuild_the_detector(
     first = watch._detector
     watch.on_frame(frame, ideal_rig_calibration(ROBOT), pose)  # equal, not the same object
     assert watch._detector is first and watch.frames == 2
+
+
+def test_the_views_top_at_a_range_is_where_the_top_rows_ray_meets_it():
+    rig = ideal_rig_calibration(ballbot_robot())
+    level = np.eye(4)  # a level camera 0.3 m up facing +x: x right = -y, y down = -z
+    level[:3, :3] = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    level[2, 3] = 0.3
+    slope = rig.left.cy_px / rig.left.fy_px
+    assert view_top_m(level, rig, 4.0) == pytest.approx(0.3 + 4.0 * slope)
+
+
+@pytest.mark.parametrize(
+    ("top_m", "view_m", "low"),
+    [(0.9, 1.4, True), (0.9, 1.0, None), (1.25, 1.25, False), (1.7, 3.0, False)],
+)
+def test_a_blob_is_low_only_where_the_view_reaches_well_above_its_top(top_m, view_m, low):
+    assert seen_low(top_m, view_m) is low

@@ -170,3 +170,24 @@ def test_a_bench_in_view_and_not_seen_goes_after_its_lifetime():
     for t_s in np.arange(t_end, t_end + PARAMS.lifetime_s + 0.2, 1 / 15):
         tracker.update(float(t_s), [])  # in view (no in_view: all shown), unseen
     assert tracker.tracks == []
+
+
+def _heights(*lows) -> ObstacleTracker:
+    """A standing track, each frame's sighting of it with ``low`` in turn."""
+    tracker = ObstacleTracker()
+    for k, low in enumerate(lows):
+        sighting = Sighting(centre_m=np.array([0.0, 0.0]), width_m=0.4, camera_m=CAMERA_M, low=low)
+        tracker.update(k / 15, [sighting])
+    return tracker
+
+
+def test_a_track_seen_whole_and_low_is_low_and_one_never_seen_whole_is_not():
+    assert _heights(None, None, True, None).tracks[0].low  # a bench, seen whole once
+    assert not _heights(None, None, None, None).tracks[0].low  # the view cut it each time
+    assert _heights(True).tracks[0].low
+
+
+def test_a_track_once_seen_tall_is_never_low():
+    """A player seen whole from near reads low only where the view cut them: tall wins."""
+    assert not _heights(True, False, True).tracks[0].low
+    assert not _heights(False, True, True).tracks[0].low

@@ -207,3 +207,23 @@ def test_no_shape_is_drawn_over_the_car_and_a_walker_at_it_is_drawn_along_its_wa
     assert np.hypot(*layer.drawn[3].sweep_m) == pytest.approx(
         1.2 * (PARAMS.behind_s + PARAMS.predict_s), abs=1e-9
     )
+
+
+@dataclass
+class LowTrack(Track):
+    """A track the tracker has seen whole and lower than a person (a bench)."""
+
+    low: bool = True
+
+
+def test_a_low_track_is_drawn_with_the_smaller_margin_of_a_thing(layer):
+    centre = np.array([5.0, 3.0])
+    bench = LowTrack(1, centre, np.zeros(2), 0.4)
+    assert layer.radius_m(bench) == pytest.approx(0.2 + PARAMS.low_safety_m)
+    assert layer.radius_m(track(centre, width_m=0.4)) == pytest.approx(0.2 + PARAMS.safety_m)
+    assert PARAMS.low_safety_m < PARAMS.safety_m
+    layer.sync([bench])
+    reach = 0.2 + PARAMS.low_safety_m + layer.costmap.margin_m
+    cell = layer.costmap.resolution_m
+    assert layer.costmap.occupied_at(ring(centre, reach - 1.5 * cell)).all()
+    assert not layer.costmap.occupied_at(ring(centre, reach + 1.5 * cell)).any()

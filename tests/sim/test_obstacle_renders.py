@@ -18,7 +18,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from ballbot.hal.rig_frames import Side, T_court_from_robot
+from ballbot.hal.rig_frames import Side, T_court_from_camera, T_court_from_robot
+from ballbot.mission.obstacle_watch import seen_low, view_top_m
 from ballbot.perception.obstacles import Detection, ObstacleDetector
 from ballbot.perception.self_mask import self_mask
 from ballbot.planning.costmap import CostMap
@@ -263,3 +264,29 @@ def test_a_player_is_one_obstacle_with_nothing_beside_it(twin, kit, range_m, bea
     axis, _, detection = seen_player(twin, kit, range_m, bearing_deg)
     far = [o for o in detection.obstacles if np.hypot(*(o.court_m - axis)) >= 0.5]
     assert len(detection.obstacles) == 1, [(o.columns, round(o.range_m, 2)) for o in far]
+
+
+def _low_of(twin: Twin, obstacle) -> bool | None:
+    rig = rig_calibration(twin.world.model)
+    pan, tilt = twin.world.mount_angles_rad()
+    camera = T_court_from_camera(twin.world.car_pose(), rig, pan, tilt, Side.LEFT)
+    return seen_low(obstacle.top_m, view_top_m(camera, rig, obstacle.range_m))
+
+
+@pytest.mark.parametrize("kit", [WHITE, DARK])
+def test_a_player_reads_tall_seen_whole_and_cannot_tell_where_the_view_cuts_them(twin, kit):
+    """The blob's top is the view's top at each range, up to a head 1.7 m up at 6.2 m."""
+    for range_m, want in ((1.5, None), (2.5, None), (3.5, None), (5.5, False), (6.2, False)):
+        twin.pose(player=(kit, (START[0] + range_m, START[1], math.pi)))
+        (player,) = twin.detect(f"height {kit} {range_m}").obstacles
+        assert _low_of(twin, player) is want, (range_m, player.top_m)
+
+
+@pytest.mark.parametrize("range_m", [5.0, 6.0])
+def test_the_bench_seen_from_afar_reads_low(twin, range_m):
+    """Its back is 0.9 m up; from 5 m the view reaches 1.4 m there."""
+    bench = twin.world.distractor_positions_m["bench"][0]
+    twin.pose(car=(bench[0] - range_m, bench[1], 0.0))
+    detection = twin.detect(f"bench height {range_m}")
+    near = [o for o in detection.obstacles if np.hypot(*(o.court_m - bench)) < BENCH_REACH_M]
+    assert near and all(_low_of(twin, o) is True for o in near), [o.top_m for o in near]
