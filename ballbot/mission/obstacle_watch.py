@@ -169,7 +169,7 @@ def view_top_m(camera: np.ndarray, rig: RigCalibration, range_m: float) -> float
     ``camera``: T_court_from_camera of the left camera. The top row's centre ray, (0, -cy/fy,
     1) in the camera's frame (x right, y down, z ahead), met at that horizontal distance.
     """
-    ray = camera[:3, :3] @ np.array([0.0, -rig.left.cy_px / rig.left.fy_px, 1.0])
+    ray = camera[:3, 2] - (rig.left.cy_px / rig.left.fy_px) * camera[:3, 1]  # no @: issue 19
     return float(camera[2, 3] + range_m * ray[2] / max(float(tm.hypot(ray[0], ray[1])), 1e-9))
 
 
