@@ -44,6 +44,7 @@ from ballbot.mission import tour, viewpoints
 from ballbot.mission.ball_boy_task import BallBoyTask
 from ballbot.mission.ball_boy_tree import active_branch, build_tree
 from ballbot.mission.ball_watch import BallWatch
+from ballbot.mission.continuity import Continuity
 from ballbot.mission.driver import MissionStatus, Tracking
 from ballbot.mission.fetch import Fetch
 from ballbot.mission.goto import GotoParts
@@ -100,6 +101,7 @@ class BallBoyDriver:
         self.legs = Legs(parts.goto, parts.court, self.telemetry)
         self.last_command, self._sent_s, self.now_s = STOP, -math.inf, start_s
         self._tick_s, self._odometry_s, self._lost_since = start_s, start_s, None
+        self.continuity = Continuity()  # the filter's answers taken only where the car drove
         self._speed_mps = 0.0  # the last odometry's
         self.carrying = self.delivered = 0
         self.fetch = Fetch(self)
@@ -185,9 +187,13 @@ class BallBoyDriver:
             self.search.on_point()
 
     def pose(self) -> np.ndarray | None:
-        """The pose to act on: the filter's, as a goto would trust it (None: none yet)."""
+        """The pose to act on: the filter's, as a goto would trust it.
+
+        None: none yet, or the answer jumped off where the car drove and is not taken yet
+        (``continuity``).
+        """
         estimate = self.localizer.estimates().get(Estimator.MCL)
-        if estimate is None or estimate.pose is None:
+        if estimate is None or estimate.pose is None or self.continuity.held:
             return None
         return np.array(estimate.pose)
 
@@ -206,16 +212,23 @@ class BallBoyDriver:
 
         Lost: not localized, and the images agree with the estimate less than ``LOST_QUALITY``
         for ``LOST_AFTER_S``; found again once they agree ``FOUND_QUALITY`` (or it is
-        localized). A fix lost in a fetch's last metre (``Fetch.on_ball``) waits for the
-        pickup and its confirmation: that approach steers by the ball's sightings, and a hold
-        there (often facing the fence, no line in view) would start the try over and over.
+        localized). An answer that jumped off where the car drove (``continuity``) holds it at
+        once, until it is taken. A fix lost in a fetch's last metre (``Fetch.on_ball``) waits
+        for the pickup and its confirmation: that approach steers by the ball's sightings, and
+        a hold there (often facing the fence, no line in view) would start the try over and
+        over.
         """
         now = self.now_s
         if now - self._odometry_s > LINK_TIMEOUT_S:
             return f"no odometry for {now - self._odometry_s:.1f} s"
         lost = self._lost_since is not None and now - self._lost_since >= LOST_AFTER_S
-        estimate = self.localizer.estimates().get(Estimator.MCL)
+        estimates = self.localizer.estimates()
+        estimate = estimates.get(Estimator.MCL)
         poor = estimate is None or estimate.pose is None
+        if not poor and not self._taken(estimate, estimates.get(Estimator.ODOMETRY)):
+            if self.fetch.on_ball():
+                return None  # the last metre servos on the ball: the pickup first
+            return "the pose estimate jumped"
         if not poor and not estimate.localized and estimate.quality is not None:
             poor = estimate.quality < (FOUND_QUALITY if lost else LOST_QUALITY)
         if not poor:
@@ -225,6 +238,27 @@ class BallBoyDriver:
         if now - self._lost_since < LOST_AFTER_S or self.fetch.on_ball():
             return None  # the last metre of a fetch servos on the ball: the pickup first
         return "localization lost"
+
+    def _taken(self, estimate: PoseEstimate, odometry: PoseEstimate | None) -> bool:
+        """Whether the filter's answer is taken (``continuity``); a jump is said once."""
+        held = self.continuity.held
+        taken = self.continuity.judge(
+            self.now_s,
+            estimate.pose,
+            estimate.localized,
+            estimate.quality,
+            None if odometry is None else odometry.pose,
+        )
+        if taken and held:
+            self.say(
+                f"the pose estimate is taken again at {np.round(estimate.pose[:2], 2).tolist()}"
+            )
+        elif not taken and not held:
+            self.say(
+                f"the pose estimate jumped to {np.round(estimate.pose[:2], 2).tolist()}, off"
+                " where the car drove: holding until it is claimed or stays"
+            )
+        return taken
 
     def hold_step(self) -> Status:
         """Stand still; sweep the mount round and round so the court's lines come into view."""

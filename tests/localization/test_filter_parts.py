@@ -280,3 +280,44 @@ def test_a_kidnap_with_a_half_turn_is_said_within_a_second_and_no_wrong_fix_clai
         wrong_claims += estimate.localized and off and said_lost is not None
     assert said_lost is not None and said_lost <= 1.0
     assert wrong_claims == 0
+
+
+def test_a_fix_lost_standing_still_is_earned_again_as_the_mount_pans_but_not_without():
+    """Only views that differ tell look-alikes apart: a panning mount gives them too.
+
+    The fix is lost to two seconds of images that disagree (a bench filling the view), the
+    car never moving; the lines then come back. Standing still with the mount fixed, the fix
+    is not claimed in 10 s; with the mount sweeping 40 degrees either way it is, there.
+    """
+    claimed = {}
+    for sweeping in (False, True):
+        rng = np.random.default_rng(6)
+        start = np.array(corner_start_pose())
+        mcl = MonteCarloLocalization(
+            start + rng.normal(0, 0.05, (300, 3)) * (1, 1, 0.1), MODEL, rng
+        )
+        truth = drive(mcl, start, 55)
+        assert mcl.localized
+        elsewhere = expected_lines((truth + (5.0, 2.0, 0.8))[None], MODEL, T_RC, RIG.left).segments
+        for _ in range(20):
+            mcl.predict(0.0, 0.0)
+            mcl.update(elsewhere, T_RC, RIG.left, t_s=mcl.t_s + 0.1)
+        assert not mcl.localized
+        pan = math.radians(30.0)
+        claimed[sweeping] = None
+        for k in range(100):
+            new_pan = math.radians(30.0 + (40.0 * math.sin(k / 4.0) if sweeping else 0.0))
+            mcl.predict(0.0, 0.0, pan_rad=new_pan - pan)
+            pan = new_pan
+            camera = T_robot_from_camera(RIG, pan, math.radians(12.0), Side.LEFT)
+            mcl.update(
+                expected_lines(truth[None], MODEL, camera, RIG.left).segments,
+                camera,
+                RIG.left,
+                t_s=mcl.t_s + 0.1,
+            )
+            if mcl.localized and claimed[sweeping] is None:
+                claimed[sweeping] = k * 0.1
+                assert np.hypot(*(mcl.estimate().pose[:2] - truth[:2])) < 0.25
+    assert claimed[False] is None
+    assert claimed[True] is not None and claimed[True] <= 8.0

@@ -105,6 +105,11 @@ class TruePose:
         self.robot_box = robot_box
         self.lost_from_s: float | None = None
         self.lost_for_s = 0.0
+        # From jump_from_s for jump_for_s the filter answers jump_to instead, unclaimed, the
+        # images agreeing with it (a look-alike place); dead reckoning is the truth throughout.
+        self.jump_from_s: float | None = None
+        self.jump_for_s = 0.0
+        self.jump_to = (0.0, 0.0, 0.0)
 
     def estimates(self) -> dict[Estimator, PoseEstimate]:
         robot = self.robot_box[0]
@@ -112,11 +117,16 @@ class TruePose:
         lost = self.lost_from_s is not None and self.lost_from_s <= now < (
             self.lost_from_s + self.lost_for_s
         )
+        jumped = self.jump_from_s is not None and self.jump_from_s <= now < (
+            self.jump_from_s + self.jump_for_s
+        )
         pose = tuple(float(v) for v in robot.pose())
+        mcl = PoseEstimate(t_s=now, pose=pose, localized=not lost, quality=0.1 if lost else 1.0)
+        if jumped:
+            mcl = PoseEstimate(t_s=now, pose=self.jump_to, localized=False, quality=0.9)
         return {
-            Estimator.MCL: PoseEstimate(
-                t_s=now, pose=pose, localized=not lost, quality=0.1 if lost else 1.0
-            )
+            Estimator.MCL: mcl,
+            Estimator.ODOMETRY: PoseEstimate(t_s=now, pose=pose, localized=True),
         }
 
 

@@ -117,6 +117,23 @@ def test_a_lost_fix_stops_the_car_where_it_is():
     assert driver.last_command.speed_mps == 0.0
 
 
+def test_an_answer_that_jumps_off_where_the_car_drove_holds_it_until_the_answer_comes_back():
+    """Sweep run 9: a look-alike 8.6 m off, agreed with, was driven on into the fence."""
+    ball = np.array([-3.0, 1.0])
+    driver, robot, balls, truth = ball_boy([ScriptedBall(position=ball.copy())])
+    clean = run(driver, robot, balls, until_s=40.0)
+    moving_s = next(t for t, pose in clean.poses if np.hypot(*(pose[:2] - PARK[:2])) > 1.0)
+    driver, robot, balls, truth = ball_boy([ScriptedBall(position=ball.copy())])
+    truth.jump_from_s, truth.jump_for_s, truth.jump_to = moving_s, 6.0, (7.5, -1.0, 0.3)
+    match = run(driver, robot, balls, until_s=moving_s + 5.0)
+    assert driver.branch == "safety"
+    held = [pose for t, pose in match.poses if moving_s + 2.0 <= t]
+    assert np.ptp(np.array(held)[:, :2], axis=0).max() < 0.02  # standing still on the jump
+    run_driver(robot, driver, poll_s=0.02, until_s=60.0, hooks=match)
+    assert balls.balls[0].taken  # the answer back where the car is, it carried on
+    assert driver.continuity.jumps == 1 and driver.continuity.accepted == 0
+
+
 def test_a_fix_lost_in_the_last_metre_of_a_fetch_holds_only_once_the_ball_is_taken():
     """That approach steers by the ball; a hold there would start the try over and over."""
     ball = np.array([-3.0, 1.0])

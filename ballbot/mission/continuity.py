@@ -1,0 +1,135 @@
+"""Whether the particle filter's unclaimed answer is where the car has driven to.
+
+The filter reports the mode it follows; when another mode takes over it says so by dropping its
+fix, and its quality starts afresh. A look-alike place the images agree with then soon scores
+as well as the true one did: in sweep run 9 (sunset, a bench filling the view, no line in
+sight) the answer moved 8.6 m in 2 s, scored 0.72 a second later, and the car drove on it into
+the fence; in ``ball_boy_player`` a re-park's answer moved 10 m onto the court, quality 1.0.
+Neither time had the car moved more than centimetres.
+
+Dead reckoning knows better over a few metres: the encoder and the IMU drift centimetres in
+them. So the ball boy keeps an anchor, the last answer it trusted with the dead-reckoned pose
+of that moment, and takes an unclaimed answer only where the odometry since carries the
+anchor (within ``jump_m`` and ``jump_rad``); every answer taken moves the anchor on. An answer
+elsewhere is a jump: not acted on until the filter claims its fix (it earns it with views that
+differ: the hold's sweeping mount gives them), or until it has stayed put, the images agreeing
+with it, for ``accept_s`` (a robot carried off and put down elsewhere is found there in the
+end, even where the filter would not claim it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import ballbot.transcendental as tm
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ContinuityParams:
+    """Tuning of the continuity check.
+
+    Attributes:
+        jump_m: an answer farther than this from where the odometry carries the anchor ...
+        jump_rad: ... or turned farther than this from it, is a jump.
+        accept_s: a jump the images agree with (``accept_quality``) this long, staying put, is
+            taken.
+        accept_quality: the quality a jump must keep to be taken in time.
+    """
+
+    jump_m: float = 1.0
+    jump_rad: float = math.radians(30.0)
+    accept_s: float = 10.0
+    accept_quality: float = 0.5
+
+
+def carried(anchor: np.ndarray, odometry_then: np.ndarray, odometry_now: np.ndarray) -> np.ndarray:
+    """(3,) ``anchor`` moved by what dead reckoning drove from ``odometry_then`` to ``_now``.
+
+    The motion is taken in the odometry's own frame (its start is arbitrary) and applied in the
+    anchor's: the same distances ahead and aside, the same turn.
+    """
+    dx, dy = odometry_now[0] - odometry_then[0], odometry_now[1] - odometry_then[1]
+    c, s = tm.cos(odometry_then[2]), tm.sin(odometry_then[2])
+    ahead, aside = c * dx + s * dy, -s * dx + c * dy
+    ca, sa = tm.cos(anchor[2]), tm.sin(anchor[2])
+    turn = odometry_now[2] - odometry_then[2]
+    return np.array(
+        [anchor[0] + ca * ahead - sa * aside, anchor[1] + sa * ahead + ca * aside, anchor[2] + turn]
+    )
+
+
+def _off(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """(distance m, |heading difference| rad) between two poses."""
+    turn = (a[2] - b[2] + math.pi) % (2.0 * math.pi) - math.pi
+    return math.hypot(a[0] - b[0], a[1] - b[1]), abs(turn)
+
+
+class Continuity:
+    """The anchor and the judging of each answer against it (pure state; time comes with calls).
+
+    Args:
+        params: tuning.
+    """
+
+    def __init__(self, params: ContinuityParams = ContinuityParams()) -> None:
+        self.params = params
+        self._anchor: tuple[np.ndarray, np.ndarray] | None = None  # (answer, odometry) trusted
+        self._jump: tuple[float, np.ndarray, np.ndarray] | None = None  # since, answer, odometry
+        self.held = False  # the last answer judged was not taken
+        self.jumps = 0  # times an answer was not taken after one was
+        self.accepted = 0  # jumps taken in time (not claimed by the filter)
+
+    def judge(
+        self,
+        t_s: float,
+        pose: np.ndarray | None,
+        claimed: bool,
+        quality: float | None,
+        odometry: np.ndarray | None,
+    ) -> bool:
+        """Whether the answer ``pose`` may be acted on now; the anchor follows what is taken.
+
+        Args:
+            t_s: now.
+            pose: the filter's answer (None: none yet: not taken).
+            claimed: the filter claims its fix (localized): always taken.
+            quality: how well the images agree with the answer (None: not known).
+            odometry: dead reckoning's pose now (None: none, and the answer is taken).
+        """
+        if pose is None:
+            return False
+        pose = np.asarray(pose, float)
+        if odometry is None:
+            return True
+        odometry = np.asarray(odometry, float)
+        if claimed or self._anchor is None or self._near(pose, *self._anchor, odometry):
+            return self._take(pose, odometry)
+        if not self.held:
+            self.jumps += 1
+        self.held = True
+        p = self.params
+        agreed = quality is not None and quality >= p.accept_quality
+        if self._jump is not None and not (agreed and self._near(pose, *self._jump[1:], odometry)):
+            self._jump = None  # it moved again, or the images stopped agreeing: start over
+        if self._jump is None:
+            self._jump = (t_s, pose.copy(), odometry.copy()) if agreed else None
+            return False
+        if t_s - self._jump[0] >= p.accept_s:
+            self.accepted += 1
+            return self._take(pose, odometry)
+        self._jump = (self._jump[0], pose.copy(), odometry.copy())
+        return False
+
+    def _near(
+        self, pose: np.ndarray, then: np.ndarray, at: np.ndarray, odometry: np.ndarray
+    ) -> bool:
+        """Whether ``pose`` is where odometry since ``at`` carries ``then``."""
+        distance, turn = _off(pose, carried(then, at, odometry))
+        return distance <= self.params.jump_m and turn <= self.params.jump_rad
+
+    def _take(self, pose: np.ndarray, odometry: np.ndarray) -> bool:
+        self._anchor, self._jump, self.held = (pose.copy(), odometry.copy()), None, False
+        return True
