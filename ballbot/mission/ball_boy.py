@@ -243,11 +243,7 @@ class BallBoyDriver:
         """Whether the filter's answer is taken (``continuity``); a jump is said once."""
         held = self.continuity.held
         taken = self.continuity.judge(
-            self.now_s,
-            estimate.pose,
-            estimate.localized,
-            estimate.quality,
-            None if odometry is None else odometry.pose,
+            estimate.pose, estimate.localized, None if odometry is None else odometry.pose
         )
         if taken and held:
             self.say(
@@ -256,7 +252,7 @@ class BallBoyDriver:
         elif not taken and not held:
             self.say(
                 f"the pose estimate jumped to {np.round(estimate.pose[:2], 2).tolist()}, off"
-                " where the car drove: holding until it is claimed or stays"
+                " where the car drove: holding until it is claimed or comes back"
             )
         return taken
 

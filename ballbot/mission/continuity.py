@@ -3,18 +3,19 @@
 The filter reports the mode it follows; when another mode takes over it says so by dropping its
 fix, and its quality starts afresh. A look-alike place the images agree with then soon scores
 as well as the true one did: in sweep run 9 (sunset, a bench filling the view, no line in
-sight) the answer moved 8.6 m in 2 s, scored 0.72 a second later, and the car drove on it into
-the fence; in ``ball_boy_player`` a re-park's answer moved 10 m onto the court, quality 1.0.
-Neither time had the car moved more than centimetres.
+sight) the answer moved 8.6 m in 2 s while the car moved centimetres, scored 0.72 a second
+later, and the car drove on it into the fence; in ``ball_boy_player`` (with a look from the
+delivery pose, since taken out) a re-park's answer moved 10 m onto the court, quality 1.0.
 
 Dead reckoning knows better over a few metres: the encoder and the IMU drift centimetres in
 them. So the ball boy keeps an anchor, the last answer it trusted with the dead-reckoned pose
 of that moment, and takes an unclaimed answer only where the odometry since carries the
 anchor (within ``jump_m`` and ``jump_rad``); every answer taken moves the anchor on. An answer
-elsewhere is a jump: not acted on until the filter claims its fix (it earns it with views that
-differ: the hold's sweeping mount gives them), or until it has stayed put, the images agreeing
-with it, for ``accept_s`` (a robot carried off and put down elsewhere is found there in the
-end, even where the filter would not claim it).
+elsewhere is a jump, not acted on until the filter claims its fix (it earns it over views that
+differ: the hold's sweeping mount gives them) or the answer comes back to where the car is.
+(Taking a jump that stayed put, the images agreeing, for 10 s was tried: in sweep run 3 a
+look-alike 10.9 m off did, for 10 s with the car standing still, and was taken, where the true
+answer came back 2 s later.)
 """
 
 from __future__ import annotations
@@ -34,15 +35,10 @@ class ContinuityParams:
     Attributes:
         jump_m: an answer farther than this from where the odometry carries the anchor ...
         jump_rad: ... or turned farther than this from it, is a jump.
-        accept_s: a jump the images agree with (``accept_quality``) this long, staying put, is
-            taken.
-        accept_quality: the quality a jump must keep to be taken in time.
     """
 
     jump_m: float = 1.0
     jump_rad: float = math.radians(30.0)
-    accept_s: float = 10.0
-    accept_quality: float = 0.5
 
 
 def carried(anchor: np.ndarray, odometry_then: np.ndarray, odometry_now: np.ndarray) -> np.ndarray:
@@ -68,7 +64,7 @@ def _off(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 
 class Continuity:
-    """The anchor and the judging of each answer against it (pure state; time comes with calls).
+    """The anchor and the judging of each answer against it (pure state).
 
     Args:
         params: tuning.
@@ -77,26 +73,15 @@ class Continuity:
     def __init__(self, params: ContinuityParams = ContinuityParams()) -> None:
         self.params = params
         self._anchor: tuple[np.ndarray, np.ndarray] | None = None  # (answer, odometry) trusted
-        self._jump: tuple[float, np.ndarray, np.ndarray] | None = None  # since, answer, odometry
         self.held = False  # the last answer judged was not taken
         self.jumps = 0  # times an answer was not taken after one was
-        self.accepted = 0  # jumps taken in time (not claimed by the filter)
 
-    def judge(
-        self,
-        t_s: float,
-        pose: np.ndarray | None,
-        claimed: bool,
-        quality: float | None,
-        odometry: np.ndarray | None,
-    ) -> bool:
+    def judge(self, pose: np.ndarray | None, claimed: bool, odometry: np.ndarray | None) -> bool:
         """Whether the answer ``pose`` may be acted on now; the anchor follows what is taken.
 
         Args:
-            t_s: now.
             pose: the filter's answer (None: none yet: not taken).
             claimed: the filter claims its fix (localized): always taken.
-            quality: how well the images agree with the answer (None: not known).
             odometry: dead reckoning's pose now (None: none, and the answer is taken).
         """
         if pose is None:
@@ -106,21 +91,10 @@ class Continuity:
             return True
         odometry = np.asarray(odometry, float)
         if claimed or self._anchor is None or self._near(pose, *self._anchor, odometry):
-            return self._take(pose, odometry)
-        if not self.held:
-            self.jumps += 1
+            self._anchor, self.held = (pose.copy(), odometry.copy()), False
+            return True
+        self.jumps += not self.held
         self.held = True
-        p = self.params
-        agreed = quality is not None and quality >= p.accept_quality
-        if self._jump is not None and not (agreed and self._near(pose, *self._jump[1:], odometry)):
-            self._jump = None  # it moved again, or the images stopped agreeing: start over
-        if self._jump is None:
-            self._jump = (t_s, pose.copy(), odometry.copy()) if agreed else None
-            return False
-        if t_s - self._jump[0] >= p.accept_s:
-            self.accepted += 1
-            return self._take(pose, odometry)
-        self._jump = (self._jump[0], pose.copy(), odometry.copy())
         return False
 
     def _near(
@@ -129,7 +103,3 @@ class Continuity:
         """Whether ``pose`` is where odometry since ``at`` carries ``then``."""
         distance, turn = _off(pose, carried(then, at, odometry))
         return distance <= self.params.jump_m and turn <= self.params.jump_rad
-
-    def _take(self, pose: np.ndarray, odometry: np.ndarray) -> bool:
-        self._anchor, self._jump, self.held = (pose.copy(), odometry.copy()), None, False
-        return True

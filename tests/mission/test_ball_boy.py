@@ -131,7 +131,7 @@ def test_an_answer_that_jumps_off_where_the_car_drove_holds_it_until_the_answer_
     assert np.ptp(np.array(held)[:, :2], axis=0).max() < 0.02  # standing still on the jump
     run_driver(robot, driver, poll_s=0.02, until_s=60.0, hooks=match)
     assert balls.balls[0].taken  # the answer back where the car is, it carried on
-    assert driver.continuity.jumps == 1 and driver.continuity.accepted == 0
+    assert driver.continuity.jumps == 1
 
 
 def test_a_fix_lost_in_the_last_metre_of_a_fetch_holds_only_once_the_ball_is_taken():
