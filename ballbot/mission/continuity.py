@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import ballbot.transcendental as tm
+from ballbot.localization.rivals import between, compose
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -47,14 +47,7 @@ def carried(anchor: np.ndarray, odometry_then: np.ndarray, odometry_now: np.ndar
     The motion is taken in the odometry's own frame (its start is arbitrary) and applied in the
     anchor's: the same distances ahead and aside, the same turn.
     """
-    dx, dy = odometry_now[0] - odometry_then[0], odometry_now[1] - odometry_then[1]
-    c, s = tm.cos(odometry_then[2]), tm.sin(odometry_then[2])
-    ahead, aside = c * dx + s * dy, -s * dx + c * dy
-    ca, sa = tm.cos(anchor[2]), tm.sin(anchor[2])
-    turn = odometry_now[2] - odometry_then[2]
-    return np.array(
-        [anchor[0] + ca * ahead - sa * aside, anchor[1] + sa * ahead + ca * aside, anchor[2] + turn]
-    )
+    return compose(anchor, between(np.asarray(odometry_then, float), odometry_now))
 
 
 def _off(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:

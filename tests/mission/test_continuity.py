@@ -26,7 +26,8 @@ def test_carried_applies_the_odometrys_motion_in_the_anchors_frame(
     np.testing.assert_allclose(
         moved[:2], anchor[:2] + [ca * ahead - sa * aside, sa * ahead + ca * aside], atol=1e-9
     )
-    assert math.isclose(moved[2], anchor[2] + turn, abs_tol=1e-9)
+    off = (moved[2] - anchor[2] - turn + math.pi) % (2 * math.pi) - math.pi
+    assert abs(off) < 1e-9
 
 
 def _drive(continuity, odometry, answer, *, claimed=False):
