@@ -197,7 +197,8 @@ class Localizer:
         self._pending = Travel(0.0, 0.0)
         pan_rad = 0.0 if self._last_update is None else frame.pan_rad - self._last_update[1]
         self._last_update = (frame.t_s, frame.pan_rad, frame.tilt_rad)
-        self.filter.predict(travel.distance_m, travel.turn_rad, travel.gap_s, pan_rad)
+        self.filter.predict(travel.distance_m, travel.turn_rad, travel.gap_s)
+        self.filter.panned(pan_rad)  # a car holding still, its mount sweeping, sees new views
         intrinsics = calibration.left
         camera = T_robot_from_camera(calibration, frame.pan_rad, frame.tilt_rad, Side.LEFT)
         # Search the rows the model compares (ground within max_depth_m), never above the

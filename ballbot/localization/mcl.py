@@ -126,29 +126,23 @@ class MonteCarloLocalization(RivalChecks, ModeFollowing):
         """Number of particles."""
         return len(self.particles)
 
-    def predict(
-        self, distance_m: float, turn_rad: float, gap_s: float = 0.0, pan_rad: float = 0.0
-    ) -> None:
-        """Move every particle by the odometry since the last call (``gap_s`` of it bridged).
-
-        ``pan_rad``: how far the mount panned since (the particles stay; the camera's view
-        turned by ``turn_rad + pan_rad``, which counts as the turn a fix is earned over: a car
-        holding still with its mount sweeping sees views that differ).
-        """
+    def predict(self, distance_m: float, turn_rad: float, gap_s: float = 0.0) -> None:
+        """Move every particle by the odometry since the last call (``gap_s`` of it bridged)."""
         self.particles = sample_motion(
             self.particles, distance_m, turn_rad, self.params.motion, self.rng, gap_s
         )
         self._driven_m += abs(distance_m)
         self._rivals.move(distance_m, turn_rad)
-        self._travel = (
-            self._travel[0] + abs(distance_m),
-            self._travel[1] + abs(turn_rad + pan_rad),
-        )
+        self._travel = (self._travel[0] + abs(distance_m), self._travel[1] + abs(turn_rad))
         if self.last_confident is not None:  # dead-reckoned on from the fix
             self.last_confident = arc_step(self.last_confident, distance_m, turn_rad)
         if self._reported is not None:
             self._reported = arc_step(self._reported, distance_m, turn_rad)
         self._modes = None
+
+    def panned(self, pan_rad: float) -> None:
+        """The mount panned: the view turned, which counts as a turn a fix is earned over."""
+        self._travel = (self._travel[0], self._travel[1] + abs(pan_rad))
 
     def update(
         self,

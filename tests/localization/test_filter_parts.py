@@ -307,7 +307,8 @@ def test_a_fix_lost_standing_still_is_earned_again_as_the_mount_pans_but_not_wit
         claimed[sweeping] = None
         for k in range(100):
             new_pan = math.radians(30.0 + (40.0 * math.sin(k / 4.0) if sweeping else 0.0))
-            mcl.predict(0.0, 0.0, pan_rad=new_pan - pan)
+            mcl.predict(0.0, 0.0)
+            mcl.panned(new_pan - pan)
             pan = new_pan
             camera = T_robot_from_camera(RIG, pan, math.radians(12.0), Side.LEFT)
             mcl.update(
