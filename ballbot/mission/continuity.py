@@ -10,7 +10,8 @@ delivery pose, since taken out) a re-park's answer moved 10 m onto the court, qu
 Dead reckoning knows better over a few metres: the encoder and the IMU drift centimetres in
 them. So the ball boy keeps an anchor, the last answer it trusted with the dead-reckoned pose
 of that moment, and takes an unclaimed answer only where the odometry since carries the
-anchor (within ``jump_m`` and ``jump_rad``); every answer taken moves the anchor on. An answer
+anchor (within the filter's own "same answer": ``ConfidenceParams.same_distance_m`` and
+``same_turn_rad``); every answer taken moves the anchor on. An answer
 elsewhere is a jump, not acted on until the filter claims its fix (it earns it over views that
 differ: the hold's sweeping mount gives them) or the answer comes back to where the car is.
 (Taking a jump that stayed put, the images agreeing, for 10 s was tried: in sweep run 3 a
@@ -20,25 +21,13 @@ answer came back 2 s later.)
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
+from ballbot.localization.confidence import ConfidenceParams
+from ballbot.localization.proposals import far_from
 from ballbot.localization.rivals import between, compose
 
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ContinuityParams:
-    """Tuning of the continuity check.
-
-    Attributes:
-        jump_m: an answer farther than this from where the odometry carries the anchor ...
-        jump_rad: ... or turned farther than this from it, is a jump.
-    """
-
-    jump_m: float = 1.0
-    jump_rad: float = math.radians(30.0)
+DEFAULT_CONFIDENCE = ConfidenceParams()  # the filter's own, unless told otherwise
 
 
 def carried(anchor: np.ndarray, odometry_then: np.ndarray, odometry_now: np.ndarray) -> np.ndarray:
@@ -50,20 +39,15 @@ def carried(anchor: np.ndarray, odometry_then: np.ndarray, odometry_now: np.ndar
     return compose(anchor, between(np.asarray(odometry_then, float), odometry_now))
 
 
-def _off(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
-    """(distance m, |heading difference| rad) between two poses."""
-    turn = (a[2] - b[2] + math.pi) % (2.0 * math.pi) - math.pi
-    return math.hypot(a[0] - b[0], a[1] - b[1]), abs(turn)
-
-
 class Continuity:
     """The anchor and the judging of each answer against it (pure state).
 
     Args:
-        params: tuning.
+        params: the filter's confidence tuning, whose "same answer" bounds a step (farther: a
+            jump).
     """
 
-    def __init__(self, params: ContinuityParams = ContinuityParams()) -> None:
+    def __init__(self, params: ConfidenceParams = DEFAULT_CONFIDENCE) -> None:
         self.params = params
         self._anchor: tuple[np.ndarray, np.ndarray] | None = None  # (answer, odometry) trusted
         self.held = False  # the last answer judged was not taken
@@ -94,5 +78,5 @@ class Continuity:
         self, pose: np.ndarray, then: np.ndarray, at: np.ndarray, odometry: np.ndarray
     ) -> bool:
         """Whether ``pose`` is where odometry since ``at`` carries ``then``."""
-        distance, turn = _off(pose, carried(then, at, odometry))
-        return distance <= self.params.jump_m and turn <= self.params.jump_rad
+        p, carried_to = self.params, carried(then, at, odometry)
+        return not far_from(pose[None], carried_to, p.same_distance_m, p.same_turn_rad)[0]

@@ -6,7 +6,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ballbot.mission.continuity import Continuity, ContinuityParams, carried
+from ballbot.localization.confidence import ConfidenceParams
+from ballbot.mission.continuity import Continuity, carried
 
 poses = st.tuples(st.floats(-15, 15), st.floats(-10, 10), st.floats(-math.pi, math.pi)).map(
     np.array
@@ -64,7 +65,7 @@ def test_a_claimed_fix_is_taken_wherever_it_is():
 
 def test_small_steps_are_followed_however_far_they_add_up_to():
     """The anchor moves on with each answer taken: the filter's own corrections are kept."""
-    c = Continuity(ContinuityParams(jump_m=1.0))
+    c = Continuity(ConfidenceParams(same_distance_m=1.0))
     assert all(_drive(c, (0, 0, 0), (0.5 * k, 0.0, 0.0)) for k in range(20))
 
 
