@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import select
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -34,7 +36,7 @@ def faulty_job(spec, index):
     if index == 1:
         raise ValueError("the run broke")
     if index == 2:
-        time.sleep(600.0)
+        threading.Event().wait()  # hangs until the pool kills it
     if index == 3:
         os._exit(7)
     return {"index": index, "status": "ok", "success": index % 2 == 0, "pid": os.getpid()}
@@ -62,37 +64,51 @@ def test_workers_are_kept_for_many_runs(tmp_path):
     assert len(records) == 4 and 1 <= len(pids) <= 2
 
 
-def sleepy_job(spec, index):
-    """Write this process's id to the file the spec's name says, then run for a long time."""
+def hanging_job(spec, index):
+    """Write this process's id to the pipe the spec's name says, then run until killed."""
     Path(spec.description).write_text(str(os.getpid()))
-    time.sleep(600.0)
+    threading.Event().wait()
 
 
 def test_workers_end_when_the_sweep_is_killed_even_mid_run(tmp_path):
     sweep = spec(tmp_path)
     pid_file = tmp_path / "worker.pid"
+    os.mkfifo(pid_file)  # the worker's id comes down a pipe: waited on, not polled
+    reader = os.open(pid_file, os.O_RDONLY | os.O_NONBLOCK)
     script = (
         "import dataclasses, sys\n"
         "from ballbot.cli.sweep_pool import LocalPool\n"
         "from ballbot.scenario.sweep import load_sweep_spec\n"
-        "from tests.test_sweep_pool import sleepy_job\n"
+        "from tests.test_sweep_pool import hanging_job\n"
         f"spec = dataclasses.replace(load_sweep_spec({str(sweep.source)!r}), "
         f"description={str(pid_file)!r})\n"
-        "list(LocalPool(1, timeout_s=600.0, job=sleepy_job).run(spec, [0]))\n"
+        "list(LocalPool(1, timeout_s=600.0, job=hanging_job).run(spec, [0]))\n"
     )
     root = Path(__file__).parent.parent
     parent = subprocess.Popen([sys.executable, "-c", script], cwd=root, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60.0
-    while not pid_file.exists() and time.monotonic() < deadline:
-        time.sleep(0.1)
-    worker = int(pid_file.read_text())
-    parent.kill()  # SIGKILL: no finally runs in the sweep
-    parent.wait()
-    deadline = time.monotonic() + 10.0
-    while running(worker) and time.monotonic() < deadline:
-        time.sleep(0.1)
+    try:
+        assert select.select([reader], [], [], 60.0)[0], "the worker never started its run"
+        worker = int(read_all(reader))
+    finally:
+        os.close(reader)
+    gone = os.pidfd_open(worker)  # readable once the worker has ended
+    try:
+        parent.kill()  # SIGKILL: no finally runs in the sweep
+        parent.wait()
+        assert select.select([gone], [], [], 10.0)[0], "the worker outlived its sweep"
+    finally:
+        os.close(gone)
     assert not running(worker)
     assert b"Traceback" not in parent.stderr.read()
+
+
+def read_all(fd: int) -> str:
+    """What a writer puts down the pipe ``fd`` until it closes its end."""
+    chunks = []
+    while chunk := os.read(fd, 64):
+        chunks.append(chunk)
+        select.select([fd], [], [], 10.0)
+    return b"".join(chunks).decode()
 
 
 def running(pid: int) -> bool:
