@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -44,7 +45,7 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-from ballbot.mission import approach
+from ballbot.mission import approach, obstacle_watch
 from ballbot.mission.approach import RUN_IN_M, approach_reference, contact_s_m
 from ballbot.mission.driver import Tracking
 from ballbot.mission.goto_task import GotoTask, PoseSource
@@ -95,6 +96,7 @@ class GotoParts:
     refresh_s: float = 0.02  # the drive command is resent at least this often
     intake_after_s: float = 3.0  # a ball's rollers run on this long after arrival
     watch: ObstacleWatch | None = None  # the stereo obstacles (None: none looked for)
+    coasting: Callable[[], np.ndarray | None] | None = None  # the mission's dead reckoning
     avoid: AvoidParams = field(default_factory=AvoidParams)
 
 
@@ -129,12 +131,9 @@ class GotoDriver:
         self._next_plan_s = -math.inf
         self._ball = None if task.ball is None else np.array(task.ball, dtype=float)
         self._seen: list[np.ndarray] = []  # where frames put the ball (court, by the estimate)
-        self._path: Path | None = None
-        self._plan_start: np.ndarray | None = None  # where the path followed was planned from
-        self._had_fix = False  # the filter has said it is localized at some time
-        self._blind_m = 0.0  # travelled since the last fix without the images agreeing
-        self._distance_m: float | None = None
-        self._speed_mps = 0.0  # the last measured speed
+        self._path, self._plan_start = None, None  # the path followed; where it was planned from
+        self._had_fix, self._blind_m = False, 0.0  # a fix said once; driven since, blind (m)
+        self._distance_m, self._speed_mps = None, 0.0  # the last odometry's distance and speed
         self._avoid = None if parts.watch is None else Avoidance(parts.watch, parts.avoid)
         self.detours = 0  # plans round (and waits for) what the cameras saw: not replans
         self._choose_s = -math.inf  # when to decide again between waiting and a detour
@@ -173,7 +172,10 @@ class GotoDriver:
         elif isinstance(event, StereoFrame):
             self._look(event, robot)
             if self.parts.watch is not None:
-                seen = self.parts.watch.on_frame(event, robot.calibration(), self._pose_now())
+                odometry = obstacle_watch.dead_reckoned(self.parts.localizer)
+                seen = self.parts.watch.on_frame(
+                    event, robot.calibration(), self._pose_now(), odometry
+                )
                 self._watched(event.t_s, seen)
         self._refresh(event.t_s, robot)
 
@@ -191,7 +193,8 @@ class GotoDriver:
         fix, or from a surveyed start before the first: driven on while the images agree with
         it (quality at least ``GOOD_QUALITY``), else for ``GotoParts.coast_m`` of travel
         (``step_m``: since the last call); past that the car stops until a fix is found
-        (docs/control.md says why not sooner).
+        (docs/control.md says why not sooner). Where the mission drives on dead reckoning
+        (``GotoParts.coasting``: the ball boy through a jump), that pose.
         """
         if self.task.pose is PoseSource.MOCAP:
             return None if self._mocap is None else np.array(self._mocap.pose)
@@ -199,6 +202,8 @@ class GotoDriver:
         estimate = self.parts.localizer.estimates().get(Estimator.MCL)
         if estimate is None or estimate.pose is None:
             return None
+        if self.parts.coasting is not None and (coast := self.parts.coasting()) is not None:
+            return coast
         pose = np.array(estimate.pose)
         if estimate.localized:
             self._had_fix, self._blind_m = True, 0.0
