@@ -345,7 +345,7 @@ class GotoDriver:
             assert result.failure is not None
             self.telemetry.text(f"goto: no plan: {result.failure.message}", Level.WARN)
             self._next_plan_s = odometry.t_s + PLAN_RETRY_S
-            if self._avoid is not None and self._avoid.watch.layer.drawn:  # a player in the way?
+            if self._avoid is not None and self._avoid.watch.layer.may_clear():  # a player?
                 self._round_obstacles(odometry.t_s, f"waiting: {result.failure.kind.value}")
             else:
                 self._replan(odometry.t_s, result.failure.kind.value)

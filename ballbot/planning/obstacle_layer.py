@@ -138,6 +138,10 @@ class ObstacleLayer:
         self.tracks = live
         return changed
 
+    def may_clear(self) -> bool:
+        """Whether anything drawn may walk off: a track not ``low`` (a bench stays where it is)."""
+        return any(not getattr(self.tracks.get(i), "low", False) for i in self.drawn)
+
     def coming_at(self, track: ObstacleTrack) -> bool:
         """Whether a walker's way passes within its drawn radius of the car (as last seen)."""
         if self._car is None or not self.moving(track):

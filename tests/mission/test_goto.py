@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
 
 from ballbot.control.stanley import Stanley
+from ballbot.geometry import ballbot_robot
 from ballbot.hal.kinematic_robot import KinematicRobot, KinematicRobotConfig
 from ballbot.hal.messages import MocapPose, Pickup
 from ballbot.mission.driver import LoopHooks, run_driver
 from ballbot.mission.goto import GotoDriver, GotoParts, Phase
 from ballbot.mission.goto_task import GotoTask, PoseSource
+from ballbot.mission.obstacle_watch import ObstacleWatch
 from ballbot.perception.ball_sighting import Sighting
 from ballbot.planning.costmap import Circle, CostMap
 from ballbot.planning.planner import Planner
@@ -21,6 +24,7 @@ from ballbot.planning.tables import MemoryTables
 from tests.control.kinematic import PARAMS
 
 TABLES = MemoryTables()
+ROBOT = ballbot_robot()
 
 
 class Mocap(KinematicRobot):
@@ -122,6 +126,35 @@ def test_no_way_to_the_goal_ends_in_failure_and_a_stop():
     robot = drive(driver, (-6.0, -2.0, 0.0), until_s=5.0)
     assert driver.phase is Phase.FAILED
     assert robot.pose() == pytest.approx([-6.0, -2.0, 0.0])
+
+
+@dataclass
+class Standing:
+    """A track the layer reads: standing still, ``low`` (a bench) or not (a player)."""
+
+    track_id: int
+    centre_m: np.ndarray
+    low: bool
+    width_m: float = 0.5
+    velocity_mps: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    speed_mps: float = 0.0
+
+
+@pytest.mark.parametrize("low", [True, False])
+def test_walled_off_by_a_bench_it_gives_up_and_by_a_player_it_waits(low):
+    """No path for what was seen: a player may walk off (wait), a bench never does (give up)."""
+    costmap = CostMap()
+    watch = ObstacleWatch(costmap, ROBOT)
+    watch.layer.sync([Standing(1, np.array([-10.0, 2.0]), low)])  # on the goal
+    task = GotoTask(goal=(-10.0, 2.0, math.pi / 2), pose=PoseSource.MOCAP, max_replans=2)
+    planner = Planner(costmap, tables=TABLES)
+    parts = GotoParts(planner=planner, law=Stanley(), localizer=None, follower=PARAMS, watch=watch)
+    driver = GotoDriver(task, parts)
+    drive(driver, (-6.0, -2.0, 0.0), until_s=5.0)
+    if low:
+        assert driver.phase is Phase.FAILED and driver.detours == 0
+    else:
+        assert driver.phase is not Phase.FAILED and driver.detours >= 2 and driver.replans == 0
 
 
 def test_a_task_needs_exactly_one_goal():

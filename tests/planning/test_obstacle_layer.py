@@ -227,3 +227,14 @@ def test_a_low_track_is_drawn_with_the_smaller_margin_of_a_thing(layer):
     cell = layer.costmap.resolution_m
     assert layer.costmap.occupied_at(ring(centre, reach - 1.5 * cell)).all()
     assert not layer.costmap.occupied_at(ring(centre, reach + 1.5 * cell)).any()
+
+
+def test_only_what_is_not_low_may_walk_off(layer):
+    """A bench never clears the way; a player standing by it may."""
+    assert not layer.may_clear()
+    layer.sync([LowTrack(1, np.array([5.0, 3.0]), np.zeros(2), 0.4)])
+    assert not layer.may_clear()
+    layer.sync(
+        [LowTrack(1, np.array([5.0, 3.0]), np.zeros(2), 0.4), track((-5.0, 3.0), track_id=2)]
+    )
+    assert layer.may_clear()
