@@ -52,7 +52,6 @@ from ballbot.mission.goto_task import GotoTask
 from ballbot.mission.legs import Legs
 from ballbot.mission.match_phase import MatchModel, PhaseParams, PlayerMotion, Players
 from ballbot.mission.mount import DWELL_S, SCAN_PANS_DEG, Mount
-from ballbot.mission.obstacle_watch import dead_reckoned
 from ballbot.mission.search import Search
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
@@ -99,11 +98,10 @@ class BallBoyDriver:
         self.balls = parts.balls or BallWatch(params.tracker())
         self.match = MatchModel(params, start_s, self._fetchable, self._delivered)
         self.tree = build_tree(self)
-        coast = replace(parts.goto, coasting=lambda: self.continuity.coasting(self._odometry()))
-        self.legs = Legs(coast, parts.court, self.telemetry)
+        self.legs = Legs(parts.goto, parts.court, self.telemetry)
         self.last_command, self._sent_s, self.now_s = STOP, -math.inf, start_s
         self._tick_s, self._odometry_s, self._lost_since = start_s, start_s, None
-        self.continuity = Continuity(coast_m=parts.goto.coast_m)  # answers where the car drove
+        self.continuity = Continuity()  # the filter's answers taken only where the car drove
         self._speed_mps = 0.0  # the last odometry's
         self.carrying = self.delivered = 0
         self.fetch = Fetch(self)
@@ -145,7 +143,6 @@ class BallBoyDriver:
         self.now_s = event.t_s
         if isinstance(event, Odometry):
             self._odometry_s, self._speed_mps = event.t_s, event.speed_mps
-            self.continuity.travelled(event.distance_m)
         if self.legs.leg is not None:
             self.legs.leg.goto.on_event(event, robot)
             self.last_command = self.legs.leg.goto.last_command
@@ -169,12 +166,12 @@ class BallBoyDriver:
         pose = self.pose()
         watch = self.parts.goto.watch
         if watch is not None and self.legs.leg is None:  # a leg's goto runs the watch itself
-            watch.on_frame(frame, robot.calibration(), pose, self._odometry())
+            watch.on_frame(frame, robot.calibration(), pose)
         if watch is not None:
             moving = abs(self._speed_mps) > MOVING_MPS
             car = None if pose is None else pose[:2]
             court = self.parts.court
-            inside = [t for t in watch.tracks() if viewpoints.in_play(court, t.centre_m)]
+            inside = [t for t in watch.tracker.confirmed() if viewpoints.in_play(court, t.centre_m)]
             self.players = self._motion.update(frame.t_s, inside, car, moving)
         shown = self.balls.on_frame(frame, robot.calibration(), pose)
         tracker = self.balls.tracker
@@ -192,18 +189,13 @@ class BallBoyDriver:
     def pose(self) -> np.ndarray | None:
         """The pose to act on: the filter's, as a goto would trust it.
 
-        None: none yet. Where the answer jumped off where the car drove and is not taken yet
-        (``continuity``), the last one taken carried by dead reckoning, for a few metres.
+        None: none yet, or the answer jumped off where the car drove and is not taken yet
+        (``continuity``).
         """
         estimate = self.localizer.estimates().get(Estimator.MCL)
-        if estimate is None or estimate.pose is None:
+        if estimate is None or estimate.pose is None or self.continuity.held:
             return None
-        if self.continuity.held:
-            return self.continuity.coasting(self._odometry())
         return np.array(estimate.pose)
-
-    def _odometry(self) -> np.ndarray | None:
-        return dead_reckoned(self.localizer)
 
     def _fetchable(self, xy_m: np.ndarray) -> np.ndarray:
         """Where a dead ball may lie to be fetched: in the fence, off the net, not delivered."""
@@ -220,11 +212,11 @@ class BallBoyDriver:
 
         Lost: not localized, and the images agree with the estimate less than ``LOST_QUALITY``
         for ``LOST_AFTER_S``; found again once they agree ``FOUND_QUALITY`` (or it is
-        localized). An answer that jumped off where the car drove (``continuity``) is driven
-        through on dead reckoning for ``GotoParts.coast_m``, then holds it until it is taken.
-        A fix lost in a fetch's last metre (``Fetch.on_ball``) waits for the pickup and its
-        confirmation: that approach steers by the ball's sightings, and a hold there (often
-        facing the fence, no line in view) would start the try over and over.
+        localized). An answer that jumped off where the car drove (``continuity``) holds it at
+        once, until it is taken. A fix lost in a fetch's last metre (``Fetch.on_ball``) waits
+        for the pickup and its confirmation: that approach steers by the ball's sightings, and
+        a hold there (often facing the fence, no line in view) would start the try over and
+        over.
         """
         now = self.now_s
         if now - self._odometry_s > LINK_TIMEOUT_S:
@@ -234,8 +226,8 @@ class BallBoyDriver:
         estimate = estimates.get(Estimator.MCL)
         poor = estimate is None or estimate.pose is None
         if not poor and not self._taken(estimate, estimates.get(Estimator.ODOMETRY)):
-            if self.fetch.on_ball() or self.continuity.coasting(self._odometry()) is not None:
-                return None  # the last metre servos on the ball; or dead reckoning drives on
+            if self.fetch.on_ball():
+                return None  # the last metre servos on the ball: the pickup first
             return "the pose estimate jumped"
         if not poor and not estimate.localized and estimate.quality is not None:
             poor = estimate.quality < (FOUND_QUALITY if lost else LOST_QUALITY)
@@ -260,8 +252,7 @@ class BallBoyDriver:
         elif not taken and not held:
             self.say(
                 f"the pose estimate jumped to {np.round(estimate.pose[:2], 2).tolist()}, off"
-                f" where the car drove: on dead reckoning for {self.continuity.coast_m:g} m,"
-                " then holding until it is claimed or comes back"
+                " where the car drove: holding until it is claimed or comes back"
             )
         return taken
 

@@ -14,10 +14,6 @@ anchor (within the filter's own "same answer": ``ConfidenceParams.same_distance_
 ``same_turn_rad``); every answer taken moves the anchor on. An answer
 elsewhere is a jump, not acted on until the filter claims its fix (it earns it over views that
 differ: the hold's sweeping mount gives them) or the answer comes back to where the car is.
-Meanwhile the car drives on the anchor carried by dead reckoning (``coasting``), for as far as
-a goto drives on a lost fix (``GotoParts.coast_m``), and holds past that: in sweep run 0 a
-look-alike 3.2 m off held the car, two balls aboard and 13 m from the delivery, for the last
-19 s of the match, and in run 3 for its last 17 s.
 (Taking a jump that stayed put, the images agreeing, for 10 s was tried: in sweep run 3 a
 look-alike 10.9 m off did, for 10 s with the car standing still, and was taken, where the true
 answer came back 2 s later.)
@@ -49,36 +45,13 @@ class Continuity:
     Args:
         params: the filter's confidence tuning, whose "same answer" bounds a step (farther: a
             jump).
-        coast_m: a jump is driven through on the carried anchor for this much travel since
-            the anchor (``coasting``).
     """
 
-    def __init__(self, params: ConfidenceParams = DEFAULT_CONFIDENCE, coast_m: float = 0.0) -> None:
-        self.params, self.coast_m = params, coast_m
+    def __init__(self, params: ConfidenceParams = DEFAULT_CONFIDENCE) -> None:
+        self.params = params
         self._anchor: tuple[np.ndarray, np.ndarray] | None = None  # (answer, odometry) trusted
         self.held = False  # the last answer judged was not taken
         self.jumps = 0  # times an answer was not taken after one was
-        self.travel_m = 0.0  # the encoder's travel, forward and back, since the start ...
-        self._anchor_travel_m = 0.0  # ... at the anchor
-        self._distance_m: float | None = None  # the last odometry's signed distance
-
-    def travelled(self, distance_m: float) -> None:
-        """One odometry reading's cumulative signed distance (the travel adds its change)."""
-        if self._distance_m is not None:
-            self.travel_m += abs(distance_m - self._distance_m)
-        self._distance_m = distance_m
-
-    def coasting(self, odometry: np.ndarray | None) -> np.ndarray | None:
-        """(3,) while a jump is held: the anchor carried to dead reckoning's ``odometry``.
-
-        None with no jump held, or once the car has travelled more than ``coast_m`` since the
-        anchor (it holds still).
-        """
-        if not self.held or self._anchor is None or odometry is None:
-            return None
-        if self.travel_m - self._anchor_travel_m > self.coast_m:
-            return None
-        return carried(*self._anchor, np.asarray(odometry, float))
 
     def judge(self, pose: np.ndarray | None, claimed: bool, odometry: np.ndarray | None) -> bool:
         """Whether the answer ``pose`` may be acted on now; the anchor follows what is taken.
@@ -96,7 +69,6 @@ class Continuity:
         odometry = np.asarray(odometry, float)
         if claimed or self._anchor is None or self._near(pose, *self._anchor, odometry):
             self._anchor, self.held = (pose.copy(), odometry.copy()), False
-            self._anchor_travel_m = self.travel_m
             return True
         self.jumps += not self.held
         self.held = True

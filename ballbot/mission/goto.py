@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -44,7 +43,7 @@ from ballbot.hal.messages import (
 )
 from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
-from ballbot.mission import approach, obstacle_watch
+from ballbot.mission import approach
 from ballbot.mission.approach import RUN_IN_M, approach_reference, contact_s_m
 from ballbot.mission.ball_look import BallLook
 from ballbot.mission.driver import Tracking
@@ -92,7 +91,6 @@ class GotoParts:
     refresh_s: float = 0.02  # the drive command is resent at least this often
     intake_after_s: float = 3.0  # a ball's rollers run on this long after arrival
     watch: ObstacleWatch | None = None  # the stereo obstacles (None: none looked for)
-    coasting: Callable[[], np.ndarray | None] | None = None  # the mission's dead reckoning
     avoid: AvoidParams = field(default_factory=AvoidParams)
 
 
@@ -170,10 +168,7 @@ class GotoDriver:
         elif isinstance(event, StereoFrame):
             self._look(event, robot)
             if self.parts.watch is not None:
-                odometry = obstacle_watch.dead_reckoned(self.parts.localizer)
-                seen = self.parts.watch.on_frame(
-                    event, robot.calibration(), self._pose_now(), odometry
-                )
+                seen = self.parts.watch.on_frame(event, robot.calibration(), self._pose_now())
                 self._watched(event.t_s, seen)
         self._refresh(event.t_s, robot)
 
@@ -191,8 +186,7 @@ class GotoDriver:
         fix, or from a surveyed start before the first: driven on while the images agree with
         it (quality at least ``GOOD_QUALITY``), else for ``GotoParts.coast_m`` of travel
         (``step_m``: since the last call); past that the car stops until a fix is found
-        (docs/control.md says why not sooner). Where the mission drives on dead reckoning
-        (``GotoParts.coasting``: the ball boy through a jump), that pose.
+        (docs/control.md says why not sooner).
         """
         if self.task.pose is PoseSource.MOCAP:
             return None if self._mocap is None else np.array(self._mocap.pose)
@@ -200,8 +194,6 @@ class GotoDriver:
         estimate = self.parts.localizer.estimates().get(Estimator.MCL)
         if estimate is None or estimate.pose is None:
             return None
-        if self.parts.coasting is not None and (coast := self.parts.coasting()) is not None:
-            return coast
         pose = np.array(estimate.pose)
         if estimate.localized:
             self._had_fix, self._blind_m = True, 0.0

@@ -2,13 +2,7 @@
 
 ``ObstacleWatch`` runs the stereo obstacle detector on each frame, places what it finds on the
 court through the driver's pose estimate, tracks it (``ObstacleTracker``) and keeps the cost
-map's live layer equal to the confirmed tracks (``ObstacleLayer``). The tracks are kept in the
-dead-reckoning frame, as a local cost map is (ROS's REP 105: ``odom``), and drawn on the court
-through the estimate of the moment: where the estimate jumps (a fix lost or found again), what
-the cameras saw moves with the car's place on the court, not over the ground. Tracked on the
-court, a bench seen before and after a 0.6 m correction walked 0.6 m in a frame, and the
-stadium drawn for that walk closed the way between it and the court (sweep run 4: 20 s of no
-plan beside the net post). What the map holds for good
+map's live layer equal to the confirmed tracks (``ObstacleLayer``). What the map holds for good
 (the fence and past it, the net, its posts) is not looked for again. Each sighting says whether
 the blob was seen whole and lower than a person (``seen_low``: its top below ``TALL_M`` where the
 view reaches higher): a track so seen, and never taller, is a thing, kept a smaller margin from.
@@ -30,8 +24,7 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -39,24 +32,14 @@ import ballbot.transcendental as tm
 from ballbot.control.reference import Reference
 from ballbot.geometry import Robot
 from ballbot.hal.calibration import RigCalibration
-from ballbot.hal.messages import Estimator, StereoFrame
+from ballbot.hal.messages import StereoFrame
 from ballbot.hal.rig_frames import Side, T_court_from_camera
-from ballbot.localization.rivals import between, compose
-from ballbot.perception.obstacle_tracker import (
-    InView,
-    ObstacleTrack,
-    ObstacleTracker,
-    Sighting,
-    TrackerParams,
-)
+from ballbot.perception.obstacle_tracker import InView, ObstacleTracker, Sighting, TrackerParams
 from ballbot.perception.obstacles import ObstacleDetector, ObstacleParams
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.obstacle_layer import LayerParams, ObstacleLayer
 from ballbot.planning.results import Path, PlanResult
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
-
-if TYPE_CHECKING:
-    from ballbot.localization.localizer import Localizer
 
 KNOWN_M = 0.3  # a point this near the fence, the net or a post is that
 # A track is missed only where a frame shows it well: this far inside the view's edges, and
@@ -101,26 +84,15 @@ class ObstacleWatch:
         self.telemetry = telemetry or NullTelemetry()
         self.frames = 0  # frames looked at
         self.bad_frames = 0  # frames of the wrong size, dropped
-        # The court pose of the dead-reckoning frame's origin, as of the last frame placed
-        # (the tracks' frame; the court's own where there is no dead reckoning).
-        self._court_from_odom = np.zeros(3)
 
     def known(self, xy_m: np.ndarray) -> np.ndarray:
         """Whether court points lie on what the map holds for good (or past the fence)."""
         return self.costmap.static_distance_at(xy_m) < KNOWN_M
 
-    def on_frame(
-        self,
-        frame: StereoFrame,
-        rig: RigCalibration,
-        pose: np.ndarray | None,
-        odometry_pose: np.ndarray | None = None,
-    ) -> bool:
+    def on_frame(self, frame: StereoFrame, rig: RigCalibration, pose: np.ndarray | None) -> bool:
         """Look at one pair taken at ``pose``; True if the map changed.
 
-        ``odometry_pose``: dead reckoning's pose at the same time, the tracks' frame (None: no
-        dead reckoning; the tracks are kept on the court). Without a pose (None) nothing can be
-        placed: the tracks only age.
+        Without a pose (None) nothing can be placed: the tracks only age.
         """
         if pose is None:
             return self.on_time(frame.t_s)
@@ -139,7 +111,6 @@ class ObstacleWatch:
             )
             return self.on_time(frame.t_s)
         self.frames += 1
-        pose = np.asarray(pose, dtype=float)
         camera = T_court_from_camera(pose, rig, frame.pan_rad, frame.tilt_rad, Side.LEFT)
         width = self._detector.rectified.width_px
         sightings = [
@@ -153,40 +124,8 @@ class ObstacleWatch:
             for o in detection.obstacles
             if o.court_m is not None
         ]
-        return self.on_sightings(frame.t_s, sightings, camera, rig, pose, odometry_pose)
-
-    def on_sightings(
-        self,
-        t_s: float,
-        sightings: list[Sighting],
-        camera: np.ndarray,
-        rig: RigCalibration,
-        pose: np.ndarray,
-        odometry_pose: np.ndarray | None = None,
-    ) -> bool:
-        """Track one frame's sightings (placed through ``pose``); True if the map changed.
-
-        ``camera``: T_court_from_camera of the left camera (its view: which tracks it should
-        have seen). Each sighting is carried into the tracks' frame (``on_frame``).
-        """
-        if odometry_pose is not None:
-            self._court_from_odom = compose(pose, between(np.asarray(odometry_pose), np.zeros(3)))
-        to_odom = self._court_from_odom
-        local = [
-            replace(s, centre_m=_into(to_odom, s.centre_m), camera_m=_into(to_odom, s.camera_m))
-            for s in sightings
-        ]
-        local_camera = camera.copy()
-        local_camera[:2, 3] = _into(to_odom, camera[:2, 3])
-        c, s = tm.cos(-to_odom[2]), tm.sin(-to_odom[2])
-        axis = camera[:2, 2]
-        local_camera[:2, 2] = (c * axis[0] - s * axis[1], s * axis[0] + c * axis[1])
-        self.tracker.update(t_s, local, self._in_view(local_camera, rig))
-        return self._sync((pose, self.robot))
-
-    def tracks(self) -> list[PlacedTrack]:
-        """The confirmed tracks on the court, through the last frame's estimate."""
-        return [PlacedTrack.of(t, self._court_from_odom) for t in self.tracker.confirmed()]
+        self.tracker.update(frame.t_s, sightings, self._in_view(camera, rig))
+        return self._sync((np.asarray(pose, dtype=float), self.robot))
 
     def _in_view(self, camera: np.ndarray, rig: RigCalibration) -> InView:
         """Which court places this frame shows well.
@@ -218,49 +157,10 @@ class ObstacleWatch:
         return len(self.tracker.tracks) != before and self._sync()
 
     def _sync(self, car: tuple[np.ndarray, Robot] | None = None) -> bool:
-        changed = self.layer.sync(self.tracks(), car)
+        changed = self.layer.sync(self.tracker.confirmed(), car)
         if changed and not isinstance(self.telemetry, NullTelemetry):
             self.telemetry.outlines("obstacles", self.layer.outlines())
         return changed
-
-
-@dataclass(frozen=True, slots=True)
-class PlacedTrack:
-    """A confirmed track drawn on the court (what the layer reads: ``obstacle_layer``)."""
-
-    track_id: int
-    centre_m: np.ndarray
-    velocity_mps: np.ndarray
-    width_m: float
-    low: bool
-
-    @property
-    def speed_mps(self) -> float:
-        """Its speed (the same in every frame)."""
-        return float(tm.hypot(*self.velocity_mps))
-
-    @classmethod
-    def of(cls, track: ObstacleTrack, court_from_odom: np.ndarray) -> PlacedTrack:
-        """``track`` (dead-reckoning frame) on the court, that frame at ``court_from_odom``."""
-        c, s = tm.cos(court_from_odom[2]), tm.sin(court_from_odom[2])
-        vx, vy = track.velocity_mps
-        return cls(
-            track_id=track.track_id,
-            centre_m=compose(court_from_odom, np.array([*track.centre_m, 0.0]))[:2],
-            velocity_mps=np.array([c * vx - s * vy, s * vx + c * vy]),
-            width_m=track.width_m,
-            low=track.low,
-        )
-
-
-def dead_reckoned(localizer: Localizer | None) -> np.ndarray | None:
-    """Dead reckoning's pose now (the tracks' frame); None without a localizer or a start."""
-    return None if localizer is None else localizer.estimates()[Estimator.ODOMETRY].pose
-
-
-def _into(court_from_odom: np.ndarray, xy_m: np.ndarray) -> np.ndarray:
-    """(2,) a court point in the dead-reckoning frame whose origin is at ``court_from_odom``."""
-    return between(court_from_odom, np.array([*xy_m, 0.0]))[:2]
 
 
 def view_top_m(camera: np.ndarray, rig: RigCalibration, range_m: float) -> float:

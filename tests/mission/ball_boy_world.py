@@ -139,13 +139,11 @@ class Match(LoopHooks):
         self.taken_at: list[float] = []
         self.ejects: list[tuple[float, tuple[float, float, float]]] = []  # (t, pose)
         self.poses: list[tuple[float, np.ndarray]] = []
-        self.branches: list[tuple[float, str]] = []  # the tree's branch at each poll
 
     def after_poll(self, now_s: float) -> None:
         self.balls.advance(now_s)
         pose = self.robot.pose()
         self.poses.append((now_s, pose.copy()))
-        self.branches.append((now_s, self.driver.branch))
         command = self.driver.last_command
         if command.pickup is Pickup.EJECT and (not self.ejects or now_s - self.ejects[-1][0] > 0.6):
             self.ejects.append((now_s, tuple(float(v) for v in pose)))

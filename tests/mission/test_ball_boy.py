@@ -117,41 +117,19 @@ def test_a_lost_fix_stops_the_car_where_it_is():
     assert driver.last_command.speed_mps == 0.0
 
 
-def jumped_while_driving(jump_for_s: float, until_s: float):
-    """A fetch whose filter answers a look-alike 10 m off from when the car is 1 m out."""
+def test_an_answer_that_jumps_off_where_the_car_drove_holds_it_until_the_answer_comes_back():
+    """Sweep run 9: a look-alike 8.6 m off, agreed with, was driven on into the fence."""
     ball = np.array([-3.0, 1.0])
     driver, robot, balls, truth = ball_boy([ScriptedBall(position=ball.copy())])
     clean = run(driver, robot, balls, until_s=40.0)
     moving_s = next(t for t, pose in clean.poses if np.hypot(*(pose[:2] - PARK[:2])) > 1.0)
     driver, robot, balls, truth = ball_boy([ScriptedBall(position=ball.copy())])
-    truth.jump_from_s, truth.jump_for_s, truth.jump_to = moving_s, jump_for_s, (7.5, -1.0, 0.3)
-    return driver, robot, balls, run(driver, robot, balls, until_s=until_s(moving_s)), moving_s
-
-
-def travelled_m(poses) -> float:
-    return float(np.sum(np.hypot(*np.diff(np.array(poses)[:, :2], axis=0).T)))
-
-
-def test_an_answer_that_jumps_off_where_the_car_drove_is_driven_through_on_dead_reckoning():
-    """Sweep run 9: a look-alike 8.6 m off, agreed with, was driven on into the fence."""
-    driver, robot, balls, match, moving_s = jumped_while_driving(4.0, lambda s: s + 4.0)
-    during = [pose for t, pose in match.poses if t >= moving_s]
-    assert travelled_m(during) > 1.5  # it drove on, on the answer it had before
-    assert "safety" not in {branch for _, branch in match.branches}
-    run_driver(robot, driver, poll_s=0.02, until_s=60.0, hooks=match)
-    assert balls.balls[0].taken
-    assert driver.continuity.jumps == 1
-
-
-def test_a_jump_that_lasts_holds_the_car_once_it_has_coasted_its_few_metres():
-    driver, robot, balls, match, moving_s = jumped_while_driving(30.0, lambda s: s + 25.0)
-    coast_m = driver.continuity.coast_m
+    truth.jump_from_s, truth.jump_for_s, truth.jump_to = moving_s, 6.0, (7.5, -1.0, 0.3)
+    match = run(driver, robot, balls, until_s=moving_s + 5.0)
     assert driver.branch == "safety"
-    driven = [pose for t, pose in match.poses if t >= moving_s]
-    assert coast_m - 0.5 < travelled_m(driven) < coast_m + 0.3  # the brakes' few centimetres
-    held = [pose for t, pose in match.poses if moving_s + 20.0 <= t]
-    assert np.ptp(np.array(held)[:, :2], axis=0).max() < 0.02  # then standing still
-    run_driver(robot, driver, poll_s=0.02, until_s=80.0, hooks=match)
+    held = [pose for t, pose in match.poses if moving_s + 2.0 <= t]
+    assert np.ptp(np.array(held)[:, :2], axis=0).max() < 0.02  # standing still on the jump
+    run_driver(robot, driver, poll_s=0.02, until_s=60.0, hooks=match)
     assert balls.balls[0].taken  # the answer back where the car is, it carried on
     assert driver.continuity.jumps == 1
 

@@ -74,18 +74,3 @@ def test_without_dead_reckoning_every_answer_is_taken():
     assert c.judge(np.array([0.0, 0.0, 0.0]), False, None)
     assert c.judge(np.array([9.0, 3.0, 1.0]), False, None)
     assert not c.judge(None, False, np.zeros(3))
-
-
-def test_a_jump_is_driven_through_on_the_carried_anchor_for_its_coast_then_held():
-    c = Continuity(coast_m=2.0)
-    c.travelled(10.0)  # the encoder's count need not start at zero
-    assert _drive(c, (0.0, 0.0, 0.0), (-1.2, -6.6, math.pi / 2))
-    assert c.coasting(np.zeros(3)) is None  # nothing held: the filter's answer is driven on
-    for ahead in (0.5, 1.0, 1.5, 2.0):
-        c.travelled(10.0 + ahead)
-        assert not _drive(c, (ahead, 0.0, 0.0), (7.5, -1.0, 0.3))  # a look-alike, 9 m off
-        np.testing.assert_allclose(
-            c.coasting(np.array([ahead, 0.0, 0.0]))[:2], (-1.2, -6.6 + ahead), atol=1e-9
-        )
-    c.travelled(9.0)  # backing up 3.0 m: the coast counts travel, not the distance made good
-    assert c.coasting(np.array([-1.0, 0.0, 0.0])) is None

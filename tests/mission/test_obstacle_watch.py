@@ -11,8 +11,6 @@ from ballbot.control.reference import reference_path
 from ballbot.geometry import ballbot_robot
 from ballbot.hal.calibration import ideal_rig_calibration
 from ballbot.hal.messages import StereoFrame
-from ballbot.hal.rig_frames import Side, T_court_from_camera
-from ballbot.localization.rivals import between, compose
 from ballbot.mission.obstacle_watch import (
     Action,
     Avoidance,
@@ -20,7 +18,6 @@ from ballbot.mission.obstacle_watch import (
     seen_low,
     view_top_m,
 )
-from ballbot.perception.obstacle_tracker import Sighting
 from ballbot.planning.costmap import CostMap
 from ballbot.planning.results import FailureKind, PlanFailure, PlanResult, SearchStats
 from tests.control.kinematic import straight_path
@@ -147,45 +144,3 @@ def test_the_views_top_at_a_range_is_where_the_top_rows_ray_meets_it():
 )
 def test_a_blob_is_low_only_where_the_view_reaches_well_above_its_top(top_m, view_m, low):
     assert seen_low(top_m, view_m) is low
-
-
-def bench_seen_through(estimate_of, odometry_of, seconds=4.0):
-    """A watch shown a bench at (2.5, -7.6) by a car standing at (0.5, -6.3, -0.5).
-
-    For ``seconds`` at 15 Hz, each sighting placed through ``estimate_of(t)`` (the pose
-    estimate) and tracked with dead reckoning at ``odometry_of(t)``.
-    """
-    watch, _, _ = setting()
-    rig = ideal_rig_calibration(ROBOT)
-    truth, bench = np.array([0.5, -6.3, -0.5]), np.array([2.5, -7.6, 0.0])
-    face = between(truth, bench - np.array([*(0.25 * (bench - truth)[:2] / 2.4), 0.0]))
-    for t_s in np.arange(0.0, seconds, 1.0 / 15.0):
-        estimate = estimate_of(t_s)
-        camera = T_court_from_camera(estimate, rig, 0.0, 0.2, Side.LEFT)
-        seen = Sighting(
-            centre_m=compose(estimate, face)[:2], width_m=0.5, camera_m=camera[:2, 3], low=True
-        )
-        watch.on_sightings(t_s, [seen], camera, rig, estimate, odometry_of(t_s))
-    return watch, between(truth, bench)
-
-
-def test_a_bench_stays_put_where_the_pose_estimate_jumps_and_moves_with_the_cars_place():
-    truth = np.array([0.5, -6.3, -0.5])
-    jumped = compose(truth, np.array([-0.2, 0.55, 0.05]))  # a fix found again, 0.6 m off
-
-    def estimate_of(t_s):
-        return truth if t_s < 2.0 else jumped
-
-    origin = np.array([3.0, 1.0, 0.4])  # where dead reckoning's frame lies on the court
-    watch, bench_from_car = bench_seen_through(estimate_of, lambda t_s: between(origin, truth))
-    (track,) = watch.tracks()
-    assert track.speed_mps < watch.layer.params.moving_mps  # drawn standing, not walking
-    assert all(not any(d.sweep_m) for d in watch.layer.drawn.values())
-    # on the court where the estimate of the moment puts it (its centre behind the face)
-    where = compose(jumped, bench_from_car)[:2]
-    assert np.hypot(*(track.centre_m - where)) < 0.15
-    # tracked on the court (no dead reckoning), the same jump made it walk, drawn as a stadium
-    court, _ = bench_seen_through(estimate_of, lambda t_s: None, seconds=2.2)
-    assert court.tracks()[0].speed_mps >= court.layer.params.moving_mps
-    steady, _ = bench_seen_through(estimate_of, lambda t_s: between(origin, truth), seconds=2.2)
-    assert steady.tracks()[0].speed_mps < 0.1
