@@ -129,9 +129,12 @@ class GotoDriver:
         self._next_plan_s = -math.inf
         self._ball = None if task.ball is None else np.array(task.ball, dtype=float)
         self._seen: list[np.ndarray] = []  # where frames put the ball (court, by the estimate)
-        self._path, self._plan_start = None, None  # the path followed; where it was planned from
-        self._had_fix, self._blind_m = False, 0.0  # a fix said once; driven since, blind (m)
-        self._distance_m, self._speed_mps = None, 0.0  # the last odometry's distance and speed
+        self._path: Path | None = None
+        self._plan_start: np.ndarray | None = None  # where the path followed was planned from
+        self._had_fix = False  # the filter has said it is localized at some time
+        self._blind_m = 0.0  # travelled since the last fix without the images agreeing
+        self._distance_m: float | None = None
+        self._speed_mps = 0.0  # the last measured speed
         self._avoid = None if parts.watch is None else Avoidance(parts.watch, parts.avoid)
         self.detours = 0  # plans round (and waits for) what the cameras saw: not replans
         self._choose_s = -math.inf  # when to decide again between waiting and a detour
