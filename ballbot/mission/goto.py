@@ -26,7 +26,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-import ballbot.transcendental as tm
 from ballbot.control.clearance import footprint_clearance_m, footprint_free
 from ballbot.control.follower import FollowCommand, FollowerParams, FollowStatus, PathFollower
 from ballbot.control.reference import Reference, straight_reference
@@ -46,23 +45,20 @@ from ballbot.hal.robot import RobotCommands
 from ballbot.localization.localizer import Localizer
 from ballbot.mission import approach
 from ballbot.mission.approach import RUN_IN_M, approach_reference, contact_s_m
+from ballbot.mission.ball_look import BallLook
 from ballbot.mission.driver import Tracking
+from ballbot.mission.escape import MAX_ESCAPES, Escape, escape
 from ballbot.mission.goto_task import GotoTask, PoseSource
 from ballbot.mission.obstacle_watch import Action, Avoidance, AvoidParams, ObstacleWatch
-from ballbot.perception.ball_sighting import BallSighter, nearest_to
+from ballbot.perception.ball_sighting import BallSighter
 from ballbot.planning.goals import Goal
 from ballbot.planning.planner import Planner
-from ballbot.planning.results import Path, PlanResult
+from ballbot.planning.results import FailureKind, Path, PlanResult
 from ballbot.telemetry import Level, NullTelemetry, Telemetry
 
 PLAN_RETRY_S = 0.5  # after a failed plan, try again this much later
 GOOD_QUALITY = 0.7  # an unclaimed estimate the images agree with this well is driven on
 LOST_TIMEOUT_S = 10.0  # with no pose to drive on this long, mid-route, the goto gives up
-# A ball is looked for while this much of the approach is left (m): from where the detector sees
-# it well (4 m from the camera) to where the pickup hides it; a sighting more than SIGHT_GATE_M
-# from where it is expected is another ball (or none); the median of the last SIGHTINGS is the
-# ball, followed once it moves SIGHT_MOVE_M.
-SIGHT_WITHIN_M, SIGHT_GATE_M, SIGHTINGS, SIGHT_MOVE_M = (0.5, 3.5), 0.5, 5, 0.01
 STUCK = (FollowStatus.OFF_PATH, FollowStatus.BLOCKED)  # with the ball in the rollers: arrived
 BALL_OBSTACLE = "goto_ball"  # the ball's name in the cost map while a plan is searched
 STOP = DriveCommand(speed_mps=0.0, steering_rad=0.0)
@@ -128,7 +124,9 @@ class GotoDriver:
         self._crept = False  # the one straight creep onto a goal the lattice cannot improve on
         self._next_plan_s = -math.inf
         self._ball = None if task.ball is None else np.array(task.ball, dtype=float)
-        self._seen: list[np.ndarray] = []  # where frames put the ball (court, by the estimate)
+        self._look_at = None if parts.sighter is None else BallLook(parts.sighter)
+        self.escapes = 0  # drives out of an obstacle's margin (``escape``)
+        self._escaping: Escape | None = None  # the one under way
         self._path: Path | None = None
         self._plan_start: np.ndarray | None = None  # where the path followed was planned from
         self._had_fix = False  # the filter has said it is localized at some time
@@ -245,6 +243,9 @@ class GotoDriver:
     def _react(self, t_s: float, follow: FollowCommand, pose: np.ndarray) -> None:
         """Arrive, replan (off the path, or blocked for long), wait or detour, or go on."""
         status, taken = follow.status, approach.ball_taken(pose, self._ball, self.parts.robot)
+        if self._escaping is not None and status in (FollowStatus.ARRIVED, *STUCK):
+            self._escaping = self._follower = None  # out, or as far as it goes: plan from here
+            return
         if status is FollowStatus.ARRIVED or (taken and status in STUCK):
             self._arrive(t_s)  # off the path or blocked, with the ball in the rollers: taken
             return
@@ -338,6 +339,8 @@ class GotoDriver:
         result = self._search(pose)
         if not result.ok:
             assert result.failure is not None
+            if result.failure.kind is FailureKind.START_OCCUPIED and self._escape(pose, odometry):
+                return True
             self.telemetry.text(f"goto: no plan: {result.failure.message}", Level.WARN)
             self._next_plan_s = odometry.t_s + PLAN_RETRY_S
             if self._avoid is not None and self._avoid.watch.layer.may_clear():  # a player?
@@ -348,13 +351,23 @@ class GotoDriver:
         assert result.path is not None
         return self._start(result.path, pose, odometry.t_s, odometry.speed_mps)
 
+    def _escape(self, pose: np.ndarray, odometry: Odometry) -> bool:
+        """Drive straight out of an obstacle's margin (``escape``); False if there is no way."""
+        way = escape(self.parts.planner.graph, pose, self.parts.robot)
+        if way is None or self.escapes >= MAX_ESCAPES:
+            return False
+        self.escapes, self._escaping = self.escapes + 1, way
+        self.telemetry.text(f"goto: driving out of a margin at {odometry.t_s:.2f} s")
+        self._follow(way.ref, odometry.speed_mps)
+        return True
+
     def _start(self, path: Path, pose: np.ndarray, t_s: float, speed_mps: float) -> bool:
         """Follow a new plan from ``pose``; False if there is nothing to drive."""
         self.plans += 1
         ref = self._reference(path, pose)
         self._ref, self._path, self._plan_start = ref, path, pose
         self._version += 1
-        self._blocked_since = None
+        self._blocked_since = self._escaping = None
         if self._avoid is not None:
             self._avoid.planned()
         if ref.length_m < 1e-6:  # already in the goal region: nothing the lattice can improve
@@ -383,7 +396,8 @@ class GotoDriver:
     def _follow(self, ref: Reference, speed_mps: float) -> None:
         """Drive ``ref`` from here."""
         self.phase, self._ref = Phase.DRIVING, ref
-        costmap = self.parts.planner.costmap
+        costmap, way = self.parts.planner.costmap, self._escaping
+        free = lambda poses: footprint_free(costmap, poses, self.parts.robot)  # noqa: E731
         self._follower = PathFollower(
             ref,
             self.parts.law,
@@ -391,35 +405,21 @@ class GotoDriver:
             start_speed_mps=speed_mps,
             clearance_m=footprint_clearance_m(costmap, ref.poses, self.parts.robot),
             contact_s_m=self._contact_s(ref),
-            clear=lambda poses: footprint_free(costmap, poses, self.parts.robot),
+            clear=free if way is None else lambda poses: way.clear(free(poses), poses),
         )
         self.telemetry.line("plan", ref.poses[:, :2])
 
     def _look(self, frame: StereoFrame, robot: RobotCommands) -> None:
-        """On a ball's last metres: where the frame shows it, through the car's own estimate.
-
-        The median of the last ``SIGHTINGS`` sightings becomes the ball the approach ends on
-        (re-bent, progress kept): the estimate's error cancels out where the rollers meet it.
-        """
-        follower, sighter = self._follower, self.parts.sighter
-        if self._ball is None or follower is None or sighter is None or self._ref is None:
+        """On a ball's last metres, the ball where frames show it (``ball_look``): re-bent onto."""
+        follower, look, ball = self._follower, self._look_at, self._ball
+        if ball is None or follower is None or look is None or self._ref is None:
             return
-        remaining = self._ref.length_m - follower.progress_m
         pose = self._pose_now()
         if pose is None or follower.segment.reverse:
             return
-        if not SIGHT_WITHIN_M[0] < remaining <= SIGHT_WITHIN_M[1]:
-            return
-        c, s = tm.cos(pose[2]), tm.sin(pose[2])
-        d = self._ball - pose[:2]
-        expected = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-        seen = nearest_to(sighter.sight(frame, robot.calibration()), expected, SIGHT_GATE_M)
-        if seen is None:
-            return
-        x, y = seen.position_robot_m
-        self._seen.append(pose[:2] + np.array([c * x - s * y, s * x + c * y]))
-        measured = np.median(np.array(self._seen[-SIGHTINGS:]), axis=0)
-        if float(tm.hypot(*(measured - self._ball))) >= SIGHT_MOVE_M:
+        remaining_m = self._ref.length_m - follower.progress_m
+        measured = look.moved(frame, robot.calibration(), pose, ball, remaining_m)
+        if measured is not None:
             self._ball = measured
             assert self._path is not None and self._plan_start is not None
             self._ref = self._reference(self._path, self._plan_start)
