@@ -6,6 +6,12 @@ against it (sweep run 9), every leg failed there for 33 s, two balls aboard, nev
 It drives straight out first, the shorter way (backwards on a tie: where it came from), to
 ``past_m`` beyond the first pose the planner can start from. The stretch up to that pose is
 where the car already overlaps the margin and is allowed; the rest is checked as any path is.
+
+Only out of the margin of what the map holds for good (the net, its posts, the fence:
+``static_margin_only``), where a fetch drives the car on purpose and the way it came is clear.
+A start that overlaps what the cameras saw, or the court's keep-out, is not driven out of: in
+``ball_boy_far`` the car stood between the players' bench, half seen, and the keep-out; driven
+out, its next plan ran round the bench's unseen end and hit it. That start fails as before.
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import ballbot.transcendental as tm
-from ballbot.control.clearance import footprint_free
+from ballbot.control.clearance import footprint_free, footprint_points
 from ballbot.control.reference import Reference, straight_reference
 from ballbot.geometry import Robot
 from ballbot.planning.lattice_graph import LatticeGraph
@@ -44,13 +50,30 @@ class Escape:
         return free | (along < self.free_from_m + 0.5 * STEP_M)
 
 
+def static_margin_only(graph: LatticeGraph, pose: np.ndarray, robot: Robot) -> bool:
+    """Whether all the car overlaps, at its pose and its lattice start, is the static map's margin.
+
+    The net, its posts and the fence inflated by the cost map's margin (and a cell): what a
+    fetch into a ball against them leaves the car's nose in. False if it overlaps nothing.
+    """
+    costmap = graph.costmap
+    poses = np.stack([np.asarray(pose, dtype=float), graph.pose_of(graph.state_of(pose))])
+    points = footprint_points(poses, robot).reshape(-1, 2)
+    hit = points[costmap.occupied_at(points)]
+    reach = costmap.margin_m + 2.0 * costmap.resolution_m
+    return bool(len(hit)) and bool((costmap.static_distance_at(hit) <= reach).all())
+
+
 def escape(
     graph: LatticeGraph, pose: np.ndarray, robot: Robot, reach_m: float = 0.8, past_m: float = 0.1
 ) -> Escape | None:
     """The shorter straight way, within ``reach_m``, to ``past_m`` beyond a start the planner takes.
 
-    None: neither way frees the car within ``reach_m`` (it stands inside something).
+    None: the car is not in the static map's margin alone (``static_margin_only``), or neither
+    way frees it within ``reach_m`` (it stands inside something).
     """
+    if not static_margin_only(graph, pose, robot):
+        return None
     x, y, theta = (float(v) for v in pose)
     s = STEP_M * np.arange(1, round(reach_m / STEP_M) + 1)
     extra = round(past_m / STEP_M)

@@ -7,7 +7,7 @@ import pytest
 
 from ballbot.control.clearance import footprint_free
 from ballbot.geometry import ballbot_robot
-from ballbot.mission.escape import escape
+from ballbot.mission.escape import escape, static_margin_only
 from ballbot.planning.costmap import Circle, CostMap
 from ballbot.planning.planner import Planner
 from ballbot.planning.tables import MemoryTables
@@ -18,10 +18,11 @@ POSE = np.array([-6.0, -2.0, 0.0])
 TABLES = MemoryTables()
 
 
-def graph_with(*obstacles: Circle):
-    costmap = CostMap()
-    for k, shape in enumerate(obstacles):
-        costmap.add(f"o{k}", shape)
+def graph_with(*obstacles: Circle, seen: tuple[Circle, ...] = ()):
+    """A planner's graph with ``obstacles`` in the static map, ``seen`` drawn on it."""
+    costmap = CostMap(fixed=obstacles)
+    for k, shape in enumerate(seen):
+        costmap.add(f"seen/{k}", shape)
     return Planner(costmap, tables=TABLES).graph
 
 
@@ -74,3 +75,16 @@ def test_inside_something_there_is_no_way_out():
 
 def test_with_both_ways_blocked_within_reach_there_is_no_way_out():
     assert escape(graph_with(ahead(0.0), behind(0.0)), POSE, ROBOT, reach_m=0.1) is None
+
+
+def test_out_of_the_margin_of_something_seen_it_does_not_drive():
+    """A player or a half-seen bench: what lies round it is not known; the start fails as before."""
+    graph = graph_with(seen=(ahead(0.0),))
+    assert not graph.state_free(graph.state_of(POSE))
+    assert escape(graph, POSE, ROBOT) is None
+    both = graph_with(ahead(0.0), seen=(behind(0.0),))  # the net ahead, and someone behind
+    assert escape(both, POSE, ROBOT) is None
+
+
+def test_a_car_clear_of_everything_has_no_margin_to_leave():
+    assert not static_margin_only(graph_with(), POSE, ROBOT)
