@@ -159,9 +159,8 @@ def test_walled_off_by_a_bench_it_gives_up_and_by_a_player_it_waits(low):
 
 def test_standing_with_its_nose_in_a_margin_it_backs_out_and_arrives():
     """The net at its nose after a ball (a start the planner refuses): out straight, then on."""
-    costmap = CostMap()
     front_m = ROBOT.footprint_m[1]
-    costmap.add("net", Circle((-6.0 + front_m + 0.3, -2.0), 0.3))  # touching the nose
+    costmap = CostMap(fixed=(Circle((-6.0 + front_m + 0.3, -2.0), 0.3),))  # touching the nose
     task = GotoTask(goal=(-9.0, 0.0, math.pi), pose=PoseSource.MOCAP, max_replans=2)
     driver = goto(task, costmap)
     drive(driver, (-6.0, -2.0, 0.0), until_s=30.0)
