@@ -53,7 +53,7 @@ class Escape:
 def static_margin_only(graph: LatticeGraph, pose: np.ndarray, robot: Robot) -> bool:
     """Whether all the car overlaps, at its pose and its lattice start, is the static map's margin.
 
-    The net, its posts and the fence inflated by the cost map's margin (and a cell): what a
+    The net, its posts and the fence inflated by the cost map's margin (and two cells): what a
     fetch into a ball against them leaves the car's nose in. False if it overlaps nothing.
     """
     costmap = graph.costmap
