@@ -5,7 +5,9 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import secrets
+import select
 import signal
 import socket
 import subprocess
@@ -116,13 +118,9 @@ def test_a_killed_sweep_resumes_losing_nothing_and_repeating_nothing(one_worker,
     folder = tmp_path / "killed"
     command = [sys.executable, "-m", "ballbot.cli", "sim", "sweep", str(spec)]
     command += ["--out", str(folder), "--workers", "1", "--runs", "6"]
-    sweep = subprocess.Popen(command, start_new_session=True, stderr=subprocess.DEVNULL)
+    sweep = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE)
     results = folder / "results.jsonl"
-    deadline = time.monotonic() + 240.0
-    while time.monotonic() < deadline and sweep.poll() is None:
-        if results.exists() and len(results.read_text().splitlines()) >= 2:
-            break
-        time.sleep(0.2)
+    wait_for_runs(sweep, 2, timeout_s=240.0)
     os.killpg(sweep.pid, signal.SIGKILL)  # the sweep and its workers, midway
     sweep.wait()
     before = results.read_text().splitlines()
@@ -135,6 +133,25 @@ def test_a_killed_sweep_resumes_losing_nothing_and_repeating_nothing(one_worker,
     assert after[: len(before)] == before  # nothing lost, nothing rewritten
     assert sorted(json.loads(line)["index"] for line in after) == list(range(6))
     assert [comparable(r) for r in records(folder)[:4]] == [comparable(r) for r in records(out)]
+
+
+def wait_for_runs(sweep: subprocess.Popen, runs: int, timeout_s: float) -> bool:
+    """Block until the sweep's progress says ``runs`` runs are done (False: it ended, or timed out).
+
+    Its stderr is a pipe, so the progress is a line per finished run, written after the run's
+    record; the lines are read as they come (``select`` on the pipe), not polled for.
+    """
+    fd, said = sweep.stderr.fileno(), b""
+    deadline = time.monotonic() + timeout_s
+    while (left := deadline - time.monotonic()) > 0 and select.select([fd], [], [], left)[0]:
+        chunk = os.read(fd, 65536)
+        if not chunk:
+            return False
+        said += chunk
+        done = [int(n) for n in re.findall(rb"^  runs +(\d+) /", said, flags=re.MULTILINE)]
+        if done and max(done) >= runs:
+            return True
+    return False
 
 
 def children_of(pid: int) -> list[int]:
@@ -153,18 +170,21 @@ def test_a_terminated_sweep_stops_its_workers_and_says_how_to_resume(one_worker,
     command = [sys.executable, "-m", "ballbot.cli", "sim", "sweep", str(spec)]
     command += ["--out", str(folder), "--workers", "2", "--runs", "6"]
     sweep = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
-    results = folder / "results.jsonl"
-    deadline = time.monotonic() + 240.0
-    while time.monotonic() < deadline and not (results.exists() and results.read_text()):
-        time.sleep(0.2)
+    assert wait_for_runs(sweep, 1, timeout_s=240.0)
     workers = children_of(sweep.pid)
     assert workers
-    sweep.terminate()  # SIGTERM, as a batch queue's time limit sends
-    _, err = sweep.communicate(timeout=60)
-    assert sweep.returncode == 130 and "--resume" in err
-    deadline = time.monotonic() + 10.0
-    while time.monotonic() < deadline and any(running(pid) for pid in workers):
-        time.sleep(0.2)
+    exits = [os.pidfd_open(pid) for pid in workers]  # each readable once its worker has ended
+    try:
+        sweep.terminate()  # SIGTERM, as a batch queue's time limit sends
+        _, err = sweep.communicate(timeout=60)
+        assert sweep.returncode == 130 and "--resume" in err
+        ended = set()
+        deadline = time.monotonic() + 10.0
+        while len(ended) < len(exits) and (left := deadline - time.monotonic()) > 0:
+            ended |= set(select.select([fd for fd in exits if fd not in ended], [], [], left)[0])
+    finally:
+        for fd in exits:
+            os.close(fd)
     assert not [pid for pid in workers if running(pid)]
 
 
